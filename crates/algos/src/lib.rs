@@ -1,0 +1,1 @@
+//! PPO, BBRL-PPO and BBRL-TRPL on burn's ndarray backend.

@@ -1,0 +1,1 @@
+//! The experiment runner: configs, the bbrl command-line tool, run directories, reports.

@@ -1,0 +1,1 @@
+//! Movement primitives: ProMP, DMP and ProDMP trajectory generators.

@@ -1,0 +1,1 @@
+//! Differentiable trust-region projection layers (KL, W2, Frobenius) for Gaussian policies.
