@@ -1,0 +1,116 @@
+//! The interfaces the learning algorithms see.
+//!
+//! These traits are the contract between `envs` and `algos`: `algos` trains on any
+//! [`VecEnv`] (step-based, PPO) or [`EpisodicBatchEnv`] (black-box, BBRL), so its own
+//! tests can use small pure-Rust problems, and every MuJoCo task of this crate plugs in
+//! through the registry. All buffers are flat `f64` slices, row-major.
+
+use crate::EnvError;
+
+/// The fixed dimensions of a step-based task.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepSpec {
+    /// Stable registry name, e.g. `box_pushing_dense`.
+    pub name: String,
+    /// Length of an observation vector.
+    pub obs_dim: usize,
+    /// Length of an action vector.
+    pub act_dim: usize,
+    /// Control steps until truncation.
+    pub max_steps: usize,
+    /// Seconds per control step.
+    pub dt: f64,
+}
+
+/// A task's metric at one step or at the end of an episode, e.g. `("box_dist", 0.12)`.
+pub type Metric = (&'static str, f64);
+
+/// What one control step returns besides the observation.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StepOutcome {
+    /// The step's reward.
+    pub reward: f64,
+    /// The episode ended inside the task's dynamics (no bootstrapping).
+    pub terminated: bool,
+    /// The episode was cut by the horizon (bootstrap from the final observation).
+    pub truncated: bool,
+    /// The task's success criterion, as evaluated at this step.
+    pub success: bool,
+    /// The simulation became unstable at this step (the task's penalty was applied).
+    pub unstable: bool,
+    /// Named task metrics at this step (box distance, jump height, ...).
+    pub metrics: Vec<Metric>,
+}
+
+/// A batch of independent copies of one step-based task, stepped together.
+///
+/// Copy `i` of the batch owns its own random stream, derived from the seed given to
+/// [`VecEnv::reset_all`] and `i` only, so results never depend on the number of threads.
+/// A copy whose episode ended is reset automatically inside [`VecEnv::step_all`]; its
+/// observation slot then holds the first observation of the new episode and
+/// `final_obs` receives the last observation of the finished one.
+pub trait VecEnv: Send {
+    /// Dimensions of one copy.
+    fn spec(&self) -> &StepSpec;
+    /// Number of copies.
+    fn num_envs(&self) -> usize;
+    /// Resets every copy; `obs` is `[num_envs * obs_dim]`.
+    fn reset_all(&mut self, seed: u64, obs: &mut [f64]) -> Result<(), EnvError>;
+    /// Applies `actions` (`[num_envs * act_dim]`), writes the next observations into `obs`
+    /// and the outcomes into `out` (`[num_envs]`). For a copy whose episode ended,
+    /// `final_obs[i * obs_dim..]` holds its last observation (untouched otherwise).
+    fn step_all(
+        &mut self,
+        actions: &[f64],
+        obs: &mut [f64],
+        final_obs: &mut [f64],
+        out: &mut [StepOutcome],
+    ) -> Result<(), EnvError>;
+}
+
+/// One black-box episode to run: a context and the movement-primitive parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EpisodeJob {
+    /// Seed of the episode's own random stream (reset noise that the context leaves open).
+    pub seed: u64,
+    /// The task context, as returned by [`EpisodicBatchEnv::sample_contexts`].
+    pub context: Vec<f64>,
+    /// Raw (unclipped) movement-primitive parameters, `[num_params]`.
+    pub params: Vec<f64>,
+}
+
+/// The aggregated result of one black-box episode.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EpisodeOutcome {
+    /// Sum of the step rewards (or the invalid-trajectory penalty).
+    pub ret: f64,
+    /// The task's success criterion at the end of the episode.
+    pub success: bool,
+    /// Control steps simulated (0 for a rejected trajectory); counts interactions.
+    pub steps: usize,
+    /// The trajectory was rejected before simulating it.
+    pub invalid: bool,
+    /// Some step was unstable.
+    pub unstable: bool,
+    /// Named task metrics at the end of the episode.
+    pub metrics: Vec<Metric>,
+}
+
+/// A black-box (episodic) task: context in, parameters in, one aggregated outcome out.
+///
+/// Implementations run a batch of episodes in parallel; the outcomes come back in job
+/// order and depend only on the jobs, never on the number of threads.
+pub trait EpisodicBatchEnv: Send + Sync {
+    /// Stable registry name, e.g. `box_pushing_dense_bb`.
+    fn name(&self) -> &str;
+    /// Length of a context vector.
+    fn context_dim(&self) -> usize;
+    /// Length of a parameter vector.
+    fn num_params(&self) -> usize;
+    /// Control steps of a full episode (for counting interactions).
+    fn episode_steps(&self) -> usize;
+    /// One context per seed from the task's reset distribution, deterministic in the seed.
+    fn sample_contexts(&self, seeds: &[u64]) -> Result<Vec<Vec<f64>>, EnvError>;
+    /// Runs one episode per job.
+    fn run_episodes(&self, jobs: &[EpisodeJob]) -> Result<Vec<EpisodeOutcome>, EnvError>;
+}
