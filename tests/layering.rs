@@ -1,1 +1,66 @@
-//! placeholder
+//! The crates form layers (trpl-core, movprim < envs < algos < bench); this test reads the
+//! real dependency graph from `cargo metadata` and fails on any upward or sideways edge.
+
+use bbrl_tests::{LAYERS, layering_violations, workspace_root};
+use serde_json::{Value, json};
+
+fn metadata() -> Value {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = std::process::Command::new(cargo)
+        .args([
+            "metadata",
+            "--format-version",
+            "1",
+            "--no-deps",
+            "--offline",
+        ])
+        .current_dir(workspace_root())
+        .output()
+        .expect("cargo metadata runs");
+    assert!(
+        out.status.success(),
+        "cargo metadata failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("cargo metadata prints JSON")
+}
+
+#[test]
+fn workspace_respects_the_crate_layers() {
+    let meta = metadata();
+    let names: Vec<&str> = meta["packages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|p| p["name"].as_str())
+        .collect();
+    for (crate_name, _) in LAYERS {
+        assert!(
+            names.contains(crate_name),
+            "crate `{crate_name}` is missing from the workspace"
+        );
+    }
+    let violations = layering_violations(&meta);
+    assert!(
+        violations.is_empty(),
+        "layering violated:\n{}",
+        violations.join("\n")
+    );
+}
+
+#[test]
+fn an_upward_dependency_is_reported_by_name() {
+    let meta = json!({"packages": [
+        {"name": "movprim", "dependencies": [{"name": "envs", "kind": null}]},
+        {"name": "trpl-core", "dependencies": [{"name": "movprim", "kind": "dev"}]},
+        {"name": "algos", "dependencies": [{"name": "envs", "kind": null}, {"name": "trpl-core", "kind": null}]},
+        {"name": "xtask", "dependencies": [{"name": "envs", "kind": null}]},
+    ]});
+    let violations = layering_violations(&meta);
+    assert_eq!(violations.len(), 3, "{violations:#?}");
+    assert!(
+        violations[0].contains("`movprim` (layer 0)") && violations[0].contains("`envs` (layer 1)")
+    );
+    assert!(violations[1].contains("dev dependency on `movprim`"));
+    assert!(violations[2].starts_with("xtask depends on `envs`"));
+}

@@ -1,1 +1,134 @@
-fn main() {}
+//! Project automation, run as `cargo xtask <command>`.
+//!
+//! - `setup`: fetch, verify and place MuJoCo 3.17.0 and the task models.
+//! - `test`: setup if needed, then exactly what CI checks (fmt, clippy, tests).
+//! - `reproduce <table> [options]`: setup if needed, then run a paper experiment with
+//!   the `bbrl` runner in release mode.
+
+mod setup;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+use anyhow::{Context, Result, bail};
+
+const USAGE: &str = "\
+usage: cargo xtask <command>
+
+commands:
+  setup [--force]            fetch, verify and place MuJoCo 3.17.0 and the task models
+  test                       setup if needed, then fmt --check, clippy -D warnings, tests
+  reproduce <table> [opts]   run a paper experiment (e.g. `reproduce table2 --budget smoke`);
+                             options are passed to `bbrl reproduce` (see `--help` there)
+
+environment:
+  BBRL_MUJOCO_DIR   use an existing MuJoCo 3.17.0 `lib/` folder instead of fetching one
+  BBRL_ASSETS_DIR   use an existing folder of task models (one sub-folder per task)
+";
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run() -> Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let root = project_root();
+    match args.first().map(String::as_str) {
+        Some("setup") => {
+            let force = match args.get(1).map(String::as_str) {
+                None => false,
+                Some("--force") => true,
+                Some(other) => bail!("unknown option `{other}` for setup\n\n{USAGE}"),
+            };
+            setup::run(&root, force)
+        }
+        Some("test") => {
+            if args.len() > 1 {
+                bail!("`test` takes no options\n\n{USAGE}");
+            }
+            test(&root)
+        }
+        Some("reproduce") => reproduce(&root, &args[1..]),
+        Some("-h" | "--help" | "help") | None => {
+            print!("{USAGE}");
+            Ok(())
+        }
+        Some(other) => bail!("unknown command `{other}`\n\n{USAGE}"),
+    }
+}
+
+/// The workspace root: the parent of this crate's manifest folder.
+fn project_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask lives one folder below the workspace root")
+        .to_path_buf()
+}
+
+/// Runs `cargo <args>` in the workspace root and fails if it fails.
+fn cargo(root: &Path, args: &[&str]) -> Result<()> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    eprintln!("$ cargo {}", args.join(" "));
+    let status = Command::new(&cargo)
+        .args(args)
+        .current_dir(root)
+        .status()
+        .with_context(|| format!("could not start `{cargo}`"))?;
+    if !status.success() {
+        bail!("`cargo {}` failed ({status})", args.join(" "));
+    }
+    Ok(())
+}
+
+/// What CI runs: setup, formatting, lints, every test of the workspace.
+fn test(root: &Path) -> Result<()> {
+    let start = std::time::Instant::now();
+    setup::run(root, false)?;
+    cargo(root, &["fmt", "--all", "--check"])?;
+    cargo(
+        root,
+        &[
+            "clippy",
+            "--workspace",
+            "--all-targets",
+            "--",
+            "-D",
+            "warnings",
+        ],
+    )?;
+    cargo(root, &["test", "--workspace"])?;
+    eprintln!(
+        "xtask test: all checks passed in {:.0} s",
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// Builds the runner in release mode and hands the experiment to it.
+fn reproduce(root: &Path, args: &[String]) -> Result<()> {
+    if args.is_empty() {
+        bail!("`reproduce` needs a table, e.g. `cargo xtask reproduce table2`\n\n{USAGE}");
+    }
+    setup::run(root, false)?;
+    cargo(
+        root,
+        &["build", "--release", "--package", "bench", "--bin", "bbrl"],
+    )?;
+    let bin = root.join("target/release/bbrl");
+    let status = Command::new(&bin)
+        .arg("reproduce")
+        .args(args)
+        .current_dir(root)
+        .status()
+        .with_context(|| format!("could not start {}", bin.display()))?;
+    if !status.success() {
+        bail!("`bbrl reproduce {}` failed ({status})", args.join(" "));
+    }
+    Ok(())
+}
