@@ -1,0 +1,212 @@
+//! The trajectory distribution induced by a Gaussian over the weights.
+//!
+//! ProMP and ProDMP positions and velocities are affine in the weights (and goals) once τ,
+//! the delay and the initial state are fixed: y = m + A θ. A Gaussian θ ~ N(μ, Σ) therefore
+//! gives a Gaussian trajectory N(m + A μ, A Σ Aᵀ) over all time points and DoF jointly.
+//! Rows and columns of the covariances are ordered like the positions, time-major:
+//! index t · num_dof + d.
+//!
+//! τ and the delay are taken from the mean parameter vector (clipped) and treated as
+//! fixed; `weight_cov` covers only the weight (and goal) part of the parameters, in the
+//! same DoF-major order. Unlike the reference, no regulariser is added to the covariance;
+//! the log-likelihood adds an explicit observation-noise variance instead, as in the
+//! ProMP model y = A w + ε, ε ~ N(0, σ² I).
+
+use faer::linalg::solvers::Solve;
+use faer::{Mat, Side};
+
+use crate::MpError;
+use crate::primitive::{Engine, LinearRows, MovementPrimitive};
+
+/// Mean and covariance of positions and velocities over time and DoF.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrajectoryDistribution {
+    num_times: usize,
+    num_dof: usize,
+    pos_mean: Vec<f64>,
+    vel_mean: Vec<f64>,
+    pos_cov: Vec<f64>,
+    vel_cov: Vec<f64>,
+}
+
+impl TrajectoryDistribution {
+    /// Number of time points T.
+    pub fn num_times(&self) -> usize {
+        self.num_times
+    }
+
+    /// Number of degrees of freedom.
+    pub fn num_dof(&self) -> usize {
+        self.num_dof
+    }
+
+    /// Mean positions `[T, num_dof]`.
+    pub fn pos_mean(&self) -> &[f64] {
+        &self.pos_mean
+    }
+
+    /// Mean velocities `[T, num_dof]` in units per second.
+    pub fn vel_mean(&self) -> &[f64] {
+        &self.vel_mean
+    }
+
+    /// Position covariance `[T·num_dof, T·num_dof]`, row-major, time-major index order.
+    pub fn pos_cov(&self) -> &[f64] {
+        &self.pos_cov
+    }
+
+    /// Velocity covariance `[T·num_dof, T·num_dof]` in (units/s)².
+    pub fn vel_cov(&self) -> &[f64] {
+        &self.vel_cov
+    }
+
+    /// Position standard deviations `[T, num_dof]` (square roots of the covariance diagonal).
+    pub fn pos_std(&self) -> Vec<f64> {
+        let n = self.num_times * self.num_dof;
+        (0..n)
+            .map(|i| self.pos_cov[i * n + i].max(0.0).sqrt())
+            .collect()
+    }
+
+    /// Log-density of observed positions `[T, num_dof]` under N(mean, cov + σ² I) with the
+    /// observation-noise variance `obs_noise_var` = σ² ≥ 0 (in units²).
+    pub fn log_likelihood(&self, observed_pos: &[f64], obs_noise_var: f64) -> Result<f64, MpError> {
+        let n = self.num_times * self.num_dof;
+        if observed_pos.len() != n {
+            return Err(MpError::LengthMismatch {
+                name: "observed_pos",
+                expected: n,
+                actual: observed_pos.len(),
+            });
+        }
+        if let Some((index, &value)) = observed_pos
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !v.is_finite())
+        {
+            return Err(MpError::NonFiniteInput {
+                name: "observed_pos",
+                index,
+                value,
+            });
+        }
+        if !(obs_noise_var.is_finite() && obs_noise_var >= 0.0) {
+            return Err(MpError::Negative {
+                name: "obs_noise_var",
+                value: obs_noise_var,
+            });
+        }
+        let cov = Mat::from_fn(n, n, |i, j| {
+            self.pos_cov[i * n + j] + if i == j { obs_noise_var } else { 0.0 }
+        });
+        let llt = cov
+            .llt(Side::Lower)
+            .map_err(|_| MpError::NotPositiveDefinite { name: "pos_cov" })?;
+        let r = Mat::from_fn(n, 1, |i, _| observed_pos[i] - self.pos_mean[i]);
+        let mut x = r.clone();
+        llt.solve_in_place(&mut x);
+        let quad: f64 = (0..n).map(|i| r[(i, 0)] * x[(i, 0)]).sum();
+        let l = llt.L();
+        let log_det: f64 = 2.0 * (0..n).map(|i| l[(i, i)].ln()).sum::<f64>();
+        Ok(-0.5 * (quad + log_det + n as f64 * (2.0 * std::f64::consts::PI).ln()))
+    }
+}
+
+impl MovementPrimitive {
+    /// The Gaussian trajectory distribution of a ProMP or ProDMP for weights (and goals)
+    /// θ ~ N(μ, Σ).
+    ///
+    /// `param_mean`: a full parameter vector `[num_params]`, its τ/delay (clipped) are held
+    /// fixed and its weights are μ; `weight_cov`: Σ, `[nw, nw]` row-major with
+    /// nw = `num_dof · weights_per_dof`; `init_pos`, `init_vel`: `[num_dof]` at `init_time`;
+    /// `times`: `[T]` absolute seconds. DMPs return [`MpError::DistributionUnsupported`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn trajectory_distribution(
+        &self,
+        param_mean: &[f64],
+        weight_cov: &[f64],
+        init_time: f64,
+        init_pos: &[f64],
+        init_vel: &[f64],
+        times: &[f64],
+    ) -> Result<TrajectoryDistribution, MpError> {
+        let nw = self.num_dof() * self.weights_per_dof();
+        if weight_cov.len() != nw * nw {
+            return Err(MpError::LengthMismatch {
+                name: "weight_cov",
+                expected: nw * nw,
+                actual: weight_cov.len(),
+            });
+        }
+        if let Some((index, &value)) = weight_cov.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(MpError::NonFiniteInput {
+                name: "weight_cov",
+                index,
+                value,
+            });
+        }
+        let (nt, d) = (times.len(), self.num_dof());
+        let mut pos_mean = vec![0.0; nt * d];
+        let mut vel_mean = vec![0.0; nt * d];
+        self.trajectory_into(
+            param_mean,
+            init_time,
+            init_pos,
+            init_vel,
+            times,
+            &mut pos_mean,
+            &mut vel_mean,
+        )?;
+        let (pos_cov, vel_cov) = match &self.engine {
+            Engine::ProMp(e) => self.covariances(e, param_mean, weight_cov, init_time, times),
+            Engine::ProDmp(e) => self.covariances(e, param_mean, weight_cov, init_time, times),
+            Engine::Dmp(_) => return Err(MpError::DistributionUnsupported),
+        };
+        Ok(TrajectoryDistribution {
+            num_times: nt,
+            num_dof: d,
+            pos_mean,
+            vel_mean,
+            pos_cov,
+            vel_cov,
+        })
+    }
+
+    fn covariances<E: LinearRows>(
+        &self,
+        e: &E,
+        param_mean: &[f64],
+        weight_cov: &[f64],
+        init_time: f64,
+        times: &[f64],
+    ) -> (Vec<f64>, Vec<f64>) {
+        let (rows_pos, rows_vel, nc) = self.linear_rows_at(e, param_mean, init_time, times);
+        let (nt, d, wpd) = (times.len(), self.num_dof(), self.weights_per_dof());
+        let nw = d * wpd;
+        let columns: Vec<(usize, f64)> = (0..wpd).map(|k| e.weight_columns(k)).collect();
+        let sigma = Mat::from_fn(nw, nw, |i, j| weight_cov[i * nw + j]);
+        let map = |rows: &[f64]| {
+            Mat::from_fn(nt * d, nw, |i, j| {
+                let (t, dof) = (i / d, i % d);
+                if j / wpd != dof {
+                    return 0.0;
+                }
+                let (col, scale) = columns[j % wpd];
+                rows[t * nc + col] * scale
+            })
+        };
+        let cov = |a: Mat<f64>| {
+            let tmp = &a * &sigma;
+            let c = &tmp * a.transpose();
+            let n = nt * d;
+            let mut out = vec![0.0; n * n];
+            for i in 0..n {
+                for j in 0..n {
+                    out[i * n + j] = c[(i, j)];
+                }
+            }
+            out
+        };
+        (cov(map(&rows_pos)), cov(map(&rows_vel)))
+    }
+}
