@@ -1,8 +1,35 @@
 //! The BBRL MuJoCo tasks, their rewards, the black-box episodic wrapper and a parallel
 //! rollout executor.
+//!
+//! Layers, bottom up:
+//! - [`assets`]: finds the task models (`BBRL_ASSETS_DIR`), loads them with MuJoCo once per
+//!   process, fingerprints their files;
+//! - [`sim`]: one `MjData` with frame-skipped control steps and instability detection;
+//! - [`env`]: the step-based [`Env`] trait and its episodic side [`EpisodicTask`], which
+//!   every task family implements ([`tasks`]); rewards are pure functions of typed
+//!   snapshots in each family's module;
+//! - [`VecOf`] (batched step-based, for PPO) and the black-box wrapper, which turn any
+//!   task into the interfaces of [`api`] that the algorithms train on;
+//! - [`registry`]: stable task names.
 
 pub mod api;
+pub mod assets;
+mod env;
 mod error;
+pub mod math;
+pub mod registry;
+pub mod rng;
+pub mod sim;
+pub mod tasks;
+mod vec_env;
 
-pub use api::{EpisodeJob, EpisodeOutcome, EpisodicBatchEnv, Metric, StepOutcome, StepSpec, VecEnv};
+pub use api::{
+    EpisodeJob, EpisodeOutcome, EpisodicBatchEnv, Metric, StepOutcome, StepSpec, VecEnv,
+};
+pub use env::{Env, EpisodicTask, PdGains, Step, StepInfo, TrajectoryCheck};
 pub use error::EnvError;
+pub use registry::{
+    TaskConfig, TaskInfo, TaskKind, default_config, make_vec_env, make_vec_env_with, model_file,
+    model_files_sha256, task_info, task_names, task_names_of,
+};
+pub use vec_env::VecOf;

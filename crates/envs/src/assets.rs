@@ -1,0 +1,360 @@
+//! Finding, loading and fingerprinting the task models.
+//!
+//! The models are not part of the repository: `cargo xtask setup` unpacks them into the
+//! workspace's `assets/` folder, and `.cargo/config.toml` passes that folder to the build
+//! as `BBRL_ASSETS_DIR`. A run-time `BBRL_ASSETS_DIR` takes precedence, so a built binary
+//! can be pointed at another copy. Every failure names the path that is missing and the
+//! command that fixes it.
+//!
+//! Parsed models are cached per absolute path for the life of the process: parsing the
+//! box-pushing XML with its meshes takes tens of milliseconds, copying a parsed model
+//! (`mj_copyModel`) a fraction of that, and every worker of a parallel rollout needs one.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex, OnceLock};
+
+use mujoco_rs::prelude::MjModel;
+use sha2::{Digest, Sha256};
+
+use crate::EnvError;
+
+/// The environment variable naming the asset folder (build time and run time).
+pub const ASSETS_ENV: &str = "BBRL_ASSETS_DIR";
+
+/// The MuJoCo library file the build links against (its SONAME).
+pub const MUJOCO_LIBRARY: &str = "libmujoco.so.3.17.0";
+
+/// Model files of every task family, relative to the asset folder.
+pub mod model_files {
+    /// Box pushing: Franka Panda with a rod, the box and the lab surroundings.
+    pub const BOX_PUSHING: &str = "box_pushing/box_pushing.xml";
+    /// The 5-link planar reacher.
+    pub const REACHER_5: &str = "reacher/reacher_5links.xml";
+    /// The hopper of the jumping task.
+    pub const HOPPER_JUMP: &str = "hopper_jump/hopper_jump.xml";
+    /// Beer pong: Barrett WAM, ball and cup on the big table.
+    pub const BEER_PONG: &str = "beerpong/beerpong_wo_cup_big_table.xml";
+    /// Table tennis: Barrett WAM with a bat, table and ball.
+    pub const TABLE_TENNIS: &str = "table_tennis/xml/table_tennis_env.xml";
+    /// Every model file the project uses.
+    pub const ALL: [&str; 5] = [BOX_PUSHING, REACHER_5, HOPPER_JUMP, BEER_PONG, TABLE_TENNIS];
+}
+
+/// The asset folder: the run-time `BBRL_ASSETS_DIR` if set, else the one given at build
+/// time. Fails if neither is set or the folder does not exist.
+pub fn assets_dir() -> Result<PathBuf, EnvError> {
+    resolve_assets_dir(std::env::var_os(ASSETS_ENV), option_env!("BBRL_ASSETS_DIR"))
+}
+
+/// [`assets_dir`] with its two sources given explicitly (run time first).
+fn resolve_assets_dir(
+    runtime: Option<std::ffi::OsString>,
+    build_time: Option<&str>,
+) -> Result<PathBuf, EnvError> {
+    let dir = match runtime {
+        Some(v) if !v.is_empty() => PathBuf::from(v),
+        _ => match build_time {
+            Some(v) if !v.is_empty() => PathBuf::from(v),
+            _ => return Err(EnvError::AssetsDirUnset),
+        },
+    };
+    if dir.is_dir() {
+        Ok(dir)
+    } else {
+        Err(EnvError::AssetsDirMissing { path: dir })
+    }
+}
+
+/// The absolute path of a model file given relative to the asset folder; fails if the
+/// file does not exist.
+pub fn model_path(relative: &str) -> Result<PathBuf, EnvError> {
+    model_path_in(&assets_dir()?, relative)
+}
+
+/// [`model_path`] inside an explicit asset folder.
+pub fn model_path_in(dir: &Path, relative: &str) -> Result<PathBuf, EnvError> {
+    let path = dir.join(relative);
+    if path.is_file() {
+        Ok(path)
+    } else {
+        Err(EnvError::ModelFileMissing { path })
+    }
+}
+
+/// Where the build expects the MuJoCo library (`MUJOCO_DYNAMIC_LINK_DIR` at build time,
+/// or `BBRL_MUJOCO_DIR` at run time); fails, naming the path, if the file is not there.
+///
+/// A binary that is running has found *a* MuJoCo library, so this check is for setup
+/// diagnostics and provenance (which library file a run used).
+pub fn mujoco_library_path() -> Result<PathBuf, EnvError> {
+    let dir = match std::env::var_os("BBRL_MUJOCO_DIR") {
+        Some(v) if !v.is_empty() => PathBuf::from(v),
+        _ => PathBuf::from(option_env!("MUJOCO_DYNAMIC_LINK_DIR").unwrap_or(".mujoco/lib")),
+    };
+    let path = dir.join(MUJOCO_LIBRARY);
+    if path.is_file() {
+        Ok(path)
+    } else {
+        Err(EnvError::MujocoLibraryMissing { path })
+    }
+}
+
+fn cache() -> &'static Mutex<HashMap<PathBuf, Arc<MjModel>>> {
+    static CACHE: OnceLock<Mutex<HashMap<PathBuf, Arc<MjModel>>>> = OnceLock::new();
+    CACHE.get_or_init(|| Mutex::new(HashMap::new()))
+}
+
+/// Loads a model file (relative to the asset folder) with MuJoCo, once per process; later
+/// calls return the cached model. Clone it (`MjModel::try_clone`) to edit it.
+pub fn load_model(relative: &str) -> Result<Arc<MjModel>, EnvError> {
+    let path = model_path(relative)?;
+    let mut guard = cache()
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
+    if let Some(model) = guard.get(&path) {
+        return Ok(Arc::clone(model));
+    }
+    // Check the included files too, so a half-unpacked asset folder gives a clear error
+    // rather than MuJoCo's message about some mesh.
+    for file in model_file_list(&path)? {
+        if !file.is_file() {
+            return Err(EnvError::ModelFileMissing { path: file });
+        }
+    }
+    let model = MjModel::from_xml(&path).map_err(|e| EnvError::ModelLoad {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    let model = Arc::new(model);
+    guard.insert(path, Arc::clone(&model));
+    Ok(model)
+}
+
+/// A private, editable copy of a model file (for tasks that move bodies per episode).
+pub fn load_model_copy(relative: &str) -> Result<Box<MjModel>, EnvError> {
+    let shared = load_model(relative)?;
+    Ok(Box::new(MjModel::clone(&shared)))
+}
+
+/// SHA-256 (lower-case hex) of every file a model loads: the model file, the files it
+/// includes and the meshes, textures and height fields they reference, in a stable order
+/// (the model file first, then the order of appearance).
+pub fn model_file_digests(relative: &str) -> Result<Vec<(PathBuf, String)>, EnvError> {
+    let path = model_path(relative)?;
+    model_file_list(&path)?
+        .into_iter()
+        .map(|file| {
+            let bytes = std::fs::read(&file).map_err(|e| match e.kind() {
+                std::io::ErrorKind::NotFound => EnvError::ModelFileMissing { path: file.clone() },
+                _ => EnvError::Io {
+                    path: file.clone(),
+                    message: e.to_string(),
+                },
+            })?;
+            Ok((file, hex(&Sha256::digest(&bytes))))
+        })
+        .collect()
+}
+
+fn hex(bytes: &[u8]) -> String {
+    use std::fmt::Write;
+    bytes
+        .iter()
+        .fold(String::with_capacity(2 * bytes.len()), |mut s, b| {
+            let _ = write!(s, "{b:02x}");
+            s
+        })
+}
+
+/// Every file MuJoCo reads for the model at `main`: the file itself, recursively the
+/// `<include file=…>`s, and the `file=` attributes of asset elements resolved against the
+/// compiler's `meshdir`/`texturedir`/`assetdir`. As in MuJoCo, all relative paths are
+/// relative to the main file's folder, and the last compiler setting wins.
+fn model_file_list(main: &Path) -> Result<Vec<PathBuf>, EnvError> {
+    let root = main.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let mut xml_files = vec![main.to_path_buf()];
+    let mut asset_refs: Vec<(String, String)> = Vec::new(); // (element, file)
+    let (mut meshdir, mut texturedir, mut assetdir) = (None, None, None);
+    let mut i = 0;
+    while i < xml_files.len() {
+        let file = xml_files[i].clone();
+        i += 1;
+        let text = std::fs::read_to_string(&file).map_err(|e| match e.kind() {
+            std::io::ErrorKind::NotFound => EnvError::ModelFileMissing { path: file.clone() },
+            _ => EnvError::Io {
+                path: file.clone(),
+                message: e.to_string(),
+            },
+        })?;
+        for tag in xml_tags(&strip_comments(&text)) {
+            match tag.name {
+                "include" => {
+                    if let Some(f) = tag.attr("file") {
+                        let p = root.join(f);
+                        if !xml_files.contains(&p) {
+                            xml_files.push(p);
+                        }
+                    }
+                }
+                "compiler" => {
+                    if let Some(d) = tag.attr("meshdir") {
+                        meshdir = Some(d.to_string());
+                    }
+                    if let Some(d) = tag.attr("texturedir") {
+                        texturedir = Some(d.to_string());
+                    }
+                    if let Some(d) = tag.attr("assetdir") {
+                        assetdir = Some(d.to_string());
+                    }
+                }
+                name => {
+                    if let Some(f) = tag.attr("file") {
+                        asset_refs.push((name.to_string(), f.to_string()));
+                    }
+                }
+            }
+        }
+    }
+    let mut out = xml_files;
+    for (element, file) in asset_refs {
+        let dir = match element.as_str() {
+            "mesh" | "skin" | "hfield" => meshdir.as_ref().or(assetdir.as_ref()),
+            "texture" => texturedir.as_ref().or(assetdir.as_ref()),
+            _ => assetdir.as_ref(),
+        };
+        let p = match dir {
+            Some(d) => root.join(d).join(&file),
+            None => root.join(&file),
+        };
+        let p = normalize(&p);
+        if !out.contains(&p) {
+            out.push(p);
+        }
+    }
+    Ok(out.iter().map(|p| normalize(p)).collect())
+}
+
+/// Removes `.` components (e.g. `./meshes/`), so the same file is listed once.
+fn normalize(p: &Path) -> PathBuf {
+    p.components()
+        .filter(|c| !matches!(c, std::path::Component::CurDir))
+        .collect()
+}
+
+fn strip_comments(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(start) = rest.find("<!--") {
+        out.push_str(&rest[..start]);
+        match rest[start..].find("-->") {
+            Some(end) => rest = &rest[start + end + 3..],
+            None => return out,
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+/// One start tag: its name and the raw text of its attributes.
+struct Tag<'a> {
+    name: &'a str,
+    attrs: &'a str,
+}
+
+impl<'a> Tag<'a> {
+    /// The value of attribute `key` (quoted with `"` or `'`).
+    fn attr(&self, key: &str) -> Option<&'a str> {
+        let mut rest = self.attrs;
+        loop {
+            let pos = rest.find(key)?;
+            let before_ok = pos == 0 || rest.as_bytes()[pos - 1].is_ascii_whitespace();
+            let after = rest[pos + key.len()..].trim_start();
+            if before_ok && let Some(after_eq) = after.strip_prefix('=') {
+                let after_eq = after_eq.trim_start();
+                let quote = after_eq.chars().next()?;
+                if quote == '"' || quote == '\'' {
+                    let body = &after_eq[1..];
+                    let end = body.find(quote)?;
+                    return Some(&body[..end]);
+                }
+            }
+            rest = &rest[pos + key.len()..];
+        }
+    }
+}
+
+/// The start (and self-closing) tags of an XML text, without validation.
+fn xml_tags(text: &str) -> Vec<Tag<'_>> {
+    let mut tags = Vec::new();
+    let mut rest = text;
+    while let Some(start) = rest.find('<') {
+        let after = &rest[start + 1..];
+        let Some(end) = after.find('>') else { break };
+        let inner = &after[..end];
+        rest = &after[end + 1..];
+        if inner.starts_with('/') || inner.starts_with('?') || inner.starts_with('!') {
+            continue;
+        }
+        let name_end = inner
+            .find(|c: char| c.is_ascii_whitespace() || c == '/')
+            .unwrap_or(inner.len());
+        tags.push(Tag {
+            name: &inner[..name_end],
+            attrs: &inner[name_end..],
+        });
+    }
+    tags
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn attributes_and_comments_are_parsed() {
+        let xml = "<a><!-- <include file=\"no.xml\"/> --><include file='yes.xml'/>\
+                   <mesh name=\"m\" file=\"m.stl\" /><compiler meshdir=\"./meshes/\"/></a>";
+        let stripped = strip_comments(xml);
+        let tags = xml_tags(&stripped);
+        let names: Vec<_> = tags.iter().map(|t| t.name).collect();
+        assert_eq!(names, ["a", "include", "mesh", "compiler"]);
+        assert_eq!(tags[1].attr("file"), Some("yes.xml"));
+        assert_eq!(tags[2].attr("file"), Some("m.stl"));
+        assert_eq!(tags[2].attr("name"), Some("m"));
+        assert_eq!(tags[3].attr("meshdir"), Some("./meshes/"));
+        assert_eq!(tags[3].attr("dir"), None);
+    }
+
+    #[test]
+    fn missing_folders_and_files_name_the_path_and_the_fix() {
+        let missing = "/nonexistent/bbrl-assets";
+        let err = resolve_assets_dir(Some(missing.into()), Some("/also/missing")).unwrap_err();
+        let msg = err.to_string();
+        assert!(matches!(err, EnvError::AssetsDirMissing { .. }), "{err:?}");
+        assert!(
+            msg.contains(missing) && msg.contains("cargo xtask setup"),
+            "{msg}"
+        );
+        // The run-time value wins over the build-time one; an empty one is ignored.
+        let err = resolve_assets_dir(Some("".into()), Some(missing)).unwrap_err();
+        assert!(err.to_string().contains(missing), "{err}");
+        assert!(matches!(
+            resolve_assets_dir(None, None),
+            Err(EnvError::AssetsDirUnset)
+        ));
+        let dir = resolve_assets_dir(None, option_env!("BBRL_ASSETS_DIR")).expect("assets set up");
+        let err = model_path_in(&dir, "no_such_task/model.xml").unwrap_err();
+        let msg = err.to_string();
+        assert!(matches!(err, EnvError::ModelFileMissing { .. }), "{err:?}");
+        assert!(
+            msg.contains("no_such_task/model.xml") && msg.contains("cargo xtask setup"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn hex_encodes_lower_case() {
+        assert_eq!(hex(&[0x00, 0xab, 0x7f]), "00ab7f");
+    }
+}

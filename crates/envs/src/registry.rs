@@ -1,0 +1,245 @@
+//! The task registry: stable names → step-based or black-box environments.
+//!
+//! Step-based names: `box_pushing_dense`, `box_pushing_temporal_sparse`,
+//! `box_pushing_temporal_spatial_sparse`, `reacher5d_dense`, `reacher5d_sparse`; the
+//! black-box forms carry the suffix `_bb`. Each name maps to a task family and its
+//! default configuration ([`TaskConfig`]); the `*_with` functions take an explicit
+//! configuration (e.g. another reward preset), which a run records.
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use crate::assets;
+use crate::env::Env;
+use crate::tasks::box_pushing::{BoxPushing, BoxPushingConfig, BoxPushingPreset, BoxPushingReward};
+use crate::tasks::reacher::{Reacher, ReacherConfig, ReacherReward};
+use crate::vec_env::VecOf;
+use crate::{EnvError, VecEnv};
+
+/// Whether a registered task is stepped by the policy or run as whole episodes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TaskKind {
+    /// Observation → action every control step ([`crate::VecEnv`]).
+    StepBased,
+    /// Context → parameters → one episode ([`crate::EpisodicBatchEnv`]).
+    BlackBox,
+}
+
+impl TaskKind {
+    fn describe(self) -> &'static str {
+        match self {
+            TaskKind::StepBased => "step-based",
+            TaskKind::BlackBox => "black-box",
+        }
+    }
+}
+
+/// The configuration of any registered task family.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum TaskConfig {
+    /// Box pushing.
+    BoxPushing(BoxPushingConfig),
+    /// The 5-link reacher.
+    Reacher(ReacherConfig),
+}
+
+/// Dimensions and facts about a registered task.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TaskInfo {
+    /// Registry name.
+    pub name: String,
+    /// Step-based or black-box.
+    pub kind: TaskKind,
+    /// Observation length (step-based view).
+    pub obs_dim: usize,
+    /// Action length (step-based view).
+    pub act_dim: usize,
+    /// Context length (black-box view).
+    pub context_dim: usize,
+    /// Movement-primitive parameters per episode (0 for step-based tasks).
+    pub num_params: usize,
+    /// Control steps of a full episode.
+    pub max_steps: usize,
+    /// Seconds per control step.
+    pub dt: f64,
+    /// Model file, relative to the asset folder.
+    pub model_file: &'static str,
+}
+
+struct Entry {
+    name: &'static str,
+    kind: TaskKind,
+    model_file: &'static str,
+    config: fn() -> TaskConfig,
+}
+
+fn box_pushing(reward: BoxPushingReward) -> TaskConfig {
+    TaskConfig::BoxPushing(BoxPushingConfig::new(reward, BoxPushingPreset::Paper))
+}
+
+fn reacher(reward: ReacherReward) -> TaskConfig {
+    TaskConfig::Reacher(ReacherConfig {
+        reward,
+        ..ReacherConfig::default()
+    })
+}
+
+macro_rules! entries {
+    ($( $name:literal, $bb:literal, $model:expr, $cfg:expr; )*) => {
+        &[ $(
+            Entry { name: $name, kind: TaskKind::StepBased, model_file: $model, config: || $cfg },
+            Entry { name: $bb, kind: TaskKind::BlackBox, model_file: $model, config: || $cfg },
+        )* ]
+    };
+}
+
+static ENTRIES: &[Entry] = entries! {
+    "box_pushing_dense", "box_pushing_dense_bb", assets::model_files::BOX_PUSHING,
+        box_pushing(BoxPushingReward::Dense);
+    "box_pushing_temporal_sparse", "box_pushing_temporal_sparse_bb", assets::model_files::BOX_PUSHING,
+        box_pushing(BoxPushingReward::TemporalSparse);
+    "box_pushing_temporal_spatial_sparse", "box_pushing_temporal_spatial_sparse_bb",
+        assets::model_files::BOX_PUSHING, box_pushing(BoxPushingReward::TemporalSpatialSparse);
+    "reacher5d_dense", "reacher5d_dense_bb", assets::model_files::REACHER_5,
+        reacher(ReacherReward::Dense);
+    "reacher5d_sparse", "reacher5d_sparse_bb", assets::model_files::REACHER_5,
+        reacher(ReacherReward::Sparse);
+};
+
+fn entry(name: &str) -> Result<&'static Entry, EnvError> {
+    ENTRIES
+        .iter()
+        .find(|e| e.name == name)
+        .ok_or_else(|| EnvError::UnknownTask(name.to_string()))
+}
+
+fn entry_of_kind(name: &str, kind: TaskKind) -> Result<&'static Entry, EnvError> {
+    let e = entry(name)?;
+    if e.kind == kind {
+        Ok(e)
+    } else {
+        Err(EnvError::WrongTaskKind {
+            name: name.to_string(),
+            requested: kind.describe(),
+            actual: e.kind.describe(),
+        })
+    }
+}
+
+/// Every registered name, step-based and black-box.
+pub fn task_names() -> Vec<&'static str> {
+    ENTRIES.iter().map(|e| e.name).collect()
+}
+
+/// The registered names of one kind.
+pub fn task_names_of(kind: TaskKind) -> Vec<&'static str> {
+    ENTRIES
+        .iter()
+        .filter(|e| e.kind == kind)
+        .map(|e| e.name)
+        .collect()
+}
+
+/// The default configuration of a registered task.
+pub fn default_config(name: &str) -> Result<TaskConfig, EnvError> {
+    Ok((entry(name)?.config)())
+}
+
+/// A batch of `num_envs` copies of a step-based task with its default configuration.
+pub fn make_vec_env(name: &str, num_envs: usize) -> Result<Box<dyn VecEnv>, EnvError> {
+    let e = entry_of_kind(name, TaskKind::StepBased)?;
+    make_vec_env_with(name, &(e.config)(), num_envs)
+}
+
+/// A batch of `num_envs` copies of a step-based task with an explicit configuration
+/// (which must be of the task's family).
+pub fn make_vec_env_with(
+    name: &str,
+    config: &TaskConfig,
+    num_envs: usize,
+) -> Result<Box<dyn VecEnv>, EnvError> {
+    entry_of_kind(name, TaskKind::StepBased)?;
+    check_family(name, config)?;
+    Ok(match config {
+        TaskConfig::BoxPushing(c) => Box::new(VecOf::<BoxPushing>::new(name, c, num_envs)?),
+        TaskConfig::Reacher(c) => Box::new(VecOf::<Reacher>::new(name, c, num_envs)?),
+    })
+}
+
+fn family_of(config: &TaskConfig) -> &'static str {
+    match config {
+        TaskConfig::BoxPushing(_) => "box_pushing",
+        TaskConfig::Reacher(_) => "reacher",
+    }
+}
+
+fn check_family(name: &str, config: &TaskConfig) -> Result<(), EnvError> {
+    let default = default_config(name)?;
+    if family_of(&default) == family_of(config) {
+        Ok(())
+    } else {
+        Err(EnvError::InvalidConfig {
+            what: format!(
+                "task `{name}` is of family `{}`, the configuration of `{}`",
+                family_of(&default),
+                family_of(config)
+            ),
+        })
+    }
+}
+
+/// Dimensions, horizon, control period, kind and model file of a registered task.
+///
+/// Builds one copy of the task (the model is parsed once per process) so that the
+/// numbers are those of the loaded model.
+pub fn task_info(name: &str) -> Result<TaskInfo, EnvError> {
+    let e = entry(name)?;
+    let config = (e.config)();
+    let (spec, context_dim) = match &config {
+        TaskConfig::BoxPushing(c) => spec_of::<BoxPushing>(c)?,
+        TaskConfig::Reacher(c) => spec_of::<Reacher>(c)?,
+    };
+    let num_params = match e.kind {
+        TaskKind::StepBased => 0,
+        TaskKind::BlackBox => provisional_num_params(&config),
+    };
+    Ok(TaskInfo {
+        name: name.to_string(),
+        kind: e.kind,
+        obs_dim: spec.obs_dim,
+        act_dim: spec.act_dim,
+        context_dim,
+        num_params,
+        max_steps: spec.max_steps,
+        dt: spec.dt,
+        model_file: e.model_file,
+    })
+}
+
+fn spec_of<E: Env>(config: &E::Config) -> Result<(crate::StepSpec, usize), EnvError> {
+    let env = E::new(config, 0)?;
+    Ok((env.spec().clone(), env.context_dim()))
+}
+
+/// SHA-256 of every file the model of task `name` loads (model, includes, meshes), for
+/// provenance.
+pub fn model_files_sha256(name: &str) -> Result<Vec<(PathBuf, String)>, EnvError> {
+    assets::model_file_digests(entry(name)?.model_file)
+}
+
+/// The model file of a registered task, relative to the asset folder.
+pub fn model_file(name: &str) -> Result<&'static str, EnvError> {
+    Ok(entry(name)?.model_file)
+}
+
+/// Learned weights per episode of the paper's black-box configurations (5 learned basis
+/// functions per controlled joint).
+fn provisional_num_params(config: &TaskConfig) -> usize {
+    match config {
+        TaskConfig::BoxPushing(_) => 5 * 7,
+        TaskConfig::Reacher(_) => 5 * crate::tasks::reacher::N_LINKS,
+    }
+}

@@ -1,0 +1,4 @@
+//! The task families.
+
+pub mod box_pushing;
+pub mod reacher;
