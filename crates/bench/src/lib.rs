@@ -1,1 +1,75 @@
-//! The experiment runner: configs, the bbrl command-line tool, run directories, reports.
+//! The experiment runner: TOML configs → resumable run directories → reports and plots.
+//!
+//! The `bbrl` binary wraps this library: `train`, `eval`, `tasks`, `rollout`,
+//! `reproduce` and `report`. `cargo xtask reproduce tableN` builds it in release mode and
+//! calls `bbrl reproduce tableN`.
+
+pub mod config;
+pub mod plot;
+pub mod provenance;
+pub mod report;
+pub mod reproduce;
+pub mod rundir;
+pub mod stats;
+
+use std::path::PathBuf;
+
+/// Written into a run directory when the run failed: the error, one line per cause.
+pub const FAILED_TXT: &str = "failed.txt";
+
+/// Everything that can go wrong in the runner.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum BenchError {
+    /// Reading or writing a file failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// A config file is malformed or inconsistent.
+    #[error("config {}: {message}", path.display())]
+    Config {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// A file in a run directory cannot be parsed.
+    #[error("corrupt {}: {message}", path.display())]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// Drawing a plot failed.
+    #[error("plot {}: {message}", path.display())]
+    Plot {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// The experiment cannot run (unsupported method, unregistered task, ...).
+    #[error("{0}")]
+    Unsupported(String),
+    /// The environment layer failed.
+    #[error(transparent)]
+    Env(#[from] envs::EnvError),
+}
+
+/// The task family of an appendix table, as used in report titles.
+pub fn table_title(table: u8) -> &'static str {
+    match table {
+        1 => "5-link reacher",
+        2 => "box pushing",
+        3 => "Meta-World ML1",
+        4 => "hopper jump",
+        5 => "beer pong",
+        6 => "table tennis",
+        _ => "unknown table",
+    }
+}

@@ -1,0 +1,259 @@
+//! `bbrl reproduce tableN`: every task variant × method × seed of a table, in parallel
+//! child processes, each resumable; finished runs are skipped; then the report.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitStatus};
+use std::sync::Mutex;
+
+use crate::BenchError;
+use crate::config::{BudgetLevel, ExperimentConfig, table_configs};
+use crate::report::{ReportInput, RunState, write_report};
+use crate::rundir::{self, DONE_JSON, RunSpec};
+
+/// Options of one reproduction.
+#[derive(Clone, Debug)]
+pub struct ReproduceOptions {
+    /// Appendix table.
+    pub table: u8,
+    /// Budget level.
+    pub budget: BudgetLevel,
+    /// Number of seeds (0, 1, …, seeds − 1).
+    pub seeds: u64,
+    /// Runs at once.
+    pub jobs: usize,
+    /// Folder holding the `configs/tableN/` files.
+    pub configs: PathBuf,
+    /// Results folder (`results/`).
+    pub results: PathBuf,
+}
+
+/// One planned run: its spec and the config file it comes from.
+#[derive(Clone, Debug)]
+pub struct PlannedRun {
+    /// What the run is.
+    pub spec: RunSpec,
+    /// The experiment file.
+    pub config_path: PathBuf,
+}
+
+/// The paper's claims per table, for the report.
+pub fn paper_claims(table: u8) -> &'static [&'static str] {
+    match table {
+        2 => &[
+            "Paper: step-based PPO learns box pushing only with the dense reward; BBRL-TRPL also does well with the temporal and temporal-spatial sparse rewards.",
+            "Public anchors (a later re-run of BBRL by the same group on the harder random-initial-state variant, 8 seeds, IQM success after 5e7 interactions): BBRL ≈ 0.54 dense, ≈ 0.45 temporal sparse; PPO ≈ 0.03.",
+        ],
+        1 => &[
+            "Paper: on the sparse reacher, BBRL-TRPL reaches the goal reliably while step-based PPO struggles; with the dense reward all methods learn.",
+        ],
+        _ => &["See the paper's learning curves for this table."],
+    }
+}
+
+/// Iterations a run of `config` on `task` takes under `budget`.
+pub fn iterations_for(
+    config: &ExperimentConfig,
+    task: &str,
+    budget: BudgetLevel,
+) -> Result<u64, BenchError> {
+    let Some(total) = config.interaction_budget(budget) else {
+        return Ok(config.budget.smoke_iterations);
+    };
+    let info = envs::task_info(task)?;
+    let per_iteration = if config.method.is_black_box() {
+        config.hyper.number_samples * info.max_steps as u64
+    } else {
+        config.hyper.number_samples
+    };
+    Ok(total.div_ceil(per_iteration.max(1)).max(1))
+}
+
+/// Plans the runs of a table; unsupported methods are skipped with a note.
+pub fn plan(opts: &ReproduceOptions) -> Result<(Vec<PlannedRun>, Vec<String>), BenchError> {
+    let configs = table_configs(&opts.configs, opts.table)?;
+    if configs.is_empty() {
+        return Err(BenchError::Unsupported(format!(
+            "no config files for table {} under {}",
+            opts.table,
+            opts.configs.display()
+        )));
+    }
+    let registered = envs::task_names();
+    let mut notes = Vec::new();
+    let mut runs = Vec::new();
+    for (path, config) in &configs {
+        if let Some(reason) = &config.unsupported {
+            notes.push(format!(
+                "{}: skipped — {reason}",
+                config.method.display_name()
+            ));
+            continue;
+        }
+        let missing: Vec<String> = config
+            .tasks
+            .iter()
+            .map(|t| t.task_for(config.method))
+            .filter(|t| !registered.contains(&t.as_str()))
+            .collect();
+        if !missing.is_empty() {
+            notes.push(format!(
+                "{}: skipped — task(s) {} not implemented yet",
+                config.method.display_name(),
+                missing.join(", ")
+            ));
+            continue;
+        }
+        for variant in &config.tasks {
+            let task = variant.task_for(config.method);
+            let iterations = iterations_for(config, &task, opts.budget)?;
+            for seed in 0..opts.seeds {
+                runs.push(PlannedRun {
+                    spec: RunSpec {
+                        table: opts.table,
+                        label: variant.label.clone(),
+                        task: task.clone(),
+                        method: config.method,
+                        seed,
+                        budget: opts.budget,
+                        iterations,
+                    },
+                    config_path: path.clone(),
+                });
+            }
+        }
+    }
+    if runs.is_empty() {
+        return Err(BenchError::Unsupported(format!(
+            "table {} cannot run yet:\n  {}",
+            opts.table,
+            notes.join("\n  ")
+        )));
+    }
+    runs.sort_by(|a, b| {
+        (a.spec.seed, &a.spec.label, a.spec.method).cmp(&(
+            b.spec.seed,
+            &b.spec.label,
+            b.spec.method,
+        ))
+    });
+    Ok((runs, notes))
+}
+
+/// How a child run ended.
+#[derive(Debug)]
+enum Outcome {
+    Skipped,
+    Finished,
+    Failed(String),
+}
+
+/// Runs every planned run not yet finished with up to `jobs` children, then reports.
+/// Returns the report text and the number of failed runs.
+pub fn reproduce(opts: &ReproduceOptions, exe: &Path) -> Result<(String, usize), BenchError> {
+    let (runs, notes) = plan(opts)?;
+    for note in &notes {
+        tracing::warn!("{note}");
+    }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let jobs = opts.jobs.max(1);
+    let threads = (cores / jobs).max(1);
+    tracing::info!(
+        runs = runs.len(),
+        jobs,
+        threads_per_run = threads,
+        budget = opts.budget.name(),
+        "reproducing table {}",
+        opts.table
+    );
+    let queue = Mutex::new(runs.iter().collect::<Vec<_>>().into_iter());
+    let outcomes = Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.min(runs.len()) {
+            scope.spawn(|| {
+                loop {
+                    let next = queue.lock().expect("queue lock").next();
+                    let Some(run) = next else { break };
+                    let outcome = run_child(exe, opts, run, threads);
+                    outcomes
+                        .lock()
+                        .expect("outcome lock")
+                        .push((run.spec.clone(), outcome));
+                }
+            });
+        }
+    });
+    let outcomes = outcomes.into_inner().expect("outcome lock");
+    let mut failed = 0;
+    for (spec, outcome) in &outcomes {
+        match outcome {
+            Outcome::Skipped => tracing::info!(
+                "{} {} seed {}: already finished",
+                spec.task,
+                spec.method.slug(),
+                spec.seed
+            ),
+            Outcome::Finished => {}
+            Outcome::Failed(why) => {
+                failed += 1;
+                tracing::error!(
+                    "{} {} seed {} failed: {why}",
+                    spec.task,
+                    spec.method.slug(),
+                    spec.seed
+                );
+            }
+        }
+    }
+    let text = report_table(opts, &runs)?;
+    Ok((text, failed))
+}
+
+/// Writes the table's report from whatever run directories exist.
+pub fn report_table(opts: &ReproduceOptions, runs: &[PlannedRun]) -> Result<String, BenchError> {
+    let states: Vec<RunState> = runs
+        .iter()
+        .map(|r| RunState::read(&opts.results, &r.spec))
+        .collect::<Result<_, _>>()?;
+    let title = crate::table_title(opts.table);
+    let input = ReportInput {
+        table: opts.table,
+        title,
+        budget: opts.budget,
+        runs: &states,
+        paper_claims: paper_claims(opts.table),
+    };
+    write_report(&opts.results.join(format!("table{}", opts.table)), &input)
+}
+
+fn run_child(exe: &Path, opts: &ReproduceOptions, run: &PlannedRun, threads: usize) -> Outcome {
+    let dir = rundir::run_dir(&opts.results, &run.spec);
+    if dir.join(DONE_JSON).is_file() {
+        return Outcome::Skipped;
+    }
+    tracing::info!(
+        "start {} {} seed {}",
+        run.spec.task,
+        run.spec.method.slug(),
+        run.spec.seed
+    );
+    let status: std::io::Result<ExitStatus> = Command::new(exe)
+        .arg("train")
+        .arg("--config")
+        .arg(&run.config_path)
+        .args(["--task", &run.spec.label])
+        .args(["--seed", &run.spec.seed.to_string()])
+        .args(["--budget", run.spec.budget.name()])
+        .args(["--threads", &threads.to_string()])
+        .arg("--results")
+        .arg(&opts.results)
+        .arg("--quiet")
+        .status();
+    match status {
+        Ok(s) if s.success() => Outcome::Finished,
+        Ok(s) => Outcome::Failed(match std::fs::read_to_string(dir.join(crate::FAILED_TXT)) {
+            Ok(text) => text.lines().next().unwrap_or("").to_string(),
+            Err(_) => format!("exited with {s}"),
+        }),
+        Err(e) => Outcome::Failed(format!("could not start {}: {e}", exe.display())),
+    }
+}

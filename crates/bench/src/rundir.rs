@@ -1,0 +1,232 @@
+//! Run directories: everything one training run leaves behind.
+//!
+//! ```text
+//! <results>/table<N>/runs/<task>/<method>/seed_<k>/
+//!     run.json          what was run (RunSpec)
+//!     config.toml       the resolved experiment config
+//!     provenance.json   commit, versions, model digests, machine
+//!     metrics.jsonl     one record per iteration (also metrics.csv)
+//!     checkpoint/       the latest checkpoint (written to a temporary name, then renamed)
+//!     done.json         the final summary; present only when the run finished
+//! ```
+//! Reports read run directories only, so local and cluster runs report the same way.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::BenchError;
+use crate::config::{BudgetLevel, Method};
+
+/// What one run is: the coordinates of a cell of a table, a seed and a budget.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSpec {
+    /// Appendix table.
+    pub table: u8,
+    /// Task variant label (report row).
+    pub label: String,
+    /// Registered task name the method runs.
+    pub task: String,
+    /// Method.
+    pub method: Method,
+    /// Seed.
+    pub seed: u64,
+    /// Budget level.
+    pub budget: BudgetLevel,
+    /// Iterations to run (derived from the budget and the samples per iteration).
+    pub iterations: u64,
+}
+
+/// The summary a finished run writes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunSummary {
+    /// Iterations completed.
+    pub iterations: u64,
+    /// Environment interactions used.
+    pub interactions: u64,
+    /// Success rate of the deterministic mean policy at the end.
+    pub final_success_rate: f64,
+    /// Mean return of the deterministic mean policy at the end.
+    pub final_return: f64,
+    /// Episodes of the final evaluation.
+    pub eval_episodes: usize,
+    /// Wall time of the whole run (over all resumptions), seconds.
+    pub wall_time_s: f64,
+}
+
+/// One per-iteration record as stored in `metrics.jsonl`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MetricRecord {
+    /// Iteration number, from 1.
+    pub iteration: u64,
+    /// Namespaced metric values (`charts/success_rate`, `losses/policy`, ...).
+    pub values: BTreeMap<String, f64>,
+}
+
+/// File names inside a run directory.
+pub const RUN_JSON: &str = "run.json";
+/// Resolved config.
+pub const CONFIG_TOML: &str = "config.toml";
+/// Provenance record.
+pub const PROVENANCE_JSON: &str = "provenance.json";
+/// Per-iteration metrics, one JSON object per line.
+pub const METRICS_JSONL: &str = "metrics.jsonl";
+/// Per-iteration metrics as CSV.
+pub const METRICS_CSV: &str = "metrics.csv";
+/// Checkpoint folder.
+pub const CHECKPOINT_DIR: &str = "checkpoint";
+/// Present once the run finished.
+pub const DONE_JSON: &str = "done.json";
+
+/// The directory of one run below a results folder.
+pub fn run_dir(results: &Path, spec: &RunSpec) -> PathBuf {
+    results
+        .join(format!("table{}", spec.table))
+        .join("runs")
+        .join(&spec.task)
+        .join(spec.method.slug())
+        .join(format!("seed_{}", spec.seed))
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same folder, then rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), BenchError> {
+    let io = |source| BenchError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let tmp = path.with_extension("tmp");
+    let mut file = std::fs::File::create(&tmp).map_err(io)?;
+    file.write_all(bytes).map_err(io)?;
+    file.sync_all().map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(io)
+}
+
+/// Reads a JSON file into `T`, naming the file on failure.
+pub fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, BenchError> {
+    let text = std::fs::read_to_string(path).map_err(|source| BenchError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    serde_json::from_str(&text).map_err(|e| BenchError::Corrupt {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
+}
+
+/// Writes `value` as pretty JSON, atomically.
+pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), BenchError> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| BenchError::Corrupt {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    write_atomic(path, text.as_bytes())
+}
+
+/// Reads the metrics of a run; records past `up_to` (written after the last checkpoint
+/// by an interrupted run) are dropped.
+pub fn read_metrics(dir: &Path, up_to: Option<u64>) -> Result<Vec<MetricRecord>, BenchError> {
+    let path = dir.join(METRICS_JSONL);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(source) => return Err(BenchError::Io { path, source }),
+    };
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let record: MetricRecord = serde_json::from_str(line).map_err(|e| BenchError::Corrupt {
+            path: path.clone(),
+            message: format!("line {}: {e}", i + 1),
+        })?;
+        if up_to.is_none_or(|n| record.iteration <= n) {
+            out.push(record);
+        }
+    }
+    Ok(out)
+}
+
+/// Rewrites `metrics.jsonl` and `metrics.csv` from `records` (atomically).
+pub fn write_metrics(dir: &Path, records: &[MetricRecord]) -> Result<(), BenchError> {
+    let mut jsonl = String::new();
+    for r in records {
+        jsonl.push_str(&serde_json::to_string(r).expect("metric records serialise"));
+        jsonl.push('\n');
+    }
+    write_atomic(&dir.join(METRICS_JSONL), jsonl.as_bytes())?;
+    write_atomic(&dir.join(METRICS_CSV), metrics_csv(records).as_bytes())
+}
+
+/// The CSV form of metric records: `iteration` then every metric name, sorted.
+pub fn metrics_csv(records: &[MetricRecord]) -> String {
+    let mut names: Vec<&String> = records.iter().flat_map(|r| r.values.keys()).collect();
+    names.sort();
+    names.dedup();
+    let mut csv = String::from("iteration");
+    for n in &names {
+        csv.push(',');
+        csv.push_str(n);
+    }
+    csv.push('\n');
+    for r in records {
+        csv.push_str(&r.iteration.to_string());
+        for n in &names {
+            csv.push(',');
+            if let Some(v) = r.values.get(*n) {
+                csv.push_str(&v.to_string());
+            }
+        }
+        csv.push('\n');
+    }
+    csv
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(iteration: u64, pairs: &[(&str, f64)]) -> MetricRecord {
+        MetricRecord {
+            iteration,
+            values: pairs.iter().map(|(k, v)| (k.to_string(), *v)).collect(),
+        }
+    }
+
+    #[test]
+    fn metrics_round_trip_and_truncate_after_the_checkpoint() {
+        let dir = std::env::temp_dir().join(format!("bench-rundir-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let records = vec![
+            record(1, &[("charts/success_rate", 0.0), ("losses/policy", 1.5)]),
+            record(2, &[("charts/success_rate", 0.25)]),
+            record(3, &[("charts/success_rate", 0.5)]),
+        ];
+        write_metrics(&dir, &records).unwrap();
+        assert_eq!(read_metrics(&dir, None).unwrap(), records);
+        assert_eq!(read_metrics(&dir, Some(2)).unwrap(), records[..2].to_vec());
+        let csv = std::fs::read_to_string(dir.join(METRICS_CSV)).unwrap();
+        assert_eq!(
+            csv,
+            "iteration,charts/success_rate,losses/policy\n1,0,1.5\n2,0.25,\n3,0.5,\n"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_corrupt_metrics_line_is_an_error_naming_the_line() {
+        let dir = std::env::temp_dir().join(format!("bench-corrupt-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(
+            dir.join(METRICS_JSONL),
+            "{\"iteration\":1,\"values\":{}}\nnot json\n",
+        )
+        .unwrap();
+        let err = read_metrics(&dir, None).unwrap_err().to_string();
+        assert!(err.contains("line 2"), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,0 +1,115 @@
+//! Every experiment file in `configs/` parses (unknown fields are errors) and carries
+//! the appendix tables' values, as cleaned in the specification's hyper-parameter tables.
+
+use bbrl_tests::workspace_root;
+use bench::config::{Activation, ExperimentConfig, Method, table_configs};
+
+fn load(table: u8, method: &str) -> ExperimentConfig {
+    let path = workspace_root().join(format!("configs/table{table}/{method}.toml"));
+    ExperimentConfig::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn every_config_file_parses() {
+    let mut count = 0;
+    for table in 1..=6u8 {
+        let configs = table_configs(&workspace_root().join("configs"), table).unwrap();
+        let methods: Vec<Method> = configs.iter().map(|(_, c)| c.method).collect();
+        let expected = if table <= 3 { 4 } else { 3 };
+        assert_eq!(
+            methods.len(),
+            expected,
+            "table {table}: methods {methods:?}"
+        );
+        for (path, config) in &configs {
+            assert_eq!(config.table, table, "{}", path.display());
+            let stem = path.file_stem().unwrap().to_str().unwrap();
+            assert_eq!(stem, config.method.slug(), "{}", path.display());
+        }
+        count += configs.len();
+    }
+    assert_eq!(count, 21);
+}
+
+#[test]
+fn table_values_match_the_appendix() {
+    let trpl = load(2, "bbrl_trpl");
+    assert_eq!(trpl.hyper.number_samples, 160);
+    assert_eq!(
+        (trpl.hyper.eps_mean, trpl.hyper.eps_cov),
+        (Some(0.005), Some(0.0005))
+    );
+    assert_eq!(trpl.hyper.trust_region_loss_weight, Some(25.0));
+    assert_eq!(trpl.hyper.learning_rate, 1e-4);
+    assert_eq!(trpl.hyper.hidden_layers_policy, vec![128, 128]);
+    assert_eq!(trpl.hyper.hidden_layers_critic, Some(vec![32, 32]));
+    assert_eq!(
+        (trpl.hyper.basis_functions, trpl.hyper.zero_basis),
+        (Some(5), Some(1))
+    );
+    assert_eq!(trpl.tasks.len(), 3);
+
+    let ppo = load(2, "ppo");
+    assert_eq!(ppo.hyper.number_samples, 16000);
+    assert_eq!(ppo.hyper.number_minibatches, Some(40));
+    assert_eq!(ppo.hyper.hidden_layers_policy, vec![256, 256]);
+    assert_eq!(ppo.hyper.ratio_clip, Some(0.2));
+    assert_eq!(ppo.hyper.gae_lambda, Some(0.95));
+
+    let reacher = load(1, "bbrl_trpl");
+    assert_eq!(
+        (reacher.hyper.eps_mean, reacher.hyper.eps_cov),
+        (Some(0.05), Some(0.0005))
+    );
+    assert_eq!(reacher.hyper.number_samples, 64);
+    assert!(!reacher.hyper.use_critic);
+
+    let mw = load(3, "bbrl_ppo");
+    assert_eq!(mw.hyper.hidden_activation, Activation::Relu);
+    assert_eq!(mw.hyper.number_samples, 16);
+
+    let hopper = load(4, "bbrl_trpl");
+    assert_eq!(hopper.hyper.learning_rate, 5e-5);
+    assert_eq!(hopper.hyper.number_samples, 320);
+
+    let beer = load(5, "bbrl_trpl");
+    assert_eq!(
+        (beer.hyper.basis_functions, beer.hyper.zero_basis),
+        (Some(2), Some(2))
+    );
+
+    let tt = load(6, "bbrl_trpl");
+    assert_eq!(
+        (tt.hyper.eps_mean, tt.hyper.eps_cov),
+        (Some(0.0005), Some(0.00005))
+    );
+    assert_eq!(tt.hyper.hidden_layers_policy, vec![256]);
+    assert_eq!(tt.hyper.zero_goal_basis, Some(1));
+}
+
+#[test]
+fn ndp_is_present_but_marked_unsupported() {
+    for table in 1..=3 {
+        let ndp = load(table, "ndp");
+        assert!(
+            ndp.unsupported
+                .as_deref()
+                .is_some_and(|m| m.contains("NDP"))
+        );
+    }
+    assert!(load(2, "bbrl_trpl").unsupported.is_none());
+}
+
+#[test]
+fn unknown_fields_and_bad_values_are_rejected() {
+    let path = workspace_root().join("configs/table2/bbrl_trpl.toml");
+    let text = std::fs::read_to_string(path).unwrap();
+    let typo = text.replace("eps_mean =", "eps_mena =");
+    let err = ExperimentConfig::parse(&typo).unwrap_err();
+    assert!(err.contains("eps_mena"), "{err}");
+    let negative = text.replace("learning_rate = 0.0001", "learning_rate = -1.0");
+    let err = ExperimentConfig::parse(&negative).unwrap_err();
+    assert!(err.contains("learning_rate"), "{err}");
+    let missing = text.replace("eps_cov = 0.0005\n", "");
+    assert!(ExperimentConfig::parse(&missing).is_err());
+}
