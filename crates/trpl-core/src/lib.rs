@@ -1,1 +1,77 @@
 //! Differentiable trust-region projection layers (KL, W2, Frobenius) for Gaussian policies.
+//!
+//! A policy predicts, per state, a Gaussian `N(μ, Σ)`; the policy that sampled the data
+//! gives the reference `N(μ_o, Σ_o)`. A projection returns the Gaussian `N(μ̃, Σ̃)` closest
+//! to the prediction that satisfies two separate bounds,
+//!
+//! ```text
+//! d_mean(μ̃, μ_o) ≤ ε_μ,      d_cov(Σ̃, Σ_o) ≤ ε_Σ,
+//! ```
+//!
+//! and a backward pass that maps `∂L/∂μ̃, ∂L/∂Σ̃` back to `∂L/∂μ, ∂L/∂Σ`, so a policy can be
+//! trained through the projected distribution (Otto et al., "Differentiable Trust Region
+//! Layers for Deep Reinforcement Learning", ICLR 2021; used by BBRL-TRPL).
+//!
+//! **The ½ convention.** The KL mean part is `m = ½ (μ − μ_o)ᵀ Σ_o⁻¹ (μ − μ_o)`, the mean
+//! term of the true KL divergence, and `ε_μ` bounds this quantity. The BBRL paper's
+//! appendix writes `ω = √((μ_o − μ)ᵀ Σ_o⁻¹ (μ_o − μ) / ε_μ) − 1` without the ½; we follow the
+//! true KL (as the reference implementation does), so `ω = √(m / ε_μ) − 1`.
+//!
+//! Formulas per projection and their backward passes: [`diag`] (diagonal covariances),
+//! [`full`] (full covariances as Cholesky factors), [`kl_solver`] (the 1-D dual of the KL
+//! covariance projection), [`divergence`] (the divergences themselves, log-density and
+//! entropy), [`loss`] (the trust-region regression loss), [`entropy`] (optional entropy
+//! control).
+//!
+//! Two tiers: per-state kernels on `f64` slices that allocate nothing
+//! ([`diag::project_cov_diag`], [`full::project_cov_full`], ...), and batch types
+//! ([`DiagProjection`], [`FullProjection`]) that validate, parallelise over states with
+//! rayon (deterministically: the result never depends on the thread count) and keep what
+//! the backward pass needs. With the default feature `burn`, [`burn_ops`] exposes the same
+//! projections as differentiable burn operations whose backward calls these analytic
+//! gradients.
+
+pub mod config;
+pub mod diag;
+pub mod divergence;
+mod error;
+pub mod full;
+pub mod kl_solver;
+pub mod linalg;
+pub mod numeric;
+
+pub use config::{MeanMetric, ProjectionConfig, ProjectionKind};
+pub use diag::{CovStep, DiagProjection, MeanStep};
+pub use divergence::{
+    cov_part_diag, cov_part_full, entropy_diag, entropy_full, log_density_diag, log_density_full,
+    mean_part_diag, mean_part_full,
+};
+pub use error::TrplError;
+pub use full::FullProjection;
+pub use numeric::Real;
+
+/// Summary of a batch projection, for logging.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ProjectionStats {
+    /// States whose mean was projected.
+    pub mean_active: usize,
+    /// Covariance rows that were projected (a shared covariance counts once).
+    pub cov_active: usize,
+    /// Covariance rows where the KL solver hit its iteration cap and returned the best
+    /// feasible iterate instead of the exact solution.
+    pub cov_not_converged: usize,
+    /// The largest number of KL solver iterations over the batch.
+    pub max_iterations: u32,
+}
+
+impl ProjectionStats {
+    /// Summarises per-state records.
+    pub fn from_steps(mean_steps: &[MeanStep], cov_steps: &[CovStep]) -> Self {
+        Self {
+            mean_active: mean_steps.iter().filter(|s| s.active).count(),
+            cov_active: cov_steps.iter().filter(|s| s.active).count(),
+            cov_not_converged: cov_steps.iter().filter(|s| !s.converged).count(),
+            max_iterations: cov_steps.iter().map(|s| s.iterations).max().unwrap_or(0),
+        }
+    }
+}

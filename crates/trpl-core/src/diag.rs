@@ -1,0 +1,663 @@
+//! Projections of Gaussians with diagonal covariances, forward and backward.
+//!
+//! A state is given by its mean `μ ∈ ℝᵈ` and standard deviations `σ ∈ ℝᵈ₊`
+//! (`Σ = diag(σ²)`), its reference by `μ_o`, `σ_o`. The two parts are projected
+//! independently.
+//!
+//! **Mean** (all kinds). With `δ = μ − μ_o` and the kind's mean part `m = c δᵀ P δ`
+//! ([`MeanMetric`](crate::config::MeanMetric): `c = ½, P = Σ_o⁻¹` for KL — the ½ of the
+//! true KL, which the paper's appendix omits — `c = 1, P = Σ_o⁻¹` for precision-scaled W2,
+//! `c = 1, P = I` for W2 and Frobenius): if `m ≤ ε_μ` the mean is returned bit-identical,
+//! else `ω = √(m/ε_μ) − 1` and `μ̃ = (μ + ω μ_o)/(1 + ω) = μ_o + k δ`, `k = √(ε_μ/m)`, so that
+//! the mean part of `μ̃` is exactly `ε_μ`. Backward: `∂L/∂μ = k g − (k c / m)(gᵀδ) P δ`.
+//!
+//! **Covariance, KL.** If `KL_Σ(Σ‖Σ_o) ≤ ε_Σ` the std is returned bit-identical. Else with
+//! `a_i = σ_o,i²/σ_i²`, `c_i = a_i − 1` and `t = 1/(1 + η)` from
+//! [`kl_solver::solve`](crate::kl_solver::solve): `σ̃_i = σ_o,i / √(1 + t c_i)`, i.e.
+//! `Σ̃⁻¹ = (η Σ_o⁻¹ + Σ⁻¹)/(η + 1)` with `KL_Σ(Σ̃‖Σ_o) = ε_Σ`. Backward: the implicit
+//! (KKT) differentiation of the active constraint, element-wise, with `G = ∂L/∂Σ̃`,
+//! `Q = Σ⁻¹`, `Q_o = Σ_o⁻¹`:
+//!
+//! ```text
+//! dΛ = −Σ̃ G Σ̃,   dη = tr(dΛ (Q_o − Q)) / (1 + η)²,
+//! F = Σ̃ (I − Q_o Σ̃),   ∂η/∂Q = −F / tr(F (Q_o − Q) / (1 + η)),
+//! dQ = dη ∂η/∂Q + dΛ / (1 + η),   ∂L/∂Σ = −Q dQ Q,   ∂L/∂σ = 2 σ ∂L/∂Σ.
+//! ```
+//!
+//! **Covariance, W2 / precision-scaled W2.** Part `p = Σ (σ − σ_o)²` resp.
+//! `Σ ((σ − σ_o)/σ_o)²`; if `p > ε_Σ`, `η = √(p/ε_Σ) − 1` and `σ̃ = (σ + η σ_o)/(1 + η)`.
+//!
+//! **Covariance, Frobenius.** Part `p = Σ (σ² − σ_o²)²`; if `p > ε_Σ`,
+//! `Σ̃ = (Σ + η Σ_o)/(1 + η)` with the same `η` rule. The backward passes of W2 and
+//! Frobenius are the chain rule of these closed forms.
+
+use rayon::prelude::*;
+
+use crate::config::{ProjectionConfig, ProjectionKind};
+use crate::divergence::{cov_part_diag, mean_part_diag};
+use crate::kl_solver;
+use crate::numeric::Real;
+use crate::{ProjectionStats, TrplError};
+
+/// States per parallel task. Fixed (not derived from the thread count) so the work split,
+/// and therefore every result, is the same whatever the number of threads.
+pub const CHUNK_STATES: usize = 64;
+
+/// What the mean projection did for one state.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MeanStep {
+    /// The mean part `m` of the divergence before projection.
+    pub part: f64,
+    /// The interpolation factor `k = 1/(1 + ω)` (1 when inactive).
+    pub scale: f64,
+    /// Whether the bound was violated and the mean moved.
+    pub active: bool,
+}
+
+/// What the covariance projection did for one state (or for the shared covariance).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CovStep {
+    /// The covariance part of the divergence before projection.
+    pub part: f64,
+    /// Whether the bound was violated and the covariance moved.
+    pub active: bool,
+    /// The Lagrange multiplier η (0 when inactive).
+    pub eta: f64,
+    /// The weight `t = 1/(1 + η)` of the new covariance (1 when inactive).
+    pub t: f64,
+    /// KL solver evaluations (0 for the closed-form kinds and inactive states).
+    pub iterations: u32,
+    /// False only if the KL solver hit its iteration cap (the result is then the best
+    /// feasible iterate).
+    pub converged: bool,
+}
+
+impl CovStep {
+    fn inactive(part: f64) -> Self {
+        Self {
+            part,
+            active: false,
+            eta: 0.0,
+            t: 1.0,
+            iterations: 0,
+            converged: true,
+        }
+    }
+}
+
+/// Projects one mean. `out` receives `μ̃`; all slices have length `d`.
+pub fn project_mean_diag(
+    kind: ProjectionKind,
+    eps_mean: f64,
+    mean: &[f64],
+    old_mean: &[f64],
+    old_std: &[f64],
+    out: &mut [f64],
+) -> MeanStep {
+    let part = mean_part_diag(kind, mean, old_mean, old_std);
+    if part <= eps_mean {
+        out.copy_from_slice(mean);
+        return MeanStep {
+            part,
+            scale: 1.0,
+            active: false,
+        };
+    }
+    let k = (eps_mean / part).sqrt();
+    for ((o, &m), &mo) in out.iter_mut().zip(mean).zip(old_mean) {
+        *o = mo + k * (m - mo);
+    }
+    MeanStep {
+        part,
+        scale: k,
+        active: true,
+    }
+}
+
+/// Backward of [`project_mean_diag`]: maps `g = ∂L/∂μ̃` to `∂L/∂μ` (written to `grad_mean`).
+pub fn project_mean_diag_backward(
+    kind: ProjectionKind,
+    step: &MeanStep,
+    mean: &[f64],
+    old_mean: &[f64],
+    old_std: &[f64],
+    grad_proj_mean: &[f64],
+    grad_mean: &mut [f64],
+) {
+    if !step.active {
+        grad_mean.copy_from_slice(grad_proj_mean);
+        return;
+    }
+    let metric = kind.mean_metric();
+    let k = step.scale;
+    let g_dot_delta: f64 = grad_proj_mean
+        .iter()
+        .zip(mean.iter().zip(old_mean))
+        .map(|(g, (m, mo))| g * (m - mo))
+        .sum();
+    let f = k * metric.factor() / step.part * g_dot_delta;
+    let prec = metric.uses_precision();
+    for i in 0..mean.len() {
+        let delta = mean[i] - old_mean[i];
+        let p_delta = if prec {
+            delta / (old_std[i] * old_std[i])
+        } else {
+            delta
+        };
+        grad_mean[i] = k * grad_proj_mean[i] - f * p_delta;
+    }
+}
+
+/// Projects one diagonal covariance given by standard deviations. `out` receives `σ̃`;
+/// `scratch` needs length `d`.
+pub fn project_cov_diag(
+    kind: ProjectionKind,
+    eps_cov: f64,
+    std: &[f64],
+    old_std: &[f64],
+    scratch: &mut [f64],
+    out: &mut [f64],
+) -> CovStep {
+    let part = cov_part_diag(kind, std, old_std);
+    if part <= eps_cov {
+        out.copy_from_slice(std);
+        return CovStep::inactive(part);
+    }
+    match kind {
+        ProjectionKind::Kl => {
+            let d = std.len();
+            let a = &mut scratch[..d];
+            for i in 0..d {
+                let r = old_std[i] / std[i];
+                a[i] = r * r;
+            }
+            let sol = kl_solver::solve(a, eps_cov);
+            for i in 0..d {
+                out[i] = old_std[i] / (sol.t * (sol.eta + a[i])).sqrt();
+            }
+            CovStep {
+                part,
+                active: true,
+                eta: sol.eta,
+                t: sol.t,
+                iterations: sol.iterations,
+                converged: sol.converged,
+            }
+        }
+        ProjectionKind::W2 | ProjectionKind::W2Prec => {
+            let k = (eps_cov / part).sqrt();
+            for ((o, &s), &so) in out.iter_mut().zip(std).zip(old_std) {
+                *o = so + k * (s - so);
+            }
+            closed_form_step(part, k)
+        }
+        ProjectionKind::Frobenius => {
+            let k = (eps_cov / part).sqrt();
+            for ((o, &s), &so) in out.iter_mut().zip(std).zip(old_std) {
+                let vo = so * so;
+                *o = (vo + k * (s * s - vo)).sqrt();
+            }
+            closed_form_step(part, k)
+        }
+    }
+}
+
+fn closed_form_step(part: f64, k: f64) -> CovStep {
+    CovStep {
+        part,
+        active: true,
+        eta: 1.0 / k - 1.0,
+        t: k,
+        iterations: 0,
+        converged: true,
+    }
+}
+
+/// Backward of [`project_cov_diag`]: maps `g = ∂L/∂σ̃` to `∂L/∂σ` (written to `grad_std`).
+/// `proj_std` is the forward output.
+pub fn project_cov_diag_backward(
+    kind: ProjectionKind,
+    step: &CovStep,
+    std: &[f64],
+    old_std: &[f64],
+    proj_std: &[f64],
+    grad_proj_std: &[f64],
+    grad_std: &mut [f64],
+) {
+    if !step.active {
+        grad_std.copy_from_slice(grad_proj_std);
+        return;
+    }
+    let d = std.len();
+    match kind {
+        ProjectionKind::Kl => {
+            // 1 + η = 1/t; all quantities are element-wise (diagonal matrices).
+            let t = step.t;
+            let mut d_eta = 0.0;
+            let mut denom = 0.0;
+            for i in 0..d {
+                let q = 1.0 / (std[i] * std[i]);
+                let qo = 1.0 / (old_std[i] * old_std[i]);
+                let st = proj_std[i] * proj_std[i];
+                let g = grad_proj_std[i] / (2.0 * proj_std[i]);
+                let d_lambda = -st * g * st;
+                d_eta += d_lambda * (qo - q);
+                let f = st - st * qo * st;
+                denom += f * (qo - q);
+            }
+            d_eta *= t * t;
+            denom *= t;
+            for i in 0..d {
+                let q = 1.0 / (std[i] * std[i]);
+                let qo = 1.0 / (old_std[i] * old_std[i]);
+                let st = proj_std[i] * proj_std[i];
+                let g = grad_proj_std[i] / (2.0 * proj_std[i]);
+                let d_lambda = -st * g * st;
+                let f = st - st * qo * st;
+                let d_q = -d_eta * f / denom + d_lambda * t;
+                let g_sigma = -q * d_q * q;
+                grad_std[i] = 2.0 * std[i] * g_sigma;
+            }
+        }
+        ProjectionKind::W2 | ProjectionKind::W2Prec => {
+            let k = step.t;
+            let prec = kind == ProjectionKind::W2Prec;
+            let g_dot_delta: f64 = (0..d)
+                .map(|i| grad_proj_std[i] * (std[i] - old_std[i]))
+                .sum();
+            let f = k / step.part * g_dot_delta;
+            for i in 0..d {
+                let delta = std[i] - old_std[i];
+                let dp = if prec {
+                    delta / (old_std[i] * old_std[i])
+                } else {
+                    delta
+                };
+                grad_std[i] = k * grad_proj_std[i] - f * dp;
+            }
+        }
+        ProjectionKind::Frobenius => {
+            let k = step.t;
+            let mut g_dot_e = 0.0;
+            for i in 0..d {
+                let g_var = grad_proj_std[i] / (2.0 * proj_std[i]);
+                let e = (std[i] - old_std[i]) * (std[i] + old_std[i]);
+                g_dot_e += g_var * e;
+            }
+            let f = k / step.part * g_dot_e;
+            for i in 0..d {
+                let g_var = grad_proj_std[i] / (2.0 * proj_std[i]);
+                let e = (std[i] - old_std[i]) * (std[i] + old_std[i]);
+                let g_sigma = k * g_var - f * e;
+                grad_std[i] = 2.0 * std[i] * g_sigma;
+            }
+        }
+    }
+}
+
+/// Row `i` of a `rows × d` array that is either per-state (`rows = n`) or shared (`rows = 1`).
+#[inline]
+pub(crate) fn row(data: &[f64], rows: usize, i: usize, d: usize) -> &[f64] {
+    let r = if rows == 1 { 0 } else { i };
+    &data[r * d..(r + 1) * d]
+}
+
+/// Number of rows of a flat array of `len` values with `d` per row, checked against the
+/// allowed counts.
+pub(crate) fn rows_of(
+    field: &'static str,
+    len: usize,
+    d: usize,
+    n: Option<usize>,
+) -> Result<usize, TrplError> {
+    if d == 0 || !len.is_multiple_of(d) || len == 0 {
+        return Err(TrplError::ShapeMismatch {
+            field,
+            expected: format!("a non-empty multiple of d = {d} values"),
+            got: format!("{len} values"),
+        });
+    }
+    let rows = len / d;
+    if let Some(n) = n
+        && rows != n
+        && rows != 1
+    {
+        return Err(TrplError::ShapeMismatch {
+            field,
+            expected: format!("[{n} or 1, {d}]"),
+            got: format!("[{rows}, {d}]"),
+        });
+    }
+    Ok(rows)
+}
+
+pub(crate) fn check_finite(
+    field: &'static str,
+    data: &[f64],
+    per_state: usize,
+) -> Result<(), TrplError> {
+    match data.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(p) => Err(TrplError::NonFinite {
+            field,
+            state: p / per_state,
+            index: p % per_state,
+            value: data[p],
+        }),
+    }
+}
+
+fn check_std(field: &'static str, data: &[f64], d: usize) -> Result<(), TrplError> {
+    check_finite(field, data, d)?;
+    match data.iter().position(|&x| x <= 0.0) {
+        None => Ok(()),
+        Some(p) => Err(TrplError::NonPositiveStd {
+            field,
+            state: p / d,
+            index: p % d,
+            value: data[p],
+        }),
+    }
+}
+
+pub(crate) fn to_f64_vec<T: Real>(x: &[T]) -> Vec<f64> {
+    x.iter().map(|v| v.to_f64()).collect()
+}
+
+/// The projection of a batch of diagonal Gaussians, with everything the backward pass needs.
+///
+/// Shapes (row-major, `d` values per row): `mean`, `old_mean` are `[n, d]` (`old_mean` may
+/// also be `[1, d]`); `std`, `old_std` are `[n, d]` or `[1, d]`. When both std arrays have a
+/// single row the covariance is shared by all states and projected once: `proj_std` then has
+/// one row. Otherwise it has `n` rows (a single-row array is broadcast).
+#[derive(Debug, Clone)]
+pub struct DiagProjection {
+    cfg: ProjectionConfig,
+    n: usize,
+    d: usize,
+    old_mean_rows: usize,
+    std_rows: usize,
+    old_std_rows: usize,
+    cov_rows: usize,
+    mean: Vec<f64>,
+    std: Vec<f64>,
+    old_mean: Vec<f64>,
+    old_std: Vec<f64>,
+    proj_mean: Vec<f64>,
+    proj_std: Vec<f64>,
+    mean_steps: Vec<MeanStep>,
+    cov_steps: Vec<CovStep>,
+}
+
+impl DiagProjection {
+    /// Validates the inputs and projects every state (in parallel over chunks of
+    /// [`CHUNK_STATES`] states on the current rayon pool; results do not depend on it).
+    ///
+    /// # Errors
+    /// Invalid bounds, inconsistent shapes, non-finite values or non-positive standard
+    /// deviations, each naming the field, state and component.
+    pub fn new<T: Real>(
+        cfg: &ProjectionConfig,
+        d: usize,
+        mean: &[T],
+        std: &[T],
+        old_mean: &[T],
+        old_std: &[T],
+    ) -> Result<Self, TrplError> {
+        cfg.validate()?;
+        let n = rows_of("mean", mean.len(), d, None)?;
+        let old_mean_rows = rows_of("old_mean", old_mean.len(), d, Some(n))?;
+        let std_rows = rows_of("std", std.len(), d, Some(n))?;
+        let old_std_rows = rows_of("old_std", old_std.len(), d, Some(n))?;
+        let (mean, std, old_mean, old_std) = (
+            to_f64_vec(mean),
+            to_f64_vec(std),
+            to_f64_vec(old_mean),
+            to_f64_vec(old_std),
+        );
+        check_finite("mean", &mean, d)?;
+        check_finite("old_mean", &old_mean, d)?;
+        check_std("std", &std, d)?;
+        check_std("old_std", &old_std, d)?;
+        let cov_rows = std_rows.max(old_std_rows);
+        let mut out = Self {
+            cfg: *cfg,
+            n,
+            d,
+            old_mean_rows,
+            std_rows,
+            old_std_rows,
+            cov_rows,
+            proj_mean: vec![0.0; n * d],
+            proj_std: vec![0.0; cov_rows * d],
+            mean_steps: vec![MeanStep::default(); n],
+            cov_steps: vec![CovStep::default(); cov_rows],
+            mean,
+            std,
+            old_mean,
+            old_std,
+        };
+        out.run_forward();
+        Ok(out)
+    }
+
+    fn run_forward(&mut self) {
+        let d = self.d;
+        let cfg = self.cfg;
+        let (mean, old_mean, old_std) = (&self.mean, &self.old_mean, &self.old_std);
+        let (om_rows, os_rows) = (self.old_mean_rows, self.old_std_rows);
+        for_each_chunk(
+            &mut self.proj_mean,
+            &mut self.mean_steps,
+            d,
+            |first, out, steps, _scratch: &mut ()| {
+                for (j, (o, st)) in out.chunks_exact_mut(d).zip(steps.iter_mut()).enumerate() {
+                    let i = first + j;
+                    *st = project_mean_diag(
+                        cfg.kind,
+                        cfg.eps_mean,
+                        &mean[i * d..(i + 1) * d],
+                        row(old_mean, om_rows, i, d),
+                        row(old_std, os_rows, i, d),
+                        o,
+                    );
+                }
+            },
+            || (),
+        );
+        let (std, s_rows) = (&self.std, self.std_rows);
+        for_each_chunk(
+            &mut self.proj_std,
+            &mut self.cov_steps,
+            d,
+            |first, out, steps, scratch: &mut Vec<f64>| {
+                for (j, (o, st)) in out.chunks_exact_mut(d).zip(steps.iter_mut()).enumerate() {
+                    let i = first + j;
+                    *st = project_cov_diag(
+                        cfg.kind,
+                        cfg.eps_cov,
+                        row(std, s_rows, i, d),
+                        row(old_std, os_rows, i, d),
+                        scratch,
+                        o,
+                    );
+                }
+            },
+            || vec![0.0; d],
+        );
+    }
+
+    /// The configuration used.
+    pub fn config(&self) -> &ProjectionConfig {
+        &self.cfg
+    }
+    /// Number of states `n`.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+    /// Dimension `d`.
+    pub fn d(&self) -> usize {
+        self.d
+    }
+    /// Rows of `proj_std` (1 for a shared covariance, else `n`).
+    pub fn cov_rows(&self) -> usize {
+        self.cov_rows
+    }
+    /// Rows of the `std` input (1 or `n`), i.e. of the gradient [`Self::backward_std`] returns.
+    pub fn std_rows(&self) -> usize {
+        self.std_rows
+    }
+    /// Projected means, `[n, d]`.
+    pub fn proj_mean(&self) -> &[f64] {
+        &self.proj_mean
+    }
+    /// Projected standard deviations, `[cov_rows, d]`.
+    pub fn proj_std(&self) -> &[f64] {
+        &self.proj_std
+    }
+    /// Per-state record of the mean projection.
+    pub fn mean_steps(&self) -> &[MeanStep] {
+        &self.mean_steps
+    }
+    /// Per-row record of the covariance projection.
+    pub fn cov_steps(&self) -> &[CovStep] {
+        &self.cov_steps
+    }
+    /// Counts of active and unconverged projections, for logging.
+    pub fn stats(&self) -> ProjectionStats {
+        ProjectionStats::from_steps(&self.mean_steps, &self.cov_steps)
+    }
+
+    /// Gradient `∂L/∂μ` (`[n, d]`) from `∂L/∂μ̃` (`[n, d]`).
+    ///
+    /// # Errors
+    /// [`TrplError::ShapeMismatch`] if `grad_proj_mean` is not `[n, d]`.
+    pub fn backward_mean(&self, grad_proj_mean: &[f64]) -> Result<Vec<f64>, TrplError> {
+        let d = self.d;
+        expect_len("grad_proj_mean", grad_proj_mean.len(), self.n, d)?;
+        let mut grad = vec![0.0; self.n * d];
+        let (mean, old_mean, old_std) = (&self.mean, &self.old_mean, &self.old_std);
+        let (om_rows, os_rows, kind) = (self.old_mean_rows, self.old_std_rows, self.cfg.kind);
+        let steps = &self.mean_steps;
+        let mut dummy = vec![(); self.n];
+        for_each_chunk(
+            &mut grad,
+            &mut dummy,
+            d,
+            |first, out, _, _scratch: &mut ()| {
+                for (j, o) in out.chunks_exact_mut(d).enumerate() {
+                    let i = first + j;
+                    project_mean_diag_backward(
+                        kind,
+                        &steps[i],
+                        &mean[i * d..(i + 1) * d],
+                        row(old_mean, om_rows, i, d),
+                        row(old_std, os_rows, i, d),
+                        &grad_proj_mean[i * d..(i + 1) * d],
+                        o,
+                    );
+                }
+            },
+            || (),
+        );
+        Ok(grad)
+    }
+
+    /// Gradient `∂L/∂σ` (`[std_rows, d]`) from `∂L/∂σ̃` (`[cov_rows, d]`). When a single
+    /// `std` row was broadcast against per-state `old_std`, the per-state gradients are
+    /// summed in state order (deterministically).
+    ///
+    /// # Errors
+    /// [`TrplError::ShapeMismatch`] if `grad_proj_std` is not `[cov_rows, d]`.
+    pub fn backward_std(&self, grad_proj_std: &[f64]) -> Result<Vec<f64>, TrplError> {
+        let d = self.d;
+        expect_len("grad_proj_std", grad_proj_std.len(), self.cov_rows, d)?;
+        let mut grad = vec![0.0; self.cov_rows * d];
+        let (std, old_std, proj_std) = (&self.std, &self.old_std, &self.proj_std);
+        let (s_rows, os_rows, kind) = (self.std_rows, self.old_std_rows, self.cfg.kind);
+        let steps = &self.cov_steps;
+        let mut dummy = vec![(); self.cov_rows];
+        for_each_chunk(
+            &mut grad,
+            &mut dummy,
+            d,
+            |first, out, _, _scratch: &mut ()| {
+                for (j, o) in out.chunks_exact_mut(d).enumerate() {
+                    let i = first + j;
+                    project_cov_diag_backward(
+                        kind,
+                        &steps[i],
+                        row(std, s_rows, i, d),
+                        row(old_std, os_rows, i, d),
+                        &proj_std[i * d..(i + 1) * d],
+                        &grad_proj_std[i * d..(i + 1) * d],
+                        o,
+                    );
+                }
+            },
+            || (),
+        );
+        Ok(sum_rows_to(grad, self.cov_rows, self.std_rows, d))
+    }
+}
+
+/// Sums a `[rows, d]` gradient down to `[target_rows, d]` when the input was broadcast.
+pub(crate) fn sum_rows_to(grad: Vec<f64>, rows: usize, target_rows: usize, d: usize) -> Vec<f64> {
+    if rows == target_rows {
+        return grad;
+    }
+    debug_assert_eq!(target_rows, 1);
+    let mut acc = vec![0.0; d];
+    for r in grad.chunks_exact(d) {
+        for (a, g) in acc.iter_mut().zip(r) {
+            *a += g;
+        }
+    }
+    acc
+}
+
+pub(crate) fn expect_len(
+    field: &'static str,
+    len: usize,
+    rows: usize,
+    d: usize,
+) -> Result<(), TrplError> {
+    if len != rows * d {
+        return Err(TrplError::ShapeMismatch {
+            field,
+            expected: format!("[{rows}, {d}] ({} values)", rows * d),
+            got: format!("{len} values"),
+        });
+    }
+    Ok(())
+}
+
+/// Runs `f(first_state, out_chunk, steps_chunk, scratch)` over chunks of
+/// [`CHUNK_STATES`] states, in parallel when there is more than one chunk. `stride` is the
+/// number of output values per state; `make_scratch` builds one scratch per chunk (never
+/// per state).
+pub(crate) fn for_each_chunk<S, W, F, M>(
+    out: &mut [f64],
+    steps: &mut [S],
+    stride: usize,
+    f: F,
+    make_scratch: M,
+) where
+    S: Send,
+    F: Fn(usize, &mut [f64], &mut [S], &mut W) + Sync,
+    M: Fn() -> W + Sync,
+{
+    let states = steps.len();
+    if states <= CHUNK_STATES {
+        let mut scratch = make_scratch();
+        f(0, out, steps, &mut scratch);
+        return;
+    }
+    out.par_chunks_mut(CHUNK_STATES * stride)
+        .zip(steps.par_chunks_mut(CHUNK_STATES))
+        .enumerate()
+        .for_each(|(c, (o, s))| {
+            let mut scratch = make_scratch();
+            f(c * CHUNK_STATES, o, s, &mut scratch);
+        });
+}
