@@ -120,6 +120,10 @@ pub enum TrajectoryCheck {
 /// state as the primitive's initial condition, builds the desired trajectory, lets the
 /// task check it, and then tracks it with [`EpisodicTask::track`] each control step.
 pub trait EpisodicTask: Env {
+    /// The task's black-box settings from the paper (primitive, gains, grid) for a task
+    /// configuration.
+    fn default_black_box(config: &Self::Config) -> crate::blackbox::BlackBoxConfig;
+
     /// Number of controlled degrees of freedom (the trajectory's dimension).
     fn num_dof(&self) -> usize;
 

@@ -123,7 +123,11 @@ pub enum EnvError {
     NoEpisode,
     /// The movement primitive failed to build or evaluate.
     #[error("movement primitive: {0}")]
-    MovementPrimitive(String),
+    MovementPrimitive(#[from] movprim::MpError),
+    /// A worker of the parallel executor could not be created (the first one, built with
+    /// the environment, succeeded with the same configuration).
+    #[error("rollout worker: {0}")]
+    Worker(String),
     /// A rollout description (JSON) could not be read or written.
     #[error("rollout description: {0}")]
     Rollout(String),

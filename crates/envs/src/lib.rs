@@ -14,6 +14,7 @@
 
 pub mod api;
 pub mod assets;
+pub mod blackbox;
 mod env;
 mod error;
 pub mod math;
@@ -26,10 +27,14 @@ mod vec_env;
 pub use api::{
     EpisodeJob, EpisodeOutcome, EpisodicBatchEnv, Metric, StepOutcome, StepSpec, VecEnv,
 };
+pub use blackbox::{
+    BlackBox, BlackBoxConfig, DesiredVelocity, EpisodeRecord, StepRecord, TimeGrid,
+};
 pub use env::{Env, EpisodicTask, PdGains, Step, StepInfo, TrajectoryCheck};
 pub use error::EnvError;
 pub use registry::{
-    TaskConfig, TaskInfo, TaskKind, default_config, make_vec_env, make_vec_env_with, model_file,
-    model_files_sha256, task_info, task_names, task_names_of,
+    TaskConfig, TaskInfo, TaskKind, default_black_box, default_config, make_episodic,
+    make_episodic_with, make_vec_env, make_vec_env_with, model_file, model_files_sha256, task_info,
+    task_names, task_names_of,
 };
 pub use vec_env::VecOf;

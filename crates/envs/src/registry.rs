@@ -11,11 +11,13 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 
 use crate::assets;
+use crate::blackbox::{self, BlackBox, BlackBoxConfig};
 use crate::env::Env;
+use crate::env::EpisodicTask;
 use crate::tasks::box_pushing::{BoxPushing, BoxPushingConfig, BoxPushingPreset, BoxPushingReward};
 use crate::tasks::reacher::{Reacher, ReacherConfig, ReacherReward};
 use crate::vec_env::VecOf;
-use crate::{EnvError, VecEnv};
+use crate::{EnvError, EpisodicBatchEnv, VecEnv};
 
 /// Whether a registered task is stepped by the policy or run as whole episodes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -169,6 +171,38 @@ pub fn make_vec_env_with(
     })
 }
 
+/// A black-box task with its default configuration; `threads` = 0 runs batches on the
+/// caller's rayon pool (one thread per core by default), n > 0 on a pool of n threads.
+pub fn make_episodic(name: &str, threads: usize) -> Result<Box<dyn EpisodicBatchEnv>, EnvError> {
+    let e = entry_of_kind(name, TaskKind::BlackBox)?;
+    let config = (e.config)();
+    let bb = default_black_box(&config);
+    make_episodic_with(name, &config, bb, threads)
+}
+
+/// A black-box task with explicit task and black-box configurations.
+pub fn make_episodic_with(
+    name: &str,
+    config: &TaskConfig,
+    bb: BlackBoxConfig,
+    threads: usize,
+) -> Result<Box<dyn EpisodicBatchEnv>, EnvError> {
+    entry_of_kind(name, TaskKind::BlackBox)?;
+    check_family(name, config)?;
+    Ok(match config {
+        TaskConfig::BoxPushing(c) => Box::new(BlackBox::<BoxPushing>::new(name, c, bb, threads)?),
+        TaskConfig::Reacher(c) => Box::new(BlackBox::<Reacher>::new(name, c, bb, threads)?),
+    })
+}
+
+/// The paper's black-box settings (primitive, PD gains, grid) of a task configuration.
+pub fn default_black_box(config: &TaskConfig) -> BlackBoxConfig {
+    match config {
+        TaskConfig::BoxPushing(c) => BoxPushing::default_black_box(c),
+        TaskConfig::Reacher(c) => Reacher::default_black_box(c),
+    }
+}
+
 fn family_of(config: &TaskConfig) -> &'static str {
     match config {
         TaskConfig::BoxPushing(_) => "box_pushing",
@@ -204,7 +238,7 @@ pub fn task_info(name: &str) -> Result<TaskInfo, EnvError> {
     };
     let num_params = match e.kind {
         TaskKind::StepBased => 0,
-        TaskKind::BlackBox => provisional_num_params(&config),
+        TaskKind::BlackBox => blackbox::num_params(&default_black_box(&config))?,
     };
     Ok(TaskInfo {
         name: name.to_string(),
@@ -233,13 +267,4 @@ pub fn model_files_sha256(name: &str) -> Result<Vec<(PathBuf, String)>, EnvError
 /// The model file of a registered task, relative to the asset folder.
 pub fn model_file(name: &str) -> Result<&'static str, EnvError> {
     Ok(entry(name)?.model_file)
-}
-
-/// Learned weights per episode of the paper's black-box configurations (5 learned basis
-/// functions per controlled joint).
-fn provisional_num_params(config: &TaskConfig) -> usize {
-    match config {
-        TaskConfig::BoxPushing(_) => 5 * 7,
-        TaskConfig::Reacher(_) => 5 * crate::tasks::reacher::N_LINKS,
-    }
 }

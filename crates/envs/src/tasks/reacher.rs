@@ -16,9 +16,12 @@
 
 use serde::{Deserialize, Serialize};
 
+use movprim::{MpConfig, ProMpConfig};
+
 use crate::api::StepSpec;
 use crate::assets::model_files;
-use crate::env::{Env, EpisodicTask, Step, StepInfo, check_finite, check_len};
+use crate::blackbox::{BlackBoxConfig, DesiredVelocity, TimeGrid};
+use crate::env::{Env, EpisodicTask, PdGains, Step, StepInfo, check_finite, check_len};
 use crate::math::{dist3, sub3};
 use crate::rng::{SeedStream, TaskRng, uniform};
 use crate::sim::Sim;
@@ -30,6 +33,8 @@ pub const N_LINKS: usize = 5;
 pub const MAX_STEPS: usize = 200;
 /// MuJoCo substeps per control step.
 pub const FRAME_SKIP: usize = 2;
+/// The model's timestep (s); checked against the loaded model.
+pub const TIMESTEP: f64 = 0.01;
 /// Radius of the goal region (m): the arm's reach, links × 0.1.
 pub const GOAL_RADIUS: f64 = 0.5;
 /// Observation length.
@@ -241,6 +246,14 @@ impl Env for Reacher {
                 sim.joint_qpos_adr(&format!("joint{k}"))?,
             )?;
         }
+        if sim.model().opt().timestep != TIMESTEP {
+            return Err(EnvError::InvalidConfig {
+                what: format!(
+                    "reacher model timestep {} is not {TIMESTEP}",
+                    sim.model().opt().timestep
+                ),
+            });
+        }
         let goal_qpos = sim.joint_qpos_adr("target_x")?;
         sim.expect_size(
             "target_y qpos address",
@@ -362,6 +375,27 @@ impl Env for Reacher {
 }
 
 impl EpisodicTask for Reacher {
+    /// ProMP with 5 learned + 1 zero-start basis functions per joint, bandwidth 3
+    /// (25 parameters), PD gains P = 1, D = 0.1.
+    fn default_black_box(_config: &ReacherConfig) -> BlackBoxConfig {
+        BlackBoxConfig {
+            mp: MpConfig::Promp(ProMpConfig {
+                num_dof: N_LINKS,
+                num_basis: 5,
+                num_basis_zero_start: 1,
+                num_basis_zero_goal: 0,
+                basis_bandwidth_factor: 3.0,
+                weights_scale: 1.0,
+                duration: MAX_STEPS as f64 * FRAME_SKIP as f64 * TIMESTEP,
+                dt: FRAME_SKIP as f64 * TIMESTEP,
+                ..ProMpConfig::default()
+            }),
+            gains: PdGains::uniform(N_LINKS, 1.0, 0.1),
+            time_grid: TimeGrid::FromDt,
+            desired_velocity: DesiredVelocity::ForwardDifference,
+        }
+    }
+
     fn num_dof(&self) -> usize {
         N_LINKS
     }

@@ -32,9 +32,12 @@ use std::f64::consts::PI;
 
 use serde::{Deserialize, Serialize};
 
+use movprim::{MpConfig, ProMpConfig};
+
 use crate::api::StepSpec;
 use crate::assets::model_files;
-use crate::env::{Env, EpisodicTask, Step, StepInfo, check_finite, check_len};
+use crate::blackbox::{BlackBoxConfig, DesiredVelocity, TimeGrid};
+use crate::env::{Env, EpisodicTask, PdGains, Step, StepInfo, check_finite, check_len};
 use crate::math::{dist3, rotation_distance};
 use crate::rng::{SeedStream, TaskRng, uniform};
 use crate::sim::Sim;
@@ -48,6 +51,8 @@ pub use reward::{
 pub const MAX_STEPS: usize = 100;
 /// MuJoCo substeps per control step.
 pub const FRAME_SKIP: usize = 10;
+/// The model's timestep (s); checked against the loaded model.
+pub const TIMESTEP: f64 = 0.002;
 /// Torque limits applied after adding gravity compensation (N·m).
 pub const TORQUE_MAX: [f64; 7] = [90.0, 90.0, 90.0, 90.0, 12.0, 12.0, 12.0];
 /// Scale from the normalised action to torque (N·m).
@@ -277,6 +282,14 @@ impl Env for BoxPushing {
         sim.expect_size("nu", 7, m.nu() as usize)?;
         sim.expect_size("nq", 16, m.nq() as usize)?;
         sim.expect_size("nv", 15, m.nv() as usize)?;
+        if m.opt().timestep != TIMESTEP {
+            return Err(EnvError::InvalidConfig {
+                what: format!(
+                    "box pushing model timestep {} is not {TIMESTEP}",
+                    m.opt().timestep
+                ),
+            });
+        }
         for (k, name) in (1..=7).map(|k| (k, format!("panda_joint{k}"))) {
             sim.expect_size("arm joint qpos address", k - 1, sim.joint_qpos_adr(&name)?)?;
         }
@@ -439,7 +452,37 @@ impl Env for BoxPushing {
     }
 }
 
+/// Proportional gains of the black-box PD controller (action units per rad).
+pub const BB_P_GAINS: [f64; 7] = [1.2, 1.2, 1.2, 1.2, 0.5, 0.3, 0.1];
+/// Derivative gains of the black-box PD controller (action units per rad/s).
+pub const BB_D_GAINS: [f64; 7] = [0.1, 0.1, 0.1, 0.1, 0.06, 0.05, 0.03];
+
 impl EpisodicTask for BoxPushing {
+    /// ProMP with 5 learned + 1 zero-start basis functions per joint, bandwidth 2,
+    /// weights scale 1, no learned τ or delay (35 parameters); PD gains
+    /// `P = 0.01 · [120, 120, 120, 120, 50, 30, 10]`, `D = 0.01 · [10, 10, 10, 10, 6, 5, 3]`.
+    fn default_black_box(_config: &BoxPushingConfig) -> BlackBoxConfig {
+        BlackBoxConfig {
+            mp: MpConfig::Promp(ProMpConfig {
+                num_dof: 7,
+                num_basis: 5,
+                num_basis_zero_start: 1,
+                num_basis_zero_goal: 0,
+                basis_bandwidth_factor: 2.0,
+                weights_scale: 1.0,
+                duration: MAX_STEPS as f64 * FRAME_SKIP as f64 * TIMESTEP,
+                dt: FRAME_SKIP as f64 * TIMESTEP,
+                ..ProMpConfig::default()
+            }),
+            gains: PdGains {
+                p: BB_P_GAINS.to_vec(),
+                d: BB_D_GAINS.to_vec(),
+            },
+            time_grid: TimeGrid::FromDt,
+            desired_velocity: DesiredVelocity::ForwardDifference,
+        }
+    }
+
     fn num_dof(&self) -> usize {
         7
     }

@@ -1,0 +1,135 @@
+//! The same contract for every registered task: reset and step work, observations and
+//! rewards are finite, the episode ends at the horizon, the same seed replays
+//! bit-identically and different seeds differ.
+
+use envs::rng::{TaskRng, uniform};
+use envs::{EpisodeJob, StepOutcome, TaskKind};
+use rand::SeedableRng;
+
+/// Copies per step-based batch.
+const NUM_ENVS: usize = 2;
+
+/// One full episode of every copy with seeded random actions; returns every observation
+/// and reward, and checks the per-step contract on the way.
+fn step_rollout(name: &str, seed: u64) -> (Vec<f64>, Vec<f64>) {
+    let mut env = envs::make_vec_env(name, NUM_ENVS).expect(name);
+    let spec = env.spec().clone();
+    assert_eq!(spec.name, name);
+    let (n, od, ad) = (env.num_envs(), spec.obs_dim, spec.act_dim);
+    let mut obs = vec![0.0; n * od];
+    let mut final_obs = vec![f64::NAN; n * od];
+    let mut out = vec![StepOutcome::default(); n];
+    env.reset_all(seed, &mut obs).expect("reset");
+    let mut trace = obs.clone();
+    let mut rewards = Vec::new();
+    let mut rng = TaskRng::seed_from_u64(seed);
+    for t in 1..=spec.max_steps {
+        let actions: Vec<f64> = (0..n * ad).map(|_| uniform(&mut rng, -1.0, 1.0)).collect();
+        env.step_all(&actions, &mut obs, &mut final_obs, &mut out)
+            .expect("step");
+        for (i, o) in out.iter().enumerate() {
+            assert!(
+                o.reward.is_finite(),
+                "{name}: reward {} at step {t}",
+                o.reward
+            );
+            let ended = o.terminated || o.truncated;
+            assert_eq!(
+                ended,
+                t == spec.max_steps,
+                "{name}: copy {i} ended={ended} at step {t}"
+            );
+            assert!(
+                o.metrics.iter().all(|m| m.1.is_finite()),
+                "{name}: {:?}",
+                o.metrics
+            );
+            rewards.push(o.reward);
+        }
+        assert!(
+            obs.iter().all(|x| x.is_finite()),
+            "{name}: observation at step {t}"
+        );
+        trace.extend_from_slice(&obs);
+    }
+    // The copies were reset after the horizon: final_obs holds the last observations.
+    assert!(
+        final_obs.iter().all(|x| x.is_finite()),
+        "{name}: final observation"
+    );
+    trace.extend_from_slice(&final_obs);
+    (trace, rewards)
+}
+
+#[test]
+fn every_step_based_task_keeps_the_contract() {
+    let names = envs::task_names_of(TaskKind::StepBased);
+    assert_eq!(names.len(), 5);
+    for name in names {
+        let (obs_a, rew_a) = step_rollout(name, 1);
+        let (obs_b, rew_b) = step_rollout(name, 1);
+        let (obs_c, _) = step_rollout(name, 2);
+        let same = |a: &[f64], b: &[f64]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+        };
+        assert!(
+            same(&obs_a, &obs_b) && same(&rew_a, &rew_b),
+            "{name}: seed 1 does not replay"
+        );
+        assert!(
+            !same(&obs_a, &obs_c),
+            "{name}: seeds 1 and 2 give the same episode"
+        );
+        let info = envs::task_info(name).unwrap();
+        assert_eq!(info.kind, TaskKind::StepBased);
+        assert_eq!(info.num_params, 0);
+        assert!(obs_a.len() % info.obs_dim == 0);
+    }
+}
+
+#[test]
+fn every_black_box_task_keeps_the_contract() {
+    let names = envs::task_names_of(TaskKind::BlackBox);
+    assert_eq!(names.len(), 5);
+    for name in names {
+        let env = envs::make_episodic(name, 2).expect(name);
+        let seeds = [10, 11, 12];
+        let contexts = env.sample_contexts(&seeds).unwrap();
+        assert_eq!(
+            contexts,
+            env.sample_contexts(&seeds).unwrap(),
+            "{name}: contexts replay"
+        );
+        assert_ne!(
+            contexts[0], contexts[1],
+            "{name}: contexts of different seeds"
+        );
+        assert!(contexts.iter().all(|c| c.len() == env.context_dim()));
+        let mut rng = TaskRng::seed_from_u64(5);
+        let jobs: Vec<EpisodeJob> = seeds
+            .iter()
+            .zip(&contexts)
+            .map(|(&seed, c)| EpisodeJob {
+                seed,
+                context: c.clone(),
+                params: (0..env.num_params())
+                    .map(|_| uniform(&mut rng, -1.0, 1.0))
+                    .collect(),
+            })
+            .collect();
+        let a = env.run_episodes(&jobs).unwrap();
+        let b = env.run_episodes(&jobs).unwrap();
+        assert_eq!(a, b, "{name}: does not replay");
+        for o in &a {
+            assert!(o.ret.is_finite(), "{name}: return {}", o.ret);
+            assert_eq!(o.steps, env.episode_steps(), "{name}: episode length");
+            assert!(!o.invalid);
+            assert!(o.metrics.iter().all(|m| m.1.is_finite()));
+        }
+        assert_ne!(
+            a[0].ret, a[1].ret,
+            "{name}: different episodes, same return"
+        );
+    }
+    assert!(envs::make_episodic("no_such_task_bb", 1).is_err());
+}
