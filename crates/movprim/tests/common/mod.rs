@@ -1,7 +1,8 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
-use movprim::{MovementPrimitive, MpConfig};
+use movprim::basis::NormalizedRbf;
+use movprim::{DmpConfig, MovementPrimitive, MpConfig, phase};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -67,4 +68,44 @@ pub fn grid(start: f64, end: f64, n: usize) -> Vec<f64> {
     (0..=n)
         .map(|i| start + (end - start) * i as f64 / n as f64)
         .collect()
+}
+
+/// DMP forcing term s_w x(s) Σ φ_k(x(s)) w_k written directly from the formula.
+pub fn dmp_forcing(c: &DmpConfig, basis: &NormalizedRbf, s: f64, w: &[f64]) -> f64 {
+    let x = phase::exponential(s, c.alpha_phase);
+    let mut phi = vec![0.0; basis.len()];
+    basis.eval(x, &mut phi);
+    let k0 = c.num_basis_zero_start;
+    c.weights_scale * x * (0..c.num_basis).map(|k| phi[k0 + k] * w[k]).sum::<f64>()
+}
+
+/// Classical RK4 on the DMP in scaled time with a fine fixed step, independent of the
+/// crate's scheme; returns the position at each requested scaled time.
+pub fn rk4_positions(c: &DmpConfig, w: &[f64], goal: f64, y0: f64, s_out: &[f64]) -> Vec<f64> {
+    let total = c.num_basis + c.num_basis_zero_start + c.num_basis_zero_goal;
+    let basis = NormalizedRbf::exponential(total, c.basis_bandwidth_factor, c.alpha_phase);
+    let (alpha, beta, g) = (c.alpha, c.alpha / 4.0, c.goal_scale * goal);
+    let rhs = |s: f64, y: f64, v: f64| {
+        (
+            v,
+            alpha * (beta * (g - y) - v) + dmp_forcing(c, &basis, s, w),
+        )
+    };
+    let h: f64 = 1e-4;
+    let (mut s, mut y, mut v) = (0.0, y0, 0.0);
+    let mut out = Vec::new();
+    for &target in s_out {
+        while s < target - 1e-12 {
+            let step = h.min(target - s);
+            let (k1y, k1v) = rhs(s, y, v);
+            let (k2y, k2v) = rhs(s + step / 2.0, y + step / 2.0 * k1y, v + step / 2.0 * k1v);
+            let (k3y, k3v) = rhs(s + step / 2.0, y + step / 2.0 * k2y, v + step / 2.0 * k2v);
+            let (k4y, k4v) = rhs(s + step, y + step * k3y, v + step * k3v);
+            y += step / 6.0 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y);
+            v += step / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+            s += step;
+        }
+        out.push(y);
+    }
+    out
 }

@@ -1,0 +1,275 @@
+//! Configuration: documented defaults, serde (tagging, defaults, unknown fields), typed
+//! errors for invalid configurations and for malformed call arguments.
+
+mod common;
+
+use common::build;
+use movprim::{DmpConfig, MpConfig, MpError, ProDmpConfig, ProMpConfig};
+
+/// The defaults the docs promise (and the spec fixes).
+#[test]
+fn documented_defaults() {
+    let p = ProMpConfig::default();
+    assert_eq!(
+        (p.num_basis, p.num_basis_zero_start, p.num_basis_zero_goal),
+        (5, 1, 0)
+    );
+    assert_eq!((p.basis_bandwidth_factor, p.weights_scale), (3.0, 1.0));
+    assert_eq!(
+        (p.tau, p.delay, p.learn_tau, p.learn_delay),
+        (None, 0.0, false, false)
+    );
+    let d = DmpConfig::default();
+    assert_eq!((d.alpha, d.alpha_phase, d.goal_scale), (25.0, 3.0, 1.0));
+    assert_eq!(d.num_basis_zero_start, 0);
+    let r = ProDmpConfig::default();
+    assert_eq!((r.alpha, r.alpha_phase, r.basis_dt), (10.0, 3.0, 0.01));
+    assert!(!r.relative_goal && !r.disable_goal && !r.auto_scale_basis);
+    // τ defaults to the duration.
+    let mp = build(ProMpConfig {
+        duration: 1.7,
+        ..Default::default()
+    });
+    assert_eq!(mp.tau(&[]), 1.7);
+    assert_eq!(mp.num_times(), 85);
+    assert_eq!(mp.default_times().last(), Some(&1.7));
+}
+
+/// Configs are tagged by `kind`, missing fields take the defaults, and unknown fields are
+/// rejected with their name.
+#[test]
+fn serde_tagging_defaults_and_unknown_fields() {
+    let c: MpConfig =
+        serde_json::from_str(r#"{"kind": "promp", "num_dof": 7, "basis_bandwidth_factor": 2}"#)
+            .expect("valid config");
+    assert_eq!(
+        c,
+        MpConfig::Promp(ProMpConfig {
+            num_dof: 7,
+            basis_bandwidth_factor: 2.0,
+            ..Default::default()
+        })
+    );
+    let c: MpConfig = serde_json::from_str(
+        r#"{"kind": "prodmp", "learn_tau": true, "tau_bounds": [0.8, 1.5], "relative_goal": true}"#,
+    )
+    .expect("valid config");
+    let MpConfig::Prodmp(p) = &c else {
+        panic!("wrong kind: {c:?}");
+    };
+    assert_eq!(p.tau_bounds, Some((0.8, 1.5)));
+    let round: MpConfig =
+        serde_json::from_str(&serde_json::to_string(&c).expect("serialises")).expect("parses");
+    assert_eq!(round, c);
+    // TOML, as the task configs spell it: tuples are arrays.
+    let t: MpConfig = toml::from_str(
+        "kind = \"promp\"\nnum_dof = 7\nlearn_tau = true\ntau_bounds = [0.8, 1.5]\n",
+    )
+    .expect("valid TOML config");
+    assert_eq!(t.num_dof(), 7);
+    let MpConfig::Promp(p) = t else {
+        panic!("wrong kind");
+    };
+    assert_eq!(p.tau_bounds, Some((0.8, 1.5)));
+    let err =
+        serde_json::from_str::<MpConfig>(r#"{"kind": "promp", "num_basiss": 3}"#).unwrap_err();
+    assert!(err.to_string().contains("num_basiss"), "{err}");
+    let err = serde_json::from_str::<MpConfig>(r#"{"kind": "promp", "alpha": 3}"#).unwrap_err();
+    assert!(err.to_string().contains("alpha"), "{err}");
+    let err = serde_json::from_str::<MpConfig>(r#"{"kind": "spline"}"#).unwrap_err();
+    assert!(err.to_string().contains("spline"), "{err}");
+}
+
+fn build_err(c: impl Into<MpConfig>) -> MpError {
+    c.into().build().expect_err("invalid configuration")
+}
+
+/// Invalid configurations are typed errors that name their field.
+#[test]
+fn invalid_configurations() {
+    let e = build_err(ProMpConfig {
+        num_basis: 0,
+        ..Default::default()
+    });
+    assert_eq!(e, MpError::ZeroCount { name: "num_basis" });
+    let e = build_err(ProMpConfig {
+        num_dof: 0,
+        ..Default::default()
+    });
+    assert_eq!(e.field(), Some("num_dof"));
+    for tau in [0.0, -1.0, f64::NAN] {
+        let e = build_err(ProMpConfig {
+            tau: Some(tau),
+            ..Default::default()
+        });
+        assert!(matches!(e, MpError::NonPositive { name: "tau", .. }), "{e}");
+    }
+    let e = build_err(DmpConfig {
+        alpha: 0.0,
+        ..Default::default()
+    });
+    assert_eq!(e.field(), Some("alpha"));
+    let e = build_err(ProMpConfig {
+        delay: -0.1,
+        ..Default::default()
+    });
+    assert_eq!(e.field(), Some("delay"));
+    let e = build_err(ProMpConfig {
+        dt: 5.0,
+        duration: 1.0,
+        ..Default::default()
+    });
+    assert!(matches!(e, MpError::NoTimeSteps { .. }), "{e}");
+    let e = build_err(ProMpConfig {
+        learn_tau: true,
+        tau_bounds: Some((1.5, 0.8)),
+        ..Default::default()
+    });
+    assert!(
+        matches!(
+            e,
+            MpError::InvalidBounds {
+                name: "tau_bounds",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let e = build_err(ProMpConfig {
+        learn_tau: true,
+        tau_bounds: Some((0.0, 0.8)),
+        ..Default::default()
+    });
+    assert!(matches!(e, MpError::InvalidBounds { .. }), "{e}");
+    let e = build_err(ProMpConfig {
+        learn_delay: true,
+        delay_bounds: Some((-0.1, 0.8)),
+        ..Default::default()
+    });
+    assert!(
+        matches!(
+            e,
+            MpError::InvalidBounds {
+                name: "delay_bounds",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let e = build_err(ProMpConfig {
+        num_basis: 60,
+        num_basis_zero_start: 5,
+        ..Default::default()
+    });
+    assert_eq!(e, MpError::TooManyBasisFunctions { total: 65, max: 64 });
+    let e = build_err(ProMpConfig {
+        basis_bandwidth_factor: 0.0,
+        ..Default::default()
+    });
+    assert_eq!(e.field(), Some("basis_bandwidth_factor"));
+}
+
+/// Wrong argument lengths and non-finite inputs are typed errors, and leave the outputs
+/// untouched.
+#[test]
+fn malformed_arguments() {
+    let mp = build(ProMpConfig {
+        num_dof: 2,
+        ..Default::default()
+    });
+    let np = mp.num_params();
+    let nt = mp.num_times();
+    let times = mp.default_times().to_vec();
+    let (mut pos, mut vel) = (vec![7.0; 2 * nt * 2], vec![7.0; 2 * nt * 2]);
+    let e = mp
+        .trajectory_into(
+            &vec![0.0; np + 1],
+            0.0,
+            &[0.0; 2],
+            &[0.0; 2],
+            &times,
+            &mut pos[..nt * 2],
+            &mut vel[..nt * 2],
+        )
+        .unwrap_err();
+    assert_eq!(
+        e,
+        MpError::LengthMismatch {
+            name: "params",
+            expected: np,
+            actual: np + 1
+        }
+    );
+    let e = mp
+        .trajectories_into(
+            &vec![0.0; np + 1],
+            0.0,
+            &[0.0; 2],
+            &[0.0; 2],
+            &times,
+            &mut pos,
+            &mut vel,
+        )
+        .unwrap_err();
+    assert!(
+        matches!(e, MpError::NotWholeRows { name: "params", .. }),
+        "{e}"
+    );
+    let e = mp
+        .trajectories_into(
+            &vec![0.0; 2 * np],
+            0.0,
+            &[0.0; 2],
+            &[0.0; 4],
+            &times,
+            &mut pos,
+            &mut vel,
+        )
+        .unwrap_err();
+    assert_eq!(e.field(), Some("init_pos"));
+    let e = mp
+        .trajectories_into(
+            &vec![0.0; 2 * np],
+            0.0,
+            &[0.0; 4],
+            &[0.0; 4],
+            &times,
+            &mut pos[1..],
+            &mut vel,
+        )
+        .unwrap_err();
+    assert_eq!(e.field(), Some("pos_out"));
+    let mut bad = vec![0.0; 2 * np];
+    bad[np + 3] = f64::NAN;
+    let e = mp
+        .trajectories_into(&bad, 0.0, &[0.0; 4], &[0.0; 4], &times, &mut pos, &mut vel)
+        .unwrap_err();
+    assert!(
+        matches!(e, MpError::NonFiniteInput { name: "params", index, .. } if index == np + 3),
+        "{e}"
+    );
+    let e = mp
+        .trajectories_into(
+            &vec![0.0; 2 * np],
+            f64::INFINITY,
+            &[0.0; 4],
+            &[0.0; 4],
+            &times,
+            &mut pos,
+            &mut vel,
+        )
+        .unwrap_err();
+    assert_eq!(e.field(), Some("init_time"));
+    assert!(
+        pos.iter().chain(&vel).all(|v| *v == 7.0),
+        "outputs untouched on error"
+    );
+    // An empty batch is fine and writes nothing.
+    mp.trajectories_into(&[], 0.0, &[], &[], &times, &mut [], &mut [])
+        .expect("empty batch");
+    let mut out = vec![0.0; np];
+    assert_eq!(
+        mp.clip_params(&[0.0; 3], &mut out).unwrap_err().field(),
+        Some("params")
+    );
+}
