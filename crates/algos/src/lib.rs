@@ -1,1 +1,37 @@
 //! PPO, BBRL-PPO and BBRL-TRPL on burn's ndarray backend.
+//!
+//! - [`ppo`]: step-based PPO (the baseline of every table).
+//! - [`bbrl_ppo`], `bbrl_trpl`: episodic (black-box) learners over movement-primitive
+//!   parameters, sharing [`bbrl`]'s sampling and critic.
+//! - [`policy`]: Gaussian policies (MLP mean, state-independent diagonal or Cholesky
+//!   covariance) and the critic; [`nn`], [`optim`]: MLPs and Adam on burn tensors.
+//! - [`trainer`]: the uniform entry point with metrics, checkpoints and resume;
+//!   [`metrics`]: the per-iteration record and the sink trait; [`checkpoint`]: the file
+//!   format.
+//! - [`testing`]: small pure-Rust tasks (a contextual quadratic bandit, a point mass).
+//!
+//! Determinism: every random draw comes from a generator keyed by (seed, iteration,
+//! index, purpose) ([`rng`]); network computations are single-threaded; so a run is a
+//! function of its configuration, task and seed, whatever the thread count.
+
+pub mod bbrl;
+pub mod bbrl_ppo;
+pub mod checkpoint;
+pub mod common;
+pub mod config;
+mod error;
+pub mod metrics;
+pub mod nn;
+pub mod normalize;
+pub mod optim;
+pub mod policy;
+pub mod ppo;
+pub mod rng;
+pub mod tensor;
+pub mod testing;
+pub mod trainer;
+
+pub use config::{BbrlPpoConfig, PpoConfig};
+pub use error::{AlgoError, Result};
+pub use metrics::{EvalResult, IterationRecord, MetricsSink, NullSink, VecSink};
+pub use trainer::{AlgoConfig, Task, Trainer, TrainerOptions};

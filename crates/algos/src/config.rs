@@ -1,0 +1,294 @@
+//! Hyper-parameters, one serde struct per algorithm.
+//!
+//! Field names follow the rows of the appendix tables (`hyperparameters.md`): "number
+//! samples" is `number_samples`, "epochs critic / lr critic" are `epochs_critic` and
+//! `lr_critic`, and so on. Every field has a default; the defaults are Table 2's (box
+//! pushing) column of the algorithm, plus the decisions of `algos.md` for what the
+//! tables leave out. Unknown fields are rejected, so a typo in a TOML file is an error.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{AlgoError, Result};
+use crate::nn::Activation;
+use crate::policy::CovarianceKind;
+
+/// Adam's denominator offset ε (every reference configuration uses 1e-5).
+pub const DEFAULT_ADAM_EPSILON: f64 = 1e-5;
+
+fn invalid(field: &'static str, reason: impl Into<String>) -> AlgoError {
+    AlgoError::InvalidConfig {
+        field,
+        reason: reason.into(),
+    }
+}
+
+fn positive(field: &'static str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(
+            field,
+            format!("must be positive and finite, got {v}"),
+        ))
+    }
+}
+
+fn non_negative(field: &'static str, v: f64) -> Result<()> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(
+            field,
+            format!("must be non-negative and finite, got {v}"),
+        ))
+    }
+}
+
+fn nonzero(field: &'static str, v: usize) -> Result<()> {
+    if v > 0 {
+        Ok(())
+    } else {
+        Err(invalid(field, "must be at least 1"))
+    }
+}
+
+fn layers(field: &'static str, v: &[usize]) -> Result<()> {
+    if v.iter().all(|&h| h > 0) {
+        Ok(())
+    } else {
+        Err(invalid(field, "hidden layer sizes must be at least 1"))
+    }
+}
+
+/// Step-based PPO (the tables' PPO column).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PpoConfig {
+    /// Environment steps per iteration, summed over the copies (16000).
+    pub number_samples: usize,
+    /// Environment copies stepped together; `number_samples` must be a multiple (160, so
+    /// that one iteration is exactly one 100-step box-pushing episode per copy).
+    pub num_envs: usize,
+    /// Passes of the policy update over the iteration's samples (10).
+    pub epochs: usize,
+    /// Policy learning rate at the first iteration (3e-4).
+    pub learning_rate: f64,
+    /// Passes of the critic update over the iteration's samples (10).
+    pub epochs_critic: usize,
+    /// Critic learning rate at the first iteration (3e-4).
+    pub lr_critic: f64,
+    /// Minibatches per pass (40).
+    pub number_minibatches: usize,
+    /// Hidden layers of the policy mean ([256, 256]).
+    pub hidden_layers_policy: Vec<usize>,
+    /// Hidden layers of the critic ([256, 256]).
+    pub hidden_layers_critic: Vec<usize>,
+    /// Hidden activation of both networks (tanh).
+    pub hidden_activation: Activation,
+    /// Initial standard deviation of the action noise (1.0).
+    pub initial_std: f64,
+    /// Discount γ (0.99).
+    pub discount: f64,
+    /// GAE λ (0.95).
+    pub gae_lambda: f64,
+    /// Importance-ratio clip ε (0.2).
+    pub ratio_clip: f64,
+    /// Value clip around the sampling-time values (0.2; 0 disables clipping).
+    pub critic_clip: f64,
+    /// Entropy bonus coefficient in the policy loss (0).
+    pub entropy_loss_penalty: f64,
+    /// Normalise observations with running statistics (true).
+    pub normalize_observations: bool,
+    /// Scale rewards by the running std of the discounted return (true).
+    pub normalize_rewards: bool,
+    /// Clip of the normalised observations (10).
+    pub clip_observations: f64,
+    /// Clip of the scaled rewards (10).
+    pub clip_rewards: f64,
+    /// Normalise advantages over the iteration's batch (true).
+    pub normalize_advantages: bool,
+    /// Both learning rates fall linearly to 0 over this many iterations; 0 keeps them
+    /// constant. The runner sets it from the interaction budget
+    /// (budget / `number_samples`).
+    pub lr_decay_iterations: u64,
+    /// Adam's ε (1e-5).
+    pub adam_epsilon: f64,
+}
+
+impl Default for PpoConfig {
+    fn default() -> Self {
+        Self {
+            number_samples: 16000,
+            num_envs: 160,
+            epochs: 10,
+            learning_rate: 3e-4,
+            epochs_critic: 10,
+            lr_critic: 3e-4,
+            number_minibatches: 40,
+            hidden_layers_policy: vec![256, 256],
+            hidden_layers_critic: vec![256, 256],
+            hidden_activation: Activation::Tanh,
+            initial_std: 1.0,
+            discount: 0.99,
+            gae_lambda: 0.95,
+            ratio_clip: 0.2,
+            critic_clip: 0.2,
+            entropy_loss_penalty: 0.0,
+            normalize_observations: true,
+            normalize_rewards: true,
+            clip_observations: 10.0,
+            clip_rewards: 10.0,
+            normalize_advantages: true,
+            lr_decay_iterations: 0,
+            adam_epsilon: DEFAULT_ADAM_EPSILON,
+        }
+    }
+}
+
+impl PpoConfig {
+    /// Checks every field's domain.
+    pub fn validate(&self) -> Result<()> {
+        nonzero("number_samples", self.number_samples)?;
+        nonzero("num_envs", self.num_envs)?;
+        if self.number_samples % self.num_envs != 0 {
+            return Err(invalid(
+                "number_samples",
+                format!(
+                    "must be a multiple of num_envs = {}, got {}",
+                    self.num_envs, self.number_samples
+                ),
+            ));
+        }
+        nonzero("number_minibatches", self.number_minibatches)?;
+        if self.number_minibatches > self.number_samples {
+            return Err(invalid("number_minibatches", "exceeds number_samples"));
+        }
+        positive("learning_rate", self.learning_rate)?;
+        positive("lr_critic", self.lr_critic)?;
+        layers("hidden_layers_policy", &self.hidden_layers_policy)?;
+        layers("hidden_layers_critic", &self.hidden_layers_critic)?;
+        positive("initial_std", self.initial_std)?;
+        if !(0.0..=1.0).contains(&self.discount) {
+            return Err(invalid("discount", "must lie in [0, 1]"));
+        }
+        if !(0.0..=1.0).contains(&self.gae_lambda) {
+            return Err(invalid("gae_lambda", "must lie in [0, 1]"));
+        }
+        positive("ratio_clip", self.ratio_clip)?;
+        non_negative("critic_clip", self.critic_clip)?;
+        non_negative("entropy_loss_penalty", self.entropy_loss_penalty)?;
+        positive("clip_observations", self.clip_observations)?;
+        positive("clip_rewards", self.clip_rewards)?;
+        positive("adam_epsilon", self.adam_epsilon)?;
+        Ok(())
+    }
+}
+
+/// BBRL with the PPO clipped surrogate (the tables' BBRL-PPO column).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BbrlPpoConfig {
+    /// Episodes (contexts) per iteration (160).
+    pub number_samples: usize,
+    /// Full-batch policy gradient steps per iteration (100).
+    pub epochs: usize,
+    /// Policy learning rate (1e-4, constant).
+    pub learning_rate: f64,
+    /// Fit a context-value critic and use `A = R − V(c)` (true).
+    pub use_critic: bool,
+    /// Full-batch critic gradient steps per iteration (100).
+    pub epochs_critic: usize,
+    /// Critic learning rate (1e-4).
+    pub lr_critic: f64,
+    /// Hidden layers of the policy mean ([128, 128]).
+    pub hidden_layers_policy: Vec<usize>,
+    /// Hidden layers of the critic ([32, 32]).
+    pub hidden_layers_critic: Vec<usize>,
+    /// Hidden activation of both networks (tanh).
+    pub hidden_activation: Activation,
+    /// Initial standard deviation of the parameter distribution (1.0).
+    pub initial_std: f64,
+    /// Covariance parametrisation (diagonal).
+    pub covariance: CovarianceKind,
+    /// Importance-ratio clip ε (0.2).
+    pub ratio_clip: f64,
+    /// Value clip around the sampling-time values (0.2 as the table reads; 0 disables it,
+    /// which suits unnormalised episode returns).
+    pub critic_clip: f64,
+    /// Entropy bonus coefficient in the policy loss (0).
+    pub entropy_loss_penalty: f64,
+    /// Normalise advantages over the batch (true).
+    pub normalize_advantages: bool,
+    /// Adam's ε (1e-5).
+    pub adam_epsilon: f64,
+}
+
+impl Default for BbrlPpoConfig {
+    fn default() -> Self {
+        Self {
+            number_samples: 160,
+            epochs: 100,
+            learning_rate: 1e-4,
+            use_critic: true,
+            epochs_critic: 100,
+            lr_critic: 1e-4,
+            hidden_layers_policy: vec![128, 128],
+            hidden_layers_critic: vec![32, 32],
+            hidden_activation: Activation::Tanh,
+            initial_std: 1.0,
+            covariance: CovarianceKind::Diagonal,
+            ratio_clip: 0.2,
+            critic_clip: 0.2,
+            entropy_loss_penalty: 0.0,
+            normalize_advantages: true,
+            adam_epsilon: DEFAULT_ADAM_EPSILON,
+        }
+    }
+}
+
+impl BbrlPpoConfig {
+    /// Checks every field's domain.
+    pub fn validate(&self) -> Result<()> {
+        bbrl_common(
+            self.number_samples,
+            self.normalize_advantages,
+            self.learning_rate,
+            self.lr_critic,
+            &self.hidden_layers_policy,
+            &self.hidden_layers_critic,
+            self.initial_std,
+            self.adam_epsilon,
+        )?;
+        positive("ratio_clip", self.ratio_clip)?;
+        non_negative("critic_clip", self.critic_clip)?;
+        non_negative("entropy_loss_penalty", self.entropy_loss_penalty)?;
+        Ok(())
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn bbrl_common(
+    number_samples: usize,
+    normalize_advantages: bool,
+    learning_rate: f64,
+    lr_critic: f64,
+    hidden_policy: &[usize],
+    hidden_critic: &[usize],
+    initial_std: f64,
+    adam_epsilon: f64,
+) -> Result<()> {
+    nonzero("number_samples", number_samples)?;
+    if normalize_advantages && number_samples < 2 {
+        return Err(invalid(
+            "number_samples",
+            "advantage normalisation needs at least 2 episodes",
+        ));
+    }
+    positive("learning_rate", learning_rate)?;
+    positive("lr_critic", lr_critic)?;
+    layers("hidden_layers_policy", hidden_policy)?;
+    layers("hidden_layers_critic", hidden_critic)?;
+    positive("initial_std", initial_std)?;
+    positive("adam_epsilon", adam_epsilon)?;
+    Ok(())
+}

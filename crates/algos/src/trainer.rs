@@ -1,0 +1,305 @@
+//! The uniform entry point: any algorithm on its kind of task, with metrics, periodic
+//! checkpoints, resume and the non-finite stop.
+
+use std::path::{Path, PathBuf};
+
+use envs::{EpisodicBatchEnv, VecEnv};
+use serde::{Deserialize, Serialize};
+
+use crate::bbrl_ppo::{self, BbrlPpo};
+use crate::checkpoint::{self, Identity, State, StateReader};
+use crate::config::{BbrlPpoConfig, PpoConfig};
+use crate::error::{AlgoError, Result};
+use crate::metrics::{EvalResult, IterationRecord, MetricsSink};
+use crate::ppo::{self, Ppo};
+
+/// Which algorithm to run, with its hyper-parameters.
+///
+/// Serialised externally tagged, e.g. in TOML `[bbrl_trpl]` followed by the fields.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum AlgoConfig {
+    /// Step-based PPO.
+    Ppo(PpoConfig),
+    /// BBRL with the PPO clipped surrogate.
+    BbrlPpo(BbrlPpoConfig),
+}
+
+impl AlgoConfig {
+    /// `ppo`, `bbrl_ppo` or `bbrl_trpl`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            AlgoConfig::Ppo(_) => ppo::NAME,
+            AlgoConfig::BbrlPpo(_) => bbrl_ppo::NAME,
+        }
+    }
+
+    /// Whether the algorithm trains on a step-based task ([`Task::Step`]); otherwise on a
+    /// black-box one ([`Task::Episodic`]).
+    pub fn is_step_based(&self) -> bool {
+        matches!(self, AlgoConfig::Ppo(_))
+    }
+
+    /// Checks every field's domain.
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            AlgoConfig::Ppo(c) => c.validate(),
+            AlgoConfig::BbrlPpo(c) => c.validate(),
+        }
+    }
+
+    fn to_json(&self) -> serde_json::Value {
+        serde_json::to_value(self).expect("configurations serialise")
+    }
+}
+
+/// The task an algorithm trains on.
+pub enum Task {
+    /// A batch of step-based environments (PPO).
+    Step(Box<dyn VecEnv>),
+    /// A black-box episodic task (BBRL).
+    Episodic(Box<dyn EpisodicBatchEnv>),
+}
+
+impl Task {
+    fn name(&self) -> String {
+        match self {
+            Task::Step(e) => e.spec().name.clone(),
+            Task::Episodic(e) => e.name().to_string(),
+        }
+    }
+
+    fn dims(&self) -> Vec<usize> {
+        match self {
+            Task::Step(e) => vec![e.spec().obs_dim, e.spec().act_dim, e.num_envs()],
+            Task::Episodic(e) => vec![e.context_dim(), e.num_params()],
+        }
+    }
+}
+
+/// Where and how often to checkpoint.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainerOptions {
+    /// Directory of the run's checkpoint file; `None` disables checkpoints.
+    pub checkpoint_dir: Option<PathBuf>,
+    /// Write a checkpoint after every this many iterations (0: only on request and
+    /// before a non-finite stop).
+    pub checkpoint_every: u64,
+}
+
+#[derive(Clone, Debug)]
+enum Learner {
+    Ppo(Box<Ppo>),
+    BbrlPpo(Box<BbrlPpo>),
+}
+
+impl Learner {
+    fn iteration(&self) -> u64 {
+        match self {
+            Learner::Ppo(l) => l.iteration(),
+            Learner::BbrlPpo(l) => l.iteration(),
+        }
+    }
+    fn env_steps(&self) -> u64 {
+        match self {
+            Learner::Ppo(l) => l.env_steps(),
+            Learner::BbrlPpo(l) => l.env_steps(),
+        }
+    }
+    fn export_state(&self) -> State {
+        match self {
+            Learner::Ppo(l) => l.export_state(),
+            Learner::BbrlPpo(l) => l.export_state(),
+        }
+    }
+    fn import_state(&mut self, r: &StateReader<'_>) -> Result<()> {
+        match self {
+            Learner::Ppo(l) => l.import_state(r),
+            Learner::BbrlPpo(l) => l.import_state(r),
+        }
+    }
+}
+
+/// Trains one algorithm on one task with one seed.
+pub struct Trainer {
+    learner: Learner,
+    task: Task,
+    identity: Identity,
+    options: TrainerOptions,
+}
+
+impl Trainer {
+    /// A fresh run. Fails if the configuration is invalid or does not fit the task.
+    pub fn new(config: AlgoConfig, task: Task, seed: u64, options: TrainerOptions) -> Result<Self> {
+        config.validate()?;
+        let learner = match (&config, &task) {
+            (AlgoConfig::Ppo(c), Task::Step(e)) => Learner::Ppo(Box::new(Ppo::new(
+                c.clone(),
+                e.spec().obs_dim,
+                e.spec().act_dim,
+                seed,
+            )?)),
+            (AlgoConfig::BbrlPpo(c), Task::Episodic(e)) => Learner::BbrlPpo(Box::new(
+                BbrlPpo::new(c.clone(), e.context_dim(), e.num_params(), seed)?,
+            )),
+            (c, _) => {
+                return Err(AlgoError::WrongTaskKind {
+                    algorithm: c.name(),
+                    needed: if c.is_step_based() {
+                        "step-based"
+                    } else {
+                        "black-box (episodic)"
+                    },
+                });
+            }
+        };
+        let identity = Identity {
+            algorithm: config.name().to_string(),
+            config: config.to_json(),
+            task: task.name(),
+            dims: task.dims(),
+            seed,
+        };
+        Ok(Self {
+            learner,
+            task,
+            identity,
+            options,
+        })
+    }
+
+    /// Continues a run from the checkpoint in `options.checkpoint_dir`. The checkpoint
+    /// must have been written by a run with the same algorithm, configuration, task and
+    /// seed; anything else is an error.
+    pub fn resume(
+        config: AlgoConfig,
+        task: Task,
+        seed: u64,
+        options: TrainerOptions,
+    ) -> Result<Self> {
+        let Some(dir) = options.checkpoint_dir.clone() else {
+            return Err(AlgoError::InvalidConfig {
+                field: "checkpoint_dir",
+                reason: "resuming needs a checkpoint directory".to_string(),
+            });
+        };
+        let mut t = Self::new(config, task, seed, options)?;
+        let (path, meta, state) = checkpoint::read(&dir)?;
+        checkpoint::check_identity(&path, &t.identity, &meta.identity)?;
+        t.learner.import_state(&StateReader::new(&path, &state))?;
+        if t.learner.iteration() != meta.iteration {
+            return Err(AlgoError::CheckpointCorrupt {
+                path,
+                reason: format!(
+                    "header says iteration {} but the state says {}",
+                    meta.iteration,
+                    t.learner.iteration()
+                ),
+            });
+        }
+        Ok(t)
+    }
+
+    /// [`Self::resume`] if the checkpoint directory holds a checkpoint, else [`Self::new`].
+    pub fn new_or_resume(
+        config: AlgoConfig,
+        task: Task,
+        seed: u64,
+        options: TrainerOptions,
+    ) -> Result<Self> {
+        match &options.checkpoint_dir {
+            Some(dir) if checkpoint::exists(dir) => Self::resume(config, task, seed, options),
+            _ => Self::new(config, task, seed, options),
+        }
+    }
+
+    /// Completed iterations.
+    pub fn iteration(&self) -> u64 {
+        self.learner.iteration()
+    }
+
+    /// Environment interactions (control steps) so far.
+    pub fn env_steps(&self) -> u64 {
+        self.learner.env_steps()
+    }
+
+    /// The task.
+    pub fn task(&self) -> &Task {
+        &self.task
+    }
+
+    /// Runs one iteration, hands its record to `sink` and writes a checkpoint when due.
+    ///
+    /// On a NaN or infinity the learner is rolled back to the state before this
+    /// iteration, that state is checkpointed (if checkpoints are enabled) and the error
+    /// names the iteration and the quantity. Any other error also rolls back.
+    pub fn run_iteration(&mut self, sink: &mut dyn MetricsSink) -> Result<IterationRecord> {
+        let last_good = self.learner.clone();
+        let result = match (&mut self.learner, &mut self.task) {
+            (Learner::Ppo(l), Task::Step(e)) => l.run_iteration(e.as_mut()),
+            (Learner::BbrlPpo(l), Task::Episodic(e)) => l.run_iteration(e.as_ref()),
+            _ => unreachable!("the constructor pairs learners with their kind of task"),
+        };
+        let rec = match result {
+            Ok(rec) => rec,
+            Err(e) => {
+                self.learner = last_good;
+                if matches!(e, AlgoError::NonFinite { .. }) && self.options.checkpoint_dir.is_some()
+                {
+                    self.save_checkpoint()?;
+                }
+                return Err(e);
+            }
+        };
+        sink.record(&rec).map_err(|source| AlgoError::Sink {
+            iteration: rec.iteration,
+            source,
+        })?;
+        let every = self.options.checkpoint_every;
+        if every > 0 && rec.iteration % every == 0 && self.options.checkpoint_dir.is_some() {
+            self.save_checkpoint()?;
+        }
+        Ok(rec)
+    }
+
+    /// Runs iterations until `iterations` have been completed in total (counting those
+    /// before a resume).
+    pub fn run_until(&mut self, iterations: u64, sink: &mut dyn MetricsSink) -> Result<()> {
+        while self.iteration() < iterations {
+            self.run_iteration(sink)?;
+        }
+        Ok(())
+    }
+
+    /// Writes the current state to the checkpoint directory; the path written, or
+    /// `None` when checkpoints are disabled.
+    pub fn save_checkpoint(&self) -> Result<Option<PathBuf>> {
+        let Some(dir) = &self.options.checkpoint_dir else {
+            return Ok(None);
+        };
+        let bytes = checkpoint::encode(
+            &self.identity,
+            self.iteration(),
+            &self.learner.export_state(),
+        );
+        checkpoint::write_atomic(dir, &bytes).map(Some)
+    }
+
+    /// Evaluates the mean (noise-free) policy on `episodes` episodes whose contexts or
+    /// resets come from `seed` (independent of the training streams).
+    pub fn eval_mean_policy(&mut self, episodes: usize, seed: u64) -> Result<EvalResult> {
+        match (&self.learner, &mut self.task) {
+            (Learner::Ppo(l), Task::Step(e)) => l.eval_mean_policy(e.as_mut(), episodes, seed),
+            (Learner::BbrlPpo(l), Task::Episodic(e)) => {
+                l.eval_mean_policy(e.as_ref(), episodes, seed)
+            }
+            _ => unreachable!("the constructor pairs learners with their kind of task"),
+        }
+    }
+
+    /// The checkpoint directory, if any.
+    pub fn checkpoint_dir(&self) -> Option<&Path> {
+        self.options.checkpoint_dir.as_deref()
+    }
+}
