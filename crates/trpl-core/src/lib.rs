@@ -20,8 +20,7 @@
 //! Formulas per projection and their backward passes: [`diag`] (diagonal covariances),
 //! [`full`] (full covariances as Cholesky factors), [`kl_solver`] (the 1-D dual of the KL
 //! covariance projection), [`divergence`] (the divergences themselves, log-density and
-//! entropy), [`loss`] (the trust-region regression loss), [`entropy`] (optional entropy
-//! control).
+//! entropy), [`loss`] (the trust-region regression loss).
 //!
 //! Two tiers: per-state kernels on `f64` slices that allocate nothing
 //! ([`diag::project_cov_diag`], [`full::project_cov_full`], ...), and batch types
@@ -31,6 +30,9 @@
 //! projections as differentiable burn operations whose backward calls these analytic
 //! gradients.
 
+// Index loops mirror the matrix formulas they implement (several arrays share one index).
+#![allow(clippy::needless_range_loop)]
+
 pub mod config;
 pub mod diag;
 pub mod divergence;
@@ -38,7 +40,11 @@ mod error;
 pub mod full;
 pub mod kl_solver;
 pub mod linalg;
+pub mod loss;
 pub mod numeric;
+
+#[cfg(feature = "burn")]
+pub mod burn_ops;
 
 pub use config::{MeanMetric, ProjectionConfig, ProjectionKind};
 pub use diag::{CovStep, DiagProjection, MeanStep};
@@ -48,6 +54,9 @@ pub use divergence::{
 };
 pub use error::TrplError;
 pub use full::FullProjection;
+pub use loss::{
+    DivergenceParts, divergence_parts_diag, divergence_parts_full, kl_parts_diag, kl_parts_full,
+};
 pub use numeric::Real;
 
 /// Summary of a batch projection, for logging.

@@ -302,3 +302,68 @@ fn shared_and_broadcast_covariances_differentiate() {
     }
     worst.check("shared/broadcast covariance");
 }
+
+/// The plain trust-region losses (whose gradients the burn steps call) against central
+/// differences, diagonal and full, with and without a state-dependent covariance.
+#[test]
+fn trust_region_loss_gradients_match_finite_differences() {
+    use trpl_core::loss::{trust_region_loss_diag, trust_region_loss_full};
+    let mut worst = Worst::new();
+    for kind in ProjectionKind::ALL {
+        for d in [1, 2, 5, 13, 35] {
+            for dependent in [true, false] {
+                let mut r = rng(9000 + d as u64);
+                let pmean = vectors(&mut r, N, d, 1.0);
+                let mean = axpy(&pmean, 1.0, &vectors(&mut r, N, d, 0.3));
+                let pstd = stds(&mut r, N, d, 0.5, 1.5);
+                let std = perturb_stds(&mut r, &pstd, 0.3);
+                let f = |m: &[f64], s: &[f64]| {
+                    trust_region_loss_diag(kind, d, m, s, &pmean, &pstd, dependent)
+                        .expect("valid")
+                        .value
+                };
+                let g = trust_region_loss_diag(kind, d, &mean, &std, &pmean, &pstd, dependent)
+                    .expect("valid");
+                let v = vectors(&mut r, N, d, 1.0);
+                let fd = (f(&axpy(&mean, FD_STEP, &v), &std) - f(&axpy(&mean, -FD_STEP, &v), &std))
+                    / (2.0 * FD_STEP);
+                let an = dot(&g.grad_mean, &v);
+                worst.record(rel_err(an, fd, FLOOR), || {
+                    format!("{kind:?} d={d} diag mean: {an:e} vs {fd:e}")
+                });
+                let fd = (f(&mean, &axpy(&std, FD_STEP, &v)) - f(&mean, &axpy(&std, -FD_STEP, &v)))
+                    / (2.0 * FD_STEP);
+                let an = if dependent { dot(&g.grad_cov, &v) } else { 0.0 };
+                worst.record(rel_err(an, fd, FLOOR), || {
+                    format!("{kind:?} d={d} diag std: {an:e} vs {fd:e}")
+                });
+
+                let pchol = chols(&mut r, N, d);
+                let chol = perturb_chols(&mut r, &pchol, d, 0.3);
+                let f = |m: &[f64], l: &[f64]| {
+                    trust_region_loss_full(kind, d, m, l, &pmean, &pchol, dependent)
+                        .expect("valid")
+                        .value
+                };
+                let g = trust_region_loss_full(kind, d, &mean, &chol, &pmean, &pchol, dependent)
+                    .expect("valid");
+                let fd = (f(&axpy(&mean, FD_STEP, &v), &chol)
+                    - f(&axpy(&mean, -FD_STEP, &v), &chol))
+                    / (2.0 * FD_STEP);
+                let an = dot(&g.grad_mean, &v);
+                worst.record(rel_err(an, fd, FLOOR), || {
+                    format!("{kind:?} d={d} full mean: {an:e} vs {fd:e}")
+                });
+                let w = lower_direction(&mut r, N, d);
+                let fd = (f(&mean, &axpy(&chol, FD_STEP, &w))
+                    - f(&mean, &axpy(&chol, -FD_STEP, &w)))
+                    / (2.0 * FD_STEP);
+                let an = if dependent { dot(&g.grad_cov, &w) } else { 0.0 };
+                worst.record(rel_err(an, fd, FLOOR), || {
+                    format!("{kind:?} d={d} full chol: {an:e} vs {fd:e}")
+                });
+            }
+        }
+    }
+    worst.check("trust-region loss");
+}
