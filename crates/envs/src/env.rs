@@ -33,7 +33,7 @@ pub struct Step<I> {
 }
 
 /// The typed per-step information of a task.
-pub trait StepInfo: Clone + Debug + Send {
+pub trait StepInfo: Clone + Debug + Send + Serialize {
     /// The task's success criterion, as evaluated at this step.
     fn success(&self) -> bool;
     /// The simulation became unstable during this step (the task's penalty applied).

@@ -10,16 +10,19 @@
 //!   snapshots in each family's module;
 //! - [`VecOf`] (batched step-based, for PPO) and the black-box wrapper, which turn any
 //!   task into the interfaces of [`api`] that the algorithms train on;
-//! - [`registry`]: stable task names.
+//! - [`executor`]: parallel step-based episodes driven by a policy closure;
+//! - [`registry`]: stable task names; [`rollout_json`]: one episode of any task as JSON.
 
 pub mod api;
 pub mod assets;
 pub mod blackbox;
 mod env;
 mod error;
+pub mod executor;
 pub mod math;
 pub mod registry;
 pub mod rng;
+pub mod rollout;
 pub mod sim;
 pub mod tasks;
 mod vec_env;
@@ -32,9 +35,11 @@ pub use blackbox::{
 };
 pub use env::{Env, EpisodicTask, PdGains, Step, StepInfo, TrajectoryCheck};
 pub use error::EnvError;
+pub use executor::{StepEpisodeJob, StepEpisodeOutcome, run_step_episodes};
 pub use registry::{
     TaskConfig, TaskInfo, TaskKind, default_black_box, default_config, make_episodic,
     make_episodic_with, make_vec_env, make_vec_env_with, model_file, model_files_sha256, task_info,
     task_names, task_names_of,
 };
+pub use rollout::{RolloutRequest, rollout_json};
 pub use vec_env::VecOf;

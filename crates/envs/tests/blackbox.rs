@@ -239,7 +239,7 @@ const PENALTY_WEIGHT: f64 = 10.0;
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 struct PointConfig {}
 
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize)]
 struct PointInfo {
     dist: f64,
 }

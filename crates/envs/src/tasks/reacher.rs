@@ -115,7 +115,7 @@ pub struct ReacherState {
 }
 
 /// The reacher reward terms of one step.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct ReacherTerms {
     /// `−ctrl_cost Σ a²`.
     pub ctrl: f64,
@@ -152,7 +152,7 @@ pub fn reward(
 }
 
 /// What a reacher step reports.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct ReacherInfo {
     /// The reward terms.
     pub terms: ReacherTerms,

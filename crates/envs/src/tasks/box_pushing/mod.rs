@@ -103,7 +103,7 @@ impl BoxPushingConfig {
 }
 
 /// What a box-pushing step reports.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct BoxPushingInfo {
     /// The reward terms (all zero but the total on an unstable step).
     pub terms: BoxPushingTerms,

@@ -234,7 +234,7 @@ pub struct BoxPushingState {
 
 /// The individual reward terms of one step (each as it enters the sum, i.e. penalties
 /// are negative) and their total.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct BoxPushingTerms {
     /// `−err(q, q̇)`.
     pub joint_limit: f64,
