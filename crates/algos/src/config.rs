@@ -292,3 +292,96 @@ fn bbrl_common(
     positive("adam_epsilon", adam_epsilon)?;
     Ok(())
 }
+
+/// BBRL with the differentiable trust-region projection (the tables' BBRL-TRPL column).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BbrlTrplConfig {
+    /// Episodes (contexts) per iteration (160).
+    pub number_samples: usize,
+    /// Bound ε_μ on the mean part of the divergence (0.005).
+    pub epsilon_mean: f64,
+    /// Bound ε_Σ on the covariance part of the divergence (0.0005).
+    pub epsilon_cov: f64,
+    /// Full-batch policy gradient steps per iteration (100).
+    pub epochs: usize,
+    /// Policy learning rate (1e-4, constant).
+    pub learning_rate: f64,
+    /// Fit a context-value critic and use `A = R − V(c)` (true).
+    pub use_critic: bool,
+    /// Full-batch critic gradient steps per iteration (100).
+    pub epochs_critic: usize,
+    /// Critic learning rate (1e-4).
+    pub lr_critic: f64,
+    /// Weight α_TR of the trust-region regression loss (25.0).
+    pub trust_region_loss_weight: f64,
+    /// Hidden layers of the policy mean ([128, 128]).
+    pub hidden_layers_policy: Vec<usize>,
+    /// Hidden layers of the critic ([32, 32]).
+    pub hidden_layers_critic: Vec<usize>,
+    /// Hidden activation of both networks (tanh).
+    pub hidden_activation: Activation,
+    /// Initial standard deviation of the parameter distribution (1.0).
+    pub initial_std: f64,
+    /// Covariance parametrisation (diagonal, as the paper's KL layer).
+    pub covariance: CovarianceKind,
+    /// Which divergence the projection bounds (`kl`; also `w2`, `w2_prec`, `frob`).
+    pub projection: trpl_core::ProjectionKind,
+    /// Entropy bonus coefficient in the policy loss (0).
+    pub entropy_loss_penalty: f64,
+    /// Normalise advantages over the batch (true).
+    pub normalize_advantages: bool,
+    /// Adam's ε (1e-5).
+    pub adam_epsilon: f64,
+}
+
+impl Default for BbrlTrplConfig {
+    fn default() -> Self {
+        Self {
+            number_samples: 160,
+            epsilon_mean: 0.005,
+            epsilon_cov: 0.0005,
+            epochs: 100,
+            learning_rate: 1e-4,
+            use_critic: true,
+            epochs_critic: 100,
+            lr_critic: 1e-4,
+            trust_region_loss_weight: 25.0,
+            hidden_layers_policy: vec![128, 128],
+            hidden_layers_critic: vec![32, 32],
+            hidden_activation: Activation::Tanh,
+            initial_std: 1.0,
+            covariance: CovarianceKind::Diagonal,
+            projection: trpl_core::ProjectionKind::Kl,
+            entropy_loss_penalty: 0.0,
+            normalize_advantages: true,
+            adam_epsilon: DEFAULT_ADAM_EPSILON,
+        }
+    }
+}
+
+impl BbrlTrplConfig {
+    /// Checks every field's domain.
+    pub fn validate(&self) -> Result<()> {
+        bbrl_common(
+            self.number_samples,
+            self.normalize_advantages,
+            self.learning_rate,
+            self.lr_critic,
+            &self.hidden_layers_policy,
+            &self.hidden_layers_critic,
+            self.initial_std,
+            self.adam_epsilon,
+        )?;
+        positive("epsilon_mean", self.epsilon_mean)?;
+        positive("epsilon_cov", self.epsilon_cov)?;
+        non_negative("trust_region_loss_weight", self.trust_region_loss_weight)?;
+        non_negative("entropy_loss_penalty", self.entropy_loss_penalty)?;
+        Ok(())
+    }
+
+    /// The projection's kind and bounds.
+    pub fn projection_config(&self) -> trpl_core::ProjectionConfig {
+        trpl_core::ProjectionConfig::new(self.projection, self.epsilon_mean, self.epsilon_cov)
+    }
+}

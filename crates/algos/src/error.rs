@@ -10,7 +10,15 @@ pub enum AlgoError {
     /// The environment refused a call.
     #[error("environment: {0}")]
     Env(#[from] EnvError),
-    // TRPL-PROJECTION-VARIANT
+    /// The trust-region projection rejected its input.
+    #[error("trust-region projection in iteration {iteration}: {source}")]
+    Projection {
+        /// Iteration (1-based) whose update failed.
+        iteration: u64,
+        /// What the projection reported.
+        #[source]
+        source: trpl_core::TrplError,
+    },
     /// A configuration value is out of its domain.
     #[error("invalid configuration: `{field}` {reason}")]
     InvalidConfig {

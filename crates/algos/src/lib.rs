@@ -1,7 +1,7 @@
 //! PPO, BBRL-PPO and BBRL-TRPL on burn's ndarray backend.
 //!
 //! - [`ppo`]: step-based PPO (the baseline of every table).
-//! - [`bbrl_ppo`], `bbrl_trpl`: episodic (black-box) learners over movement-primitive
+//! - [`bbrl_ppo`], [`bbrl_trpl`]: episodic (black-box) learners over movement-primitive
 //!   parameters, sharing [`bbrl`]'s sampling and critic.
 //! - [`policy`]: Gaussian policies (MLP mean, state-independent diagonal or Cholesky
 //!   covariance) and the critic; [`nn`], [`optim`]: MLPs and Adam on burn tensors.
@@ -16,6 +16,7 @@
 
 pub mod bbrl;
 pub mod bbrl_ppo;
+pub mod bbrl_trpl;
 pub mod checkpoint;
 pub mod common;
 pub mod config;
@@ -31,7 +32,8 @@ pub mod tensor;
 pub mod testing;
 pub mod trainer;
 
-pub use config::{BbrlPpoConfig, PpoConfig};
+pub use config::{BbrlPpoConfig, BbrlTrplConfig, PpoConfig};
 pub use error::{AlgoError, Result};
 pub use metrics::{EvalResult, IterationRecord, MetricsSink, NullSink, VecSink};
 pub use trainer::{AlgoConfig, Task, Trainer, TrainerOptions};
+pub use trpl_core::ProjectionKind;

@@ -68,6 +68,14 @@ impl Scale {
         }
     }
 
+    /// The same covariance off the autodiff device.
+    pub fn inner(&self) -> Self {
+        match self {
+            Scale::Diag(s) => Scale::Diag(s.clone().inner()),
+            Scale::Chol(l) => Scale::Chol(l.clone().inner()),
+        }
+    }
+
     /// The values on the host.
     pub fn to_host(&self) -> HostScale {
         match self {

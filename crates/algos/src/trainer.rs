@@ -7,8 +7,9 @@ use envs::{EpisodicBatchEnv, VecEnv};
 use serde::{Deserialize, Serialize};
 
 use crate::bbrl_ppo::{self, BbrlPpo};
+use crate::bbrl_trpl::{self, BbrlTrpl};
 use crate::checkpoint::{self, Identity, State, StateReader};
-use crate::config::{BbrlPpoConfig, PpoConfig};
+use crate::config::{BbrlPpoConfig, BbrlTrplConfig, PpoConfig};
 use crate::error::{AlgoError, Result};
 use crate::metrics::{EvalResult, IterationRecord, MetricsSink};
 use crate::ppo::{self, Ppo};
@@ -23,6 +24,8 @@ pub enum AlgoConfig {
     Ppo(PpoConfig),
     /// BBRL with the PPO clipped surrogate.
     BbrlPpo(BbrlPpoConfig),
+    /// BBRL with the differentiable trust-region projection.
+    BbrlTrpl(BbrlTrplConfig),
 }
 
 impl AlgoConfig {
@@ -31,6 +34,7 @@ impl AlgoConfig {
         match self {
             AlgoConfig::Ppo(_) => ppo::NAME,
             AlgoConfig::BbrlPpo(_) => bbrl_ppo::NAME,
+            AlgoConfig::BbrlTrpl(_) => bbrl_trpl::NAME,
         }
     }
 
@@ -45,6 +49,7 @@ impl AlgoConfig {
         match self {
             AlgoConfig::Ppo(c) => c.validate(),
             AlgoConfig::BbrlPpo(c) => c.validate(),
+            AlgoConfig::BbrlTrpl(c) => c.validate(),
         }
     }
 
@@ -92,6 +97,7 @@ pub struct TrainerOptions {
 enum Learner {
     Ppo(Box<Ppo>),
     BbrlPpo(Box<BbrlPpo>),
+    BbrlTrpl(Box<BbrlTrpl>),
 }
 
 impl Learner {
@@ -99,24 +105,28 @@ impl Learner {
         match self {
             Learner::Ppo(l) => l.iteration(),
             Learner::BbrlPpo(l) => l.iteration(),
+            Learner::BbrlTrpl(l) => l.iteration(),
         }
     }
     fn env_steps(&self) -> u64 {
         match self {
             Learner::Ppo(l) => l.env_steps(),
             Learner::BbrlPpo(l) => l.env_steps(),
+            Learner::BbrlTrpl(l) => l.env_steps(),
         }
     }
     fn export_state(&self) -> State {
         match self {
             Learner::Ppo(l) => l.export_state(),
             Learner::BbrlPpo(l) => l.export_state(),
+            Learner::BbrlTrpl(l) => l.export_state(),
         }
     }
     fn import_state(&mut self, r: &StateReader<'_>) -> Result<()> {
         match self {
             Learner::Ppo(l) => l.import_state(r),
             Learner::BbrlPpo(l) => l.import_state(r),
+            Learner::BbrlTrpl(l) => l.import_state(r),
         }
     }
 }
@@ -142,6 +152,9 @@ impl Trainer {
             )?)),
             (AlgoConfig::BbrlPpo(c), Task::Episodic(e)) => Learner::BbrlPpo(Box::new(
                 BbrlPpo::new(c.clone(), e.context_dim(), e.num_params(), seed)?,
+            )),
+            (AlgoConfig::BbrlTrpl(c), Task::Episodic(e)) => Learner::BbrlTrpl(Box::new(
+                BbrlTrpl::new(c.clone(), e.context_dim(), e.num_params(), seed)?,
             )),
             (c, _) => {
                 return Err(AlgoError::WrongTaskKind {
@@ -239,6 +252,7 @@ impl Trainer {
         let result = match (&mut self.learner, &mut self.task) {
             (Learner::Ppo(l), Task::Step(e)) => l.run_iteration(e.as_mut()),
             (Learner::BbrlPpo(l), Task::Episodic(e)) => l.run_iteration(e.as_ref()),
+            (Learner::BbrlTrpl(l), Task::Episodic(e)) => l.run_iteration(e.as_ref()),
             _ => unreachable!("the constructor pairs learners with their kind of task"),
         };
         let rec = match result {
@@ -292,6 +306,9 @@ impl Trainer {
         match (&self.learner, &mut self.task) {
             (Learner::Ppo(l), Task::Step(e)) => l.eval_mean_policy(e.as_mut(), episodes, seed),
             (Learner::BbrlPpo(l), Task::Episodic(e)) => {
+                l.eval_mean_policy(e.as_ref(), episodes, seed)
+            }
+            (Learner::BbrlTrpl(l), Task::Episodic(e)) => {
                 l.eval_mean_policy(e.as_ref(), episodes, seed)
             }
             _ => unreachable!("the constructor pairs learners with their kind of task"),
