@@ -9,7 +9,8 @@
 //! true KL, which the paper's appendix omits — `c = 1, P = Σ_o⁻¹` for precision-scaled W2,
 //! `c = 1, P = I` for W2 and Frobenius): if `m ≤ ε_μ` the mean is returned bit-identical,
 //! else `ω = √(m/ε_μ) − 1` and `μ̃ = (μ + ω μ_o)/(1 + ω) = μ_o + k δ`, `k = √(ε_μ/m)`, so that
-//! the mean part of `μ̃` is exactly `ε_μ`. Backward: `∂L/∂μ = k g − (k c / m)(gᵀδ) P δ`.
+//! the mean part of `μ̃` is exactly `ε_μ`. ("≤ ε" means `≤ ε (1 + ACTIVE_REL_TOL)` throughout,
+//! see [`ACTIVE_REL_TOL`].) Backward: `∂L/∂μ = k g − (k c / m)(gᵀδ) P δ`.
 //!
 //! **Covariance, KL.** If `KL_Σ(Σ‖Σ_o) ≤ ε_Σ` the std is returned bit-identical. Else with
 //! `a_i = σ_o,i²/σ_i²`, `c_i = a_i − 1` and `t = 1/(1 + η)` from
@@ -38,6 +39,14 @@ use crate::divergence::{cov_part_diag, mean_part_diag};
 use crate::kl_solver;
 use crate::numeric::Real;
 use crate::{ProjectionStats, TrplError};
+
+/// Relative slack of the activity test: a part `p` counts as inside the trust region when
+/// `p ≤ ε (1 + ACTIVE_REL_TOL)`. Without it, a projected input (whose part equals ε up to
+/// rounding) could be projected again by a hair; with it, projecting twice returns the
+/// first result bit-identically. It plays the role of the reference's "η < 1e-10 means no
+/// projection" rule, but bounds the accepted violation of the bound directly (1e-9
+/// relative, below the 1e-8 the constraint is guaranteed to).
+pub const ACTIVE_REL_TOL: f64 = 1e-9;
 
 /// States per parallel task. Fixed (not derived from the thread count) so the work split,
 /// and therefore every result, is the same whatever the number of threads.
@@ -95,7 +104,7 @@ pub fn project_mean_diag(
     out: &mut [f64],
 ) -> MeanStep {
     let part = mean_part_diag(kind, mean, old_mean, old_std);
-    if part <= eps_mean {
+    if part <= eps_mean * (1.0 + ACTIVE_REL_TOL) {
         out.copy_from_slice(mean);
         return MeanStep {
             part,
@@ -159,7 +168,7 @@ pub fn project_cov_diag(
     out: &mut [f64],
 ) -> CovStep {
     let part = cov_part_diag(kind, std, old_std);
-    if part <= eps_cov {
+    if part <= eps_cov * (1.0 + ACTIVE_REL_TOL) {
         out.copy_from_slice(std);
         return CovStep::inactive(part);
     }
@@ -247,6 +256,7 @@ pub fn project_cov_diag_backward(
             }
             d_eta *= t * t;
             denom *= t;
+            let ratio = kkt_ratio(d_eta, denom);
             for i in 0..d {
                 let q = 1.0 / (std[i] * std[i]);
                 let qo = 1.0 / (old_std[i] * old_std[i]);
@@ -254,7 +264,7 @@ pub fn project_cov_diag_backward(
                 let g = grad_proj_std[i] / (2.0 * proj_std[i]);
                 let d_lambda = -st * g * st;
                 let f = st - st * qo * st;
-                let d_q = -d_eta * f / denom + d_lambda * t;
+                let d_q = -ratio * f + d_lambda * t;
                 let g_sigma = -q * d_q * q;
                 grad_std[i] = 2.0 * std[i] * g_sigma;
             }
@@ -293,6 +303,14 @@ pub fn project_cov_diag_backward(
             }
         }
     }
+}
+
+/// `dη / tr(F (Q_o − Q)/(1 + η))` of the KKT backward. For η → ∞ both factors vanish
+/// (the ratio like `1/(1 + η)`) and may underflow to 0/0; the true limit is then 0.
+#[inline]
+pub(crate) fn kkt_ratio(d_eta: f64, denom: f64) -> f64 {
+    let r = d_eta / denom;
+    if r.is_finite() { r } else { 0.0 }
 }
 
 /// Row `i` of a `rows × d` array that is either per-state (`rows = n`) or shared (`rows = 1`).

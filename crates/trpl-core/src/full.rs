@@ -33,8 +33,8 @@
 
 use crate::config::{ProjectionConfig, ProjectionKind};
 use crate::diag::{
-    CovStep, MeanStep, check_finite, expect_len, for_each_chunk, row, rows_of, sum_rows_to,
-    to_f64_vec,
+    ACTIVE_REL_TOL, CovStep, MeanStep, check_finite, expect_len, for_each_chunk, row, rows_of,
+    sum_rows_to, to_f64_vec,
 };
 use crate::divergence::{FullScratch, euclidean_sq, mean_part_full, sqrtm_from_chol};
 use crate::numeric::{Real, x_minus_log1p};
@@ -51,7 +51,7 @@ pub fn project_mean_full(
     out: &mut [f64],
 ) -> MeanStep {
     let part = mean_part_full(kind, mean, old_mean, old_chol, scratch);
-    if part <= eps_mean {
+    if part <= eps_mean * (1.0 + ACTIVE_REL_TOL) {
         out.copy_from_slice(mean);
         return MeanStep {
             part,
@@ -122,7 +122,7 @@ pub fn project_cov_full(
             n.copy_from_slice(&chol[..d * d]);
             linalg::solve_lower_mat(old_chol, n, d);
             let part = kl_part_from_whitened(n, d);
-            if part <= eps_cov {
+            if part <= eps_cov * (1.0 + ACTIVE_REL_TOL) {
                 out.copy_from_slice(&chol[..d * d]);
                 return inactive(part);
             }
@@ -153,7 +153,7 @@ pub fn project_cov_full(
             let [s, so, f, vt, so_inv, prod, ..] = &mut scratch.m;
             let w = &mut scratch.v[0];
             let part = w2_part(kind, chol, old_chol, d, s, so, f, vt, w, so_inv, prod);
-            if part <= eps_cov {
+            if part <= eps_cov * (1.0 + ACTIVE_REL_TOL) {
                 out.copy_from_slice(&chol[..d * d]);
                 return inactive(part);
             }
@@ -170,7 +170,7 @@ pub fn project_cov_full(
             linalg::gram_lower(chol, a, d);
             linalg::gram_lower(old_chol, ao, d);
             let part = euclidean_sq(a, ao);
-            if part <= eps_cov {
+            if part <= eps_cov * (1.0 + ACTIVE_REL_TOL) {
                 out.copy_from_slice(&chol[..d * d]);
                 return inactive(part);
             }
@@ -392,10 +392,10 @@ fn cov_backward_active(
             for i in 0..d * d {
                 f[i] = st[i] - f[i];
             }
-            let denom = t * linalg::frob_dot(f, t1);
+            let ratio = crate::diag::kkt_ratio(d_eta, t * linalg::frob_dot(f, t1));
             // dQ = −dη F / denom + t dΛ, into t2.
             for i in 0..d * d {
-                t2[i] = -d_eta * f[i] / denom + t * dl[i];
+                t2[i] = -ratio * f[i] + t * dl[i];
             }
             // ∂L/∂Σ = −Q dQ Q.
             linalg::matmul(q, t2, t1, d);
@@ -754,4 +754,25 @@ impl FullProjection {
         );
         Ok(sum_rows_to(out_grad, self.cov_rows, self.chol_rows, dd))
     }
+}
+
+/// Cholesky factors of a batch of covariance matrices (`[rows, d, d]`, row-major; only the
+/// lower triangles are read), for callers that hold covariances rather than factors.
+///
+/// # Errors
+/// [`TrplError::NonFinite`] or [`TrplError::NotPositiveDefinite`] naming the state (and
+/// the pivot at which the factorisation failed); [`TrplError::ShapeMismatch`] if the
+/// length is not a multiple of `d²`.
+pub fn cholesky_batch(field: &'static str, d: usize, cov: &[f64]) -> Result<Vec<f64>, TrplError> {
+    rows_of(field, cov.len(), d * d, None)?;
+    check_finite(field, cov, d * d)?;
+    let mut out = cov.to_vec();
+    for (state, a) in out.chunks_exact_mut(d * d).enumerate() {
+        linalg::cholesky_in_place(a, d).map_err(|pivot| TrplError::NotPositiveDefinite {
+            field,
+            state,
+            pivot,
+        })?;
+    }
+    Ok(out)
 }
