@@ -38,6 +38,8 @@ pub mod diag;
 pub mod divergence;
 mod error;
 pub mod full;
+#[doc(hidden)]
+pub mod json;
 pub mod kl_solver;
 pub mod linalg;
 pub mod loss;
