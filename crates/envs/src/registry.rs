@@ -68,7 +68,7 @@ pub struct TaskInfo {
     /// Seconds per control step.
     pub dt: f64,
     /// Model file, relative to the asset folder.
-    pub model_file: &'static str,
+    pub model_file: String,
 }
 
 struct Entry {
@@ -249,7 +249,7 @@ pub fn task_info(name: &str) -> Result<TaskInfo, EnvError> {
         num_params,
         max_steps: spec.max_steps,
         dt: spec.dt,
-        model_file: e.model_file,
+        model_file: e.model_file.to_string(),
     })
 }
 

@@ -1,0 +1,141 @@
+//! Environment throughput.
+//!
+//! - `step_based/<task>/env`: full episodes (reset + every control step) of the task;
+//!   `step_based/<task>/raw_mj_step`: the same episodes with only the controls written
+//!   and `mj_step` called (no observation, reward or instability check). The ratio is our
+//!   overhead per step over the physics.
+//! - `black_box/<task>/threads_<n>`: batches of black-box episodes (trajectory generation,
+//!   PD tracking, simulation) on n threads.
+//!
+//! Run with `cargo bench -p envs --bench envs -- --warm-up-time 1 --measurement-time 3`.
+
+use std::hint::black_box;
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_main};
+use envs::rng::{TaskRng, uniform};
+use envs::tasks::box_pushing::{ACTION_SCALE, BoxPushing, BoxPushingConfig, TORQUE_MAX};
+use envs::tasks::reacher::{Reacher, ReacherConfig};
+use envs::{Env, EpisodeJob, EpisodicBatchEnv};
+use rand::SeedableRng;
+
+/// Black-box episodes per measured batch.
+const BATCH: usize = 16;
+
+fn actions(steps: usize, dim: usize) -> Vec<f64> {
+    let mut rng = TaskRng::seed_from_u64(1);
+    (0..steps * dim)
+        .map(|_| uniform(&mut rng, -1.0, 1.0))
+        .collect()
+}
+
+fn step_based(c: &mut Criterion) {
+    let mut g = c.benchmark_group("step_based");
+
+    let mut bp = BoxPushing::new(&BoxPushingConfig::default(), 0).expect("box pushing");
+    let (t, fs) = (bp.spec().max_steps, bp.sim().frame_skip());
+    let acts = actions(t, 7);
+    let mut obs = vec![0.0; bp.spec().obs_dim];
+    g.throughput(Throughput::Elements(t as u64));
+    g.bench_function(BenchmarkId::new("box_pushing", "env"), |b| {
+        b.iter(|| {
+            bp.reset_with_seed(3, &mut obs).unwrap();
+            let mut ret = 0.0;
+            for a in acts.chunks(7) {
+                ret += bp.step(a, &mut obs).unwrap().reward;
+            }
+            black_box(ret)
+        })
+    });
+    g.bench_function(BenchmarkId::new("box_pushing", "raw_mj_step"), |b| {
+        b.iter(|| {
+            bp.reset_with_seed(3, &mut obs).unwrap();
+            let d = bp.sim_mut().data_mut();
+            for a in acts.chunks(7) {
+                let mut ctrl = [0.0; 7];
+                for i in 0..7 {
+                    ctrl[i] = (ACTION_SCALE * a[i] + d.qfrc_bias()[i])
+                        .clamp(-TORQUE_MAX[i], TORQUE_MAX[i]);
+                }
+                d.ctrl_mut().copy_from_slice(&ctrl);
+                for _ in 0..fs {
+                    d.step();
+                }
+            }
+            black_box(d.qpos()[0])
+        })
+    });
+
+    let mut r = Reacher::new(&ReacherConfig::default(), 0).expect("reacher");
+    let (t, fs) = (r.spec().max_steps, r.sim().frame_skip());
+    let acts = actions(t, 5);
+    let mut obs = vec![0.0; r.spec().obs_dim];
+    g.throughput(Throughput::Elements(t as u64));
+    g.bench_function(BenchmarkId::new("reacher5d", "env"), |b| {
+        b.iter(|| {
+            r.reset_with_seed(3, &mut obs).unwrap();
+            let mut ret = 0.0;
+            for a in acts.chunks(5) {
+                ret += r.step(a, &mut obs).unwrap().reward;
+            }
+            black_box(ret)
+        })
+    });
+    g.bench_function(BenchmarkId::new("reacher5d", "raw_mj_step"), |b| {
+        b.iter(|| {
+            r.reset_with_seed(3, &mut obs).unwrap();
+            let d = r.sim_mut().data_mut();
+            for a in acts.chunks(5) {
+                d.ctrl_mut().copy_from_slice(a);
+                for _ in 0..fs {
+                    d.step();
+                }
+            }
+            black_box(d.qpos()[0])
+        })
+    });
+    g.finish();
+}
+
+fn jobs(env: &dyn EpisodicBatchEnv) -> Vec<EpisodeJob> {
+    let seeds: Vec<u64> = (0..BATCH as u64).collect();
+    let contexts = env.sample_contexts(&seeds).unwrap();
+    let mut rng = TaskRng::seed_from_u64(2);
+    seeds
+        .iter()
+        .zip(contexts)
+        .map(|(&seed, context)| EpisodeJob {
+            seed,
+            context,
+            params: (0..env.num_params())
+                .map(|_| uniform(&mut rng, -0.5, 0.5))
+                .collect(),
+        })
+        .collect()
+}
+
+fn black_box_episodes(c: &mut Criterion) {
+    let mut g = c.benchmark_group("black_box");
+    g.throughput(Throughput::Elements(BATCH as u64));
+    // A batch takes a large fraction of a second; ten samples keep the run short.
+    g.sample_size(10);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    for name in ["box_pushing_dense_bb", "reacher5d_sparse_bb"] {
+        for threads in [1, cores] {
+            let env = envs::make_episodic(name, threads).unwrap();
+            let batch = jobs(&*env);
+            g.bench_function(BenchmarkId::new(name, format!("threads_{threads}")), |b| {
+                b.iter(|| black_box(env.run_episodes(&batch).unwrap()))
+            });
+            if cores == 1 {
+                break;
+            }
+        }
+    }
+    g.finish();
+}
+
+#[allow(missing_docs)]
+mod group {
+    criterion::criterion_group!(benches, super::step_based, super::black_box_episodes);
+}
+criterion_main!(group::benches);
