@@ -55,16 +55,6 @@ fn request(args: &[String]) -> Result<Option<RolloutRequest>, String> {
     if req.task.is_empty() {
         return Err("--task (or --request) is required; --list shows the names".into());
     }
-    let info = envs::task_info(&req.task).map_err(|e| e.to_string())?;
-    match info.kind {
-        envs::TaskKind::BlackBox if req.params.is_none() => {
-            req.params = Some(vec![0.0; info.num_params])
-        }
-        envs::TaskKind::StepBased if req.actions.is_none() => {
-            req.actions = Some(vec![vec![0.0; info.act_dim]; info.max_steps]);
-        }
-        _ => {}
-    }
     Ok(Some(req))
 }
 

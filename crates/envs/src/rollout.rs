@@ -9,7 +9,9 @@
 //! {"task": "box_pushing_dense_bb", "seed": 0, "params": [0.0, ...]}
 //! ```
 //! An absent `context` is drawn from the seed, as in training. Step-based rollouts run
-//! as many steps as there are actions (at most the horizon).
+//! as many steps as there are actions (at most the horizon); without `actions`, a full
+//! episode of zero actions. A black-box rollout without `params` uses zero parameters
+//! (the robot holds its start posture).
 
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value, json};
@@ -34,10 +36,10 @@ pub struct RolloutRequest {
     /// An explicit context; drawn from the seed if absent.
     #[serde(default)]
     pub context: Option<Vec<f64>>,
-    /// Black-box: the raw movement-primitive parameters.
+    /// Black-box: the raw movement-primitive parameters (default: zeros).
     #[serde(default)]
     pub params: Option<Vec<f64>>,
-    /// Step-based: the actions, one per control step.
+    /// Step-based: the actions, one per control step (default: a full episode of zeros).
     #[serde(default)]
     pub actions: Option<Vec<Vec<f64>>>,
     /// A task configuration other than the registered default.
@@ -95,9 +97,12 @@ fn step_rollout<E: Env>(request: &RolloutRequest, config: &E::Config) -> Result<
             "a step-based task takes `actions`, not `params`/`black_box`",
         ));
     }
-    let actions = request.actions.clone().unwrap_or_default();
     let mut env = E::new(config, 0)?;
     let spec = env.spec().clone();
+    let actions = request
+        .actions
+        .clone()
+        .unwrap_or_else(|| vec![vec![0.0; spec.act_dim]; spec.max_steps]);
     if actions.len() > spec.max_steps {
         return Err(bad(format!(
             "{} actions for an episode of {} steps",
@@ -171,7 +176,7 @@ fn bb_rollout<E: EpisodicTask>(
     let params = request
         .params
         .clone()
-        .ok_or_else(|| bad("a black-box rollout needs `params`"))?;
+        .unwrap_or_else(|| vec![0.0; crate::EpisodicBatchEnv::num_params(&bb)]);
     let context = match &request.context {
         Some(c) => c.clone(),
         None => crate::EpisodicBatchEnv::sample_contexts(&bb, &[request.seed])?.remove(0),

@@ -91,10 +91,20 @@ fn malformed_requests_are_errors() {
         task: "reacher5d_dense_bb".into(),
         ..RolloutRequest::default()
     };
-    assert!(matches!(
-        rollout_json(&no_params),
-        Err(EnvError::Rollout(_))
-    ));
+    // Defaults: zero parameters, a full episode of zero actions.
+    let doc = rollout_json(&no_params).unwrap();
+    assert_eq!(doc["params"], serde_json::json!(vec![0.0; 25]));
+    let no_actions = RolloutRequest {
+        task: "reacher5d_dense".into(),
+        ..RolloutRequest::default()
+    };
+    assert_eq!(
+        rollout_json(&no_actions).unwrap()["steps"]
+            .as_array()
+            .unwrap()
+            .len(),
+        200
+    );
     let wrong = RolloutRequest {
         task: "reacher5d_dense".into(),
         params: Some(vec![0.0; 25]),
