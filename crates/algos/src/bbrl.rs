@@ -54,6 +54,9 @@ pub(crate) struct Core {
     pub episodes: u64,
 }
 
+/// Mean loss of the critic fit and explained variance of its values at sampling time.
+pub(crate) type CriticStats = (f64, f64);
+
 /// One iteration's episodes and the sampling policy's outputs on them.
 pub(crate) struct Batch {
     /// `[B, context_dim]`.
@@ -224,7 +227,7 @@ impl Core {
         c: &Common<'_>,
         batch: &Batch,
         i: u64,
-    ) -> Result<(Vec<f64>, Option<(f64, f64)>)> {
+    ) -> Result<(Vec<f64>, Option<CriticStats>)> {
         let b = batch.returns.len();
         let mut adv = batch.returns.clone();
         let mut critic_stats = None;
@@ -276,7 +279,7 @@ impl Core {
         name: &'static str,
         i: u64,
         batch: &Batch,
-        critic: Option<(f64, f64)>,
+        critic: Option<CriticStats>,
         lr: f64,
     ) -> IterationRecord {
         self.iteration = i;

@@ -150,7 +150,7 @@ impl PpoConfig {
     pub fn validate(&self) -> Result<()> {
         nonzero("number_samples", self.number_samples)?;
         nonzero("num_envs", self.num_envs)?;
-        if self.number_samples % self.num_envs != 0 {
+        if !self.number_samples.is_multiple_of(self.num_envs) {
             return Err(invalid(
                 "number_samples",
                 format!(

@@ -64,6 +64,9 @@ pub struct Ppo {
     episodes: u64,
 }
 
+/// Success flag and task metrics at the end of an evaluation episode.
+type EpisodeEnd = (bool, Vec<(&'static str, f64)>);
+
 /// What one rollout collected (all buffers `[T, N, ·]` flattened time-major).
 struct Rollout {
     obs: Vec<f64>,
@@ -80,7 +83,7 @@ impl Ppo {
     /// A fresh learner for a task with `obs_dim` observations and `act_dim` actions.
     pub fn new(cfg: PpoConfig, obs_dim: usize, act_dim: usize, seed: u64) -> Result<Self> {
         cfg.validate()?;
-        if cfg.number_samples % cfg.number_minibatches != 0 {
+        if !cfg.number_samples.is_multiple_of(cfg.number_minibatches) {
             return Err(AlgoError::InvalidConfig {
                 field: "number_minibatches",
                 reason: format!("must divide number_samples = {}", cfg.number_samples),
@@ -318,13 +321,13 @@ impl Ppo {
         // 3. GAE and value targets.
         let (gamma, lambda) = (self.cfg.discount, self.cfg.gae_lambda);
         let mut adv = vec![0.0; batch];
-        for k in 0..n {
+        for (k, &last_value) in last_values.iter().enumerate() {
             let mut next_adv = 0.0;
             for t in (0..steps).rev() {
                 let idx = t * n + k;
                 let not_done = if ro.dones[idx] { 0.0 } else { 1.0 };
                 let next_value = if t + 1 == steps {
-                    last_values[k]
+                    last_value
                 } else {
                     values[idx + n]
                 };
@@ -476,7 +479,7 @@ impl Ppo {
             let mut ret = vec![0.0; n];
             let mut len = vec![0usize; n];
             let mut unstable = vec![false; n];
-            let mut ended: Vec<Option<(bool, Vec<(&'static str, f64)>)>> = vec![None; n];
+            let mut ended: Vec<Option<EpisodeEnd>> = vec![None; n];
             for _ in 0..max_steps {
                 let obs = self.normalized(&raw);
                 let actions = to_f64_vec(&policy.mean(tensor2(&obs, n, od, &device)));
