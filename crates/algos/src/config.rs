@@ -160,8 +160,11 @@ impl PpoConfig {
             ));
         }
         nonzero("number_minibatches", self.number_minibatches)?;
-        if self.number_minibatches > self.number_samples {
-            return Err(invalid("number_minibatches", "exceeds number_samples"));
+        if !self.number_samples.is_multiple_of(self.number_minibatches) {
+            return Err(invalid(
+                "number_minibatches",
+                format!("must divide number_samples = {}", self.number_samples),
+            ));
         }
         positive("learning_rate", self.learning_rate)?;
         positive("lr_critic", self.lr_critic)?;

@@ -149,4 +149,38 @@ mod tests {
             );
         }
     }
+
+    /// The reward scaler against a direct computation: the running discounted returns of
+    /// every copy, their population variance over all updates, the division and the clip.
+    #[test]
+    fn reward_scaling_divides_by_the_std_of_the_discounted_return() {
+        const TOL: f64 = 1e-9;
+        let (gamma, clip) = (0.9, 10.0);
+        let mut scaler = RewardScaler::new(2);
+        scaler.stats.count = 0.0;
+        let steps = [
+            ([1.0, -2.0], [false, false]),
+            ([0.5, 3.0], [true, false]),
+            ([2.0, 1.0], [false, true]),
+        ];
+        let mut ret = [0.0f64; 2];
+        let mut seen = Vec::new();
+        for (r, done) in steps {
+            for k in 0..2 {
+                ret[k] = ret[k] * gamma + r[k];
+            }
+            seen.extend_from_slice(&ret);
+            let m = seen.iter().sum::<f64>() / seen.len() as f64;
+            let var = seen.iter().map(|x| (x - m).powi(2)).sum::<f64>() / seen.len() as f64;
+            let mut got = r;
+            scaler.scale(&mut got, &done, gamma, clip);
+            for k in 0..2 {
+                let expect = (r[k] / (var + NORM_EPS).sqrt()).clamp(-clip, clip);
+                assert!((got[k] - expect).abs() < TOL, "{} vs {expect}", got[k]);
+                if done[k] {
+                    ret[k] = 0.0;
+                }
+            }
+        }
+    }
 }

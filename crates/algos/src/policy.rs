@@ -670,3 +670,70 @@ mod tests {
         assert!(old.kl_cov_part(&old).abs() < TOL);
     }
 }
+
+#[cfg(test)]
+mod gradient_tests {
+    use super::*;
+    use crate::rng::{Stream, standard_normal, stream_rng};
+    use crate::tensor::{scalar, tensor2, to_f64_vec, train_device};
+
+    /// Central-difference step on the raw covariance parameter (f32 arithmetic).
+    const FD_STEP: f64 = 1e-2;
+    /// Agreement of autodiff with central differences in f32.
+    const FD_TOL: f64 = 2e-2;
+
+    /// ∂/∂p Σᵢ log N(xᵢ; μᵢ, Σ(p)) through the Cholesky parametrisation (softplus
+    /// diagonal, strictly lower part, triangular inverse, log-determinant), autodiff
+    /// against central differences.
+    #[test]
+    fn full_covariance_log_prob_gradient_matches_finite_differences() {
+        let dev = train_device();
+        let (n, d) = (5, 3);
+        let mut rng = stream_rng(4, 0, 0, Stream::Init);
+        let mut policy = GaussianPolicy::new(
+            2,
+            d,
+            &[4],
+            Activation::Tanh,
+            0.7,
+            CovarianceKind::Full,
+            &mut rng,
+            &dev,
+        );
+        let raw: Vec<f64> = (0..d * d)
+            .map(|_| 0.3 * standard_normal(&mut rng))
+            .collect();
+        let inputs: Vec<f64> = (0..n * 2).map(|_| standard_normal(&mut rng)).collect();
+        let xs: Vec<f64> = (0..n * d).map(|_| standard_normal(&mut rng)).collect();
+        let total = |policy: &GaussianPolicy| {
+            policy
+                .forward(tensor2(&inputs, n, 2, &dev))
+                .log_prob(tensor2(&xs, n, d, &dev))
+                .sum()
+        };
+        let set =
+            |policy: &mut GaussianPolicy, p: &[f64]| policy.cov = leaf(tensor2(p, d, d, &dev));
+        set(&mut policy, &raw);
+        let grads = total(&policy).backward();
+        let g = to_f64_vec(&policy.cov.grad(&grads).expect("covariance gradient"));
+        let mut worst = 0.0f64;
+        for k in 0..d * d {
+            let (i, j) = (k / d, k % d);
+            let mut plus = raw.clone();
+            plus[k] += FD_STEP;
+            let mut minus = raw.clone();
+            minus[k] -= FD_STEP;
+            set(&mut policy, &plus);
+            let fp = scalar(&total(&policy));
+            set(&mut policy, &minus);
+            let fm = scalar(&total(&policy));
+            let fd = (fp - fm) / (2.0 * FD_STEP);
+            if j > i {
+                // The upper triangle of the parameter is unused.
+                assert_eq!(g[k], 0.0, "entry ({i}, {j}) should get no gradient");
+            }
+            worst = worst.max((g[k] - fd).abs() / fd.abs().max(1.0));
+        }
+        assert!(worst < FD_TOL, "largest relative gradient error {worst:e}");
+    }
+}

@@ -83,12 +83,6 @@ impl Ppo {
     /// A fresh learner for a task with `obs_dim` observations and `act_dim` actions.
     pub fn new(cfg: PpoConfig, obs_dim: usize, act_dim: usize, seed: u64) -> Result<Self> {
         cfg.validate()?;
-        if !cfg.number_samples.is_multiple_of(cfg.number_minibatches) {
-            return Err(AlgoError::InvalidConfig {
-                field: "number_minibatches",
-                reason: format!("must divide number_samples = {}", cfg.number_samples),
-            });
-        }
         let device = train_device();
         let mut rng = stream_rng(seed, 0, 0, Stream::Init);
         let policy = GaussianPolicy::new(
@@ -320,22 +314,7 @@ impl Ppo {
 
         // 3. GAE and value targets.
         let (gamma, lambda) = (self.cfg.discount, self.cfg.gae_lambda);
-        let mut adv = vec![0.0; batch];
-        for (k, &last_value) in last_values.iter().enumerate() {
-            let mut next_adv = 0.0;
-            for t in (0..steps).rev() {
-                let idx = t * n + k;
-                let not_done = if ro.dones[idx] { 0.0 } else { 1.0 };
-                let next_value = if t + 1 == steps {
-                    last_value
-                } else {
-                    values[idx + n]
-                };
-                let delta = ro.rewards[idx] + gamma * next_value * not_done - values[idx];
-                next_adv = delta + gamma * lambda * not_done * next_adv;
-                adv[idx] = next_adv;
-            }
-        }
+        let mut adv = gae(&ro.rewards, &values, &ro.dones, &last_values, gamma, lambda);
         let returns: Vec<f64> = adv.iter().zip(&values).map(|(a, v)| a + v).collect();
         if self.cfg.normalize_advantages {
             normalize_advantages(&mut adv);
@@ -553,5 +532,84 @@ impl Ppo {
         self.env_steps = r.int("env_steps")?;
         self.episodes = r.int("episodes")?;
         Ok(())
+    }
+}
+
+/// Generalised advantage estimation over time-major `[T, N]` buffers:
+/// `δ_t = r_t + γ V_{t+1} (1 − d_t) − V_t`, `A_t = δ_t + γ λ (1 − d_t) A_{t+1}`, with
+/// `V_T = last_values` (the observation after the last step) and `d_t` = the episode
+/// ended at step t (truncations already carry their bootstrap in `r_t`).
+pub fn gae(
+    rewards: &[f64],
+    values: &[f64],
+    dones: &[bool],
+    last_values: &[f64],
+    gamma: f64,
+    lambda: f64,
+) -> Vec<f64> {
+    let n = last_values.len();
+    let steps = rewards.len() / n;
+    let mut adv = vec![0.0; rewards.len()];
+    for (k, &last_value) in last_values.iter().enumerate() {
+        let mut next_adv = 0.0;
+        for t in (0..steps).rev() {
+            let idx = t * n + k;
+            let not_done = if dones[idx] { 0.0 } else { 1.0 };
+            let next_value = if t + 1 == steps {
+                last_value
+            } else {
+                values[idx + n]
+            };
+            let delta = rewards[idx] + gamma * next_value * not_done - values[idx];
+            next_adv = delta + gamma * lambda * not_done * next_adv;
+            adv[idx] = next_adv;
+        }
+    }
+    adv
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// GAE against its definition as a discounted sum of TD errors within an episode:
+    /// `A_t = Σ_l (γλ)^l δ_{t+l}`, stopping after the step that ends the episode.
+    #[test]
+    fn gae_equals_the_discounted_sum_of_td_errors() {
+        const TOL: f64 = 1e-12;
+        let (steps, n, gamma, lambda) = (9usize, 3usize, 0.9, 0.8);
+        let f = |i: usize| ((i * 7919) % 13) as f64 / 13.0 - 0.4;
+        let rewards: Vec<f64> = (0..steps * n).map(f).collect();
+        let values: Vec<f64> = (0..steps * n).map(|i| f(i + 5) * 2.0).collect();
+        let dones: Vec<bool> = (0..steps * n).map(|i| i % 7 == 3).collect();
+        let last: Vec<f64> = (0..n).map(|k| f(k + 11)).collect();
+        let adv = gae(&rewards, &values, &dones, &last, gamma, lambda);
+        let v_next = |t: usize, k: usize| {
+            if t + 1 == steps {
+                last[k]
+            } else {
+                values[(t + 1) * n + k]
+            }
+        };
+        let delta = |t: usize, k: usize| {
+            let nd = if dones[t * n + k] { 0.0 } else { 1.0 };
+            rewards[t * n + k] + gamma * v_next(t, k) * nd - values[t * n + k]
+        };
+        let mut worst = 0.0f64;
+        for k in 0..n {
+            for t in 0..steps {
+                let mut expect = 0.0;
+                let mut w = 1.0;
+                for u in t..steps {
+                    expect += w * delta(u, k);
+                    if dones[u * n + k] {
+                        break;
+                    }
+                    w *= gamma * lambda;
+                }
+                worst = worst.max((adv[t * n + k] - expect).abs());
+            }
+        }
+        assert!(worst < TOL, "largest GAE error {worst:e}");
     }
 }

@@ -131,3 +131,47 @@ fn every_projection_keeps_every_context_inside_its_bounds() {
         assert_bounds(&sink, &cfg, &format!("{projection:?}/{covariance:?}"));
     }
 }
+
+/// Agreement of the policy's covariance after the reset with the projected covariance
+/// (round trip of f32 values through the softplus parametrisation), relative to ε_Σ.
+const RESET_TOL: f64 = 1e-3;
+
+#[test]
+fn covariance_parameter_is_reset_to_the_projected_covariance() {
+    use algos::bbrl_trpl::BbrlTrpl;
+    // A learning rate large enough that the network's own covariance leaves the region.
+    let cfg = BbrlTrplConfig {
+        learning_rate: 1e-2,
+        ..bandit_bbrl_trpl()
+    };
+    let env = QuadraticBandit::new(CONTEXT_DIM, NUM_PARAMS, PROBLEM_SEED);
+    let mut learner = BbrlTrpl::new(cfg.clone(), CONTEXT_DIM, NUM_PARAMS, 2).unwrap();
+    for _ in 0..3 {
+        let old = learner.policy().scale().to_host();
+        let rec = learner.run_iteration(&env).unwrap();
+        let now = learner.policy().scale().to_host();
+        let kl_now = old.kl_cov_part(&now);
+        let kl_projected = rec.get(names::KL_COV_PROJECTED).unwrap();
+        let kl_network = rec.get(names::KL_COV).unwrap();
+        eprintln!(
+            "iteration {}: network {kl_network:.3e}, projected {kl_projected:.3e}, after reset {kl_now:.3e}",
+            rec.iteration
+        );
+        assert!(
+            (kl_now - kl_projected).abs() <= RESET_TOL * cfg.epsilon_cov,
+            "iteration {}: covariance after the reset has KL {kl_now}, the projection {kl_projected}",
+            rec.iteration
+        );
+        assert!(
+            kl_now <= cfg.epsilon_cov * (1.0 + BOUND_REL_TOL),
+            "iteration {}: {kl_now}",
+            rec.iteration
+        );
+        // The setting really exercises the reset: the network alone leaves the region.
+        assert!(
+            kl_network > cfg.epsilon_cov,
+            "iteration {}: network KL {kl_network}",
+            rec.iteration
+        );
+    }
+}
