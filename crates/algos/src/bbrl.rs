@@ -58,6 +58,7 @@ pub(crate) struct Core {
 pub(crate) type CriticStats = (f64, f64);
 
 /// One iteration's episodes and the sampling policy's outputs on them.
+#[derive(Clone, Debug)]
 pub(crate) struct Batch {
     /// `[B, context_dim]`.
     pub contexts: Vec<f64>,
@@ -73,7 +74,65 @@ pub(crate) struct Batch {
     pub steps: u64,
 }
 
+/// The sampled episodes of one iteration, the input of the update phase.
+///
+/// Produced by `sample_batch` of [`crate::bbrl_ppo::BbrlPpo`] or
+/// [`crate::bbrl_trpl::BbrlTrpl`] and consumed by their `update`; splitting the two
+/// lets benches time the phases separately.
+#[derive(Clone, Debug)]
+pub struct SampledBatch {
+    iteration: u64,
+    batch: Batch,
+    time_sampling: f64,
+}
+
+impl SampledBatch {
+    /// The iteration (1-based) this batch belongs to.
+    pub fn iteration(&self) -> u64 {
+        self.iteration
+    }
+
+    /// Number of episodes.
+    pub fn episodes(&self) -> usize {
+        self.batch.returns.len()
+    }
+
+    /// Mean episode return.
+    pub fn mean_return(&self) -> f64 {
+        self.batch.stats.mean_return()
+    }
+
+    /// Wall time of the sampling, seconds.
+    pub fn time_sampling(&self) -> f64 {
+        self.time_sampling
+    }
+}
+
 impl Core {
+    /// Samples the next iteration's batch.
+    pub fn sample_batch(&self, env: &dyn EpisodicBatchEnv, b: usize) -> Result<SampledBatch> {
+        let start = Instant::now();
+        let iteration = self.iteration + 1;
+        let batch = self.sample(env, iteration, b)?;
+        Ok(SampledBatch {
+            iteration,
+            batch,
+            time_sampling: secs(start),
+        })
+    }
+
+    /// Unpacks a batch for the update, checking that it belongs to the next iteration.
+    pub fn accept(&self, s: SampledBatch) -> Result<(u64, Batch, f64)> {
+        let expected = self.iteration + 1;
+        if s.iteration != expected {
+            return Err(AlgoError::StaleBatch {
+                expected,
+                got: s.iteration,
+            });
+        }
+        Ok((s.iteration, s.batch, s.time_sampling))
+    }
+
     pub fn new(c: &Common<'_>, context_dim: usize, num_params: usize, seed: u64) -> Self {
         let device = train_device();
         let mut rng = stream_rng(seed, 0, 0, Stream::Init);
@@ -333,12 +392,11 @@ impl Core {
         sampling: f64,
         critic: f64,
         update: f64,
-        start: Instant,
     ) {
         rec.push(names::TIME_SAMPLING, sampling);
         rec.push(names::TIME_CRITIC, critic);
         rec.push(names::TIME_UPDATE, update);
-        rec.push(names::TIME_TOTAL, secs(start));
+        rec.push(names::TIME_TOTAL, sampling + critic + update);
         batch.stats.metrics.write(rec);
     }
 

@@ -16,7 +16,7 @@ use std::time::Instant;
 
 use envs::EpisodicBatchEnv;
 
-use crate::bbrl::{Common, Core};
+use crate::bbrl::{Common, Core, SampledBatch};
 use crate::checkpoint::{State, StateReader};
 use crate::common::{check_params, check_value, column, inference_copy, secs};
 use crate::config::BbrlPpoConfig;
@@ -68,16 +68,25 @@ impl BbrlPpo {
         &self.core.policy
     }
 
-    /// Runs one iteration on `env` and returns its metrics.
+    /// Runs one iteration on `env` and returns its metrics: [`Self::sample_batch`], then
+    /// [`Self::update`].
     pub fn run_iteration(&mut self, env: &dyn EpisodicBatchEnv) -> Result<IterationRecord> {
-        let i = self.core.iteration + 1;
-        let start = Instant::now();
+        let batch = self.sample_batch(env)?;
+        self.update(batch)
+    }
+
+    /// Phase 1 of the next iteration: samples its episodes with the current policy and
+    /// runs them on `env`. Leaves the learner unchanged.
+    pub fn sample_batch(&self, env: &dyn EpisodicBatchEnv) -> Result<SampledBatch> {
+        self.core.sample_batch(env, self.cfg.number_samples)
+    }
+
+    /// The rest of the iteration on a batch from [`Self::sample_batch`] of this learner
+    /// in its current state: critic fit, policy update, statistics.
+    pub fn update(&mut self, sampled: SampledBatch) -> Result<IterationRecord> {
+        let (i, batch, time_sampling) = self.core.accept(sampled)?;
         let b = self.cfg.number_samples;
         let (cd, np) = (self.core.context_dim, self.core.num_params);
-
-        // 1. Sampling.
-        let batch = self.core.sample(env, i, b)?;
-        let time_sampling = secs(start);
 
         // 2./3. Advantages from the values at sampling time, then the critic fit.
         let t_critic = Instant::now();
@@ -132,14 +141,7 @@ impl BbrlPpo {
         rec.push(names::LOSS_POLICY, loss_sum / epochs);
         rec.push(names::CLIP_FRACTION, clip_sum / epochs);
         self.core.push_policy_stats(&mut rec, &batch);
-        Core::finish_record(
-            &mut rec,
-            &batch,
-            time_sampling,
-            time_critic,
-            time_update,
-            start,
-        );
+        Core::finish_record(&mut rec, &batch, time_sampling, time_critic, time_update);
         Ok(rec)
     }
 

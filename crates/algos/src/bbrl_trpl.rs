@@ -27,7 +27,7 @@ use envs::EpisodicBatchEnv;
 use trpl_core::burn_ops;
 use trpl_core::{ProjectionConfig, TrplError};
 
-use crate::bbrl::{Common, Core};
+use crate::bbrl::{Common, Core, SampledBatch};
 use crate::checkpoint::{State, StateReader};
 use crate::common::{check_params, check_value, column, inference_copy, secs};
 use crate::config::BbrlTrplConfig;
@@ -177,17 +177,26 @@ impl BbrlTrpl {
         &self.core.policy
     }
 
-    /// Runs one iteration on `env` and returns its metrics.
+    /// Runs one iteration on `env` and returns its metrics: [`Self::sample_batch`], then
+    /// [`Self::update`].
     pub fn run_iteration(&mut self, env: &dyn EpisodicBatchEnv) -> Result<IterationRecord> {
-        let i = self.core.iteration + 1;
-        let start = Instant::now();
+        let batch = self.sample_batch(env)?;
+        self.update(batch)
+    }
+
+    /// Phase 1 of the next iteration: samples its episodes with the current policy and
+    /// runs them on `env`. Leaves the learner unchanged.
+    pub fn sample_batch(&self, env: &dyn EpisodicBatchEnv) -> Result<SampledBatch> {
+        self.core.sample_batch(env, self.cfg.number_samples)
+    }
+
+    /// The rest of the iteration on a batch from [`Self::sample_batch`] of this learner
+    /// in its current state: critic fit, policy update, statistics.
+    pub fn update(&mut self, sampled: SampledBatch) -> Result<IterationRecord> {
+        let (i, batch, time_sampling) = self.core.accept(sampled)?;
         let b = self.cfg.number_samples;
         let (cd, np) = (self.core.context_dim, self.core.num_params);
         let proj_cfg = self.cfg.projection_config();
-
-        // 1. Sampling.
-        let batch = self.core.sample(env, i, b)?;
-        let time_sampling = secs(start);
 
         // 2./3. Advantages from the values at sampling time, then the critic fit.
         let t_critic = Instant::now();
@@ -305,14 +314,7 @@ impl BbrlTrpl {
         let scale_now = self.core.policy.scale().to_host();
         rec.push(names::ENTROPY, scale_now.entropy());
         rec.push(names::MEAN_STD, scale_now.mean_std());
-        Core::finish_record(
-            &mut rec,
-            &batch,
-            time_sampling,
-            time_critic,
-            time_update,
-            start,
-        );
+        Core::finish_record(&mut rec, &batch, time_sampling, time_critic, time_update);
         Ok(rec)
     }
 

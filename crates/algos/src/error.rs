@@ -54,6 +54,14 @@ pub enum AlgoError {
         /// Name of the quantity, e.g. `losses/policy` or `policy.mean.0.weight`.
         quantity: String,
     },
+    /// An update was handed a batch sampled for another iteration.
+    #[error("batch sampled for iteration {got}, but the learner is at iteration {expected}")]
+    StaleBatch {
+        /// Iteration the learner would run next.
+        expected: u64,
+        /// Iteration of the batch.
+        got: u64,
+    },
     /// Reading or writing a checkpoint failed at the operating-system level.
     #[error("checkpoint {path}: {source}")]
     CheckpointIo {
