@@ -11,6 +11,7 @@ pub mod report;
 pub mod reproduce;
 pub mod rundir;
 pub mod stats;
+pub mod train;
 
 use std::path::PathBuf;
 
@@ -59,6 +60,9 @@ pub enum BenchError {
     /// The environment layer failed.
     #[error(transparent)]
     Env(#[from] envs::EnvError),
+    /// Training failed (boxed: the algorithm error is large).
+    #[error(transparent)]
+    Algo(Box<algos::AlgoError>),
 }
 
 /// The task family of an appendix table, as used in report titles.

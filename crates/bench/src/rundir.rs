@@ -135,14 +135,23 @@ pub fn read_metrics(dir: &Path, up_to: Option<u64>) -> Result<Vec<MetricRecord>,
         Err(source) => return Err(BenchError::Io { path, source }),
     };
     let mut out = Vec::new();
-    for (i, line) in text.lines().enumerate() {
+    let lines: Vec<&str> = text.lines().collect();
+    for (i, line) in lines.iter().enumerate() {
         if line.trim().is_empty() {
             continue;
         }
-        let record: MetricRecord = serde_json::from_str(line).map_err(|e| BenchError::Corrupt {
-            path: path.clone(),
-            message: format!("line {}: {e}", i + 1),
-        })?;
+        let record: MetricRecord = match serde_json::from_str(line) {
+            Ok(r) => r,
+            // A last line without its newline is an append cut short by a kill: the
+            // iteration it belonged to is redone from the checkpoint.
+            Err(_) if i + 1 == lines.len() && !text.ends_with('\n') => break,
+            Err(e) => {
+                return Err(BenchError::Corrupt {
+                    path: path.clone(),
+                    message: format!("line {}: {e}", i + 1),
+                });
+            }
+        };
         if up_to.is_none_or(|n| record.iteration <= n) {
             out.push(record);
         }
@@ -227,6 +236,13 @@ mod tests {
         .unwrap();
         let err = read_metrics(&dir, None).unwrap_err().to_string();
         assert!(err.contains("line 2"), "{err}");
+        // The same garbage as an unterminated last line is a cut-short append: dropped.
+        std::fs::write(
+            dir.join(METRICS_JSONL),
+            "{\"iteration\":1,\"values\":{}}\n{\"itera",
+        )
+        .unwrap();
+        assert_eq!(read_metrics(&dir, None).unwrap().len(), 1);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

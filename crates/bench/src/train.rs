@@ -1,0 +1,544 @@
+//! One training run: experiment file + task variant + seed → a run directory.
+//!
+//! The run resumes from its checkpoint when one exists (metrics written after that
+//! checkpoint by an interrupted invocation are dropped, so the curve stays exactly the
+//! one an uninterrupted run writes), checkpoints periodically, evaluates the mean policy
+//! at the end and writes `done.json`. A failure leaves `failed.txt` with the error.
+
+use std::fs::OpenOptions;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use algos::{
+    AlgoConfig, BbrlPpoConfig, IterationRecord, MetricsSink, PpoConfig, Task, Trainer,
+    TrainerOptions,
+};
+use serde::{Deserialize, Serialize};
+
+use crate::BenchError;
+use crate::config::{BudgetLevel, ExperimentConfig, Hyper, Method, TaskVariant};
+use crate::provenance::Provenance;
+use crate::report::{INTERACTIONS_KEY, SUCCESS_KEY};
+use crate::rundir::{
+    self, CHECKPOINT_DIR, CONFIG_TOML, DONE_JSON, METRICS_CSV, METRICS_JSONL, MetricRecord,
+    PROVENANCE_JSON, RUN_JSON, RunSpec, RunSummary,
+};
+
+/// Episodes of the final mean-policy evaluation.
+pub const EVAL_EPISODES: usize = 100;
+/// Seed of the evaluation contexts: the same for every run, so methods are compared on
+/// the same contexts.
+pub const EVAL_SEED: u64 = 1_000_000_007;
+/// Checkpoints per run (at most; at least one every this fraction of the run).
+const CHECKPOINTS_PER_RUN: u64 = 50;
+
+/// A request to train one run.
+#[derive(Clone, Debug)]
+pub struct TrainRequest {
+    /// The experiment file it came from.
+    pub config_path: PathBuf,
+    /// Its parsed content.
+    pub experiment: ExperimentConfig,
+    /// Task variant label or registered task (default: the first variant).
+    pub task: Option<String>,
+    /// Seed.
+    pub seed: u64,
+    /// Budget level.
+    pub budget: BudgetLevel,
+    /// Iterations instead of the budget's.
+    pub iterations: Option<u64>,
+    /// Run directory instead of the default one under `results`.
+    pub out: Option<PathBuf>,
+    /// Results folder.
+    pub results: PathBuf,
+    /// Worker threads (0 = all cores).
+    pub threads: usize,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+/// The resolved configuration saved as `config.toml` in the run directory.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ResolvedConfig {
+    /// What is run.
+    pub run: RunSpec,
+    /// Worker threads.
+    pub threads: usize,
+    /// The algorithm's full configuration, defaults included.
+    pub algorithm: AlgoConfig,
+    /// The experiment file as read.
+    pub experiment: ExperimentConfig,
+}
+
+/// Picks the task variant named by `task` (a label or a task name).
+pub fn select_variant(
+    config: &ExperimentConfig,
+    task: Option<&str>,
+) -> Result<TaskVariant, BenchError> {
+    match task {
+        None => Ok(config.tasks[0].clone()),
+        Some(t) => config
+            .tasks
+            .iter()
+            .find(|v| v.label == t || v.task == t || v.task_for(config.method) == t)
+            .cloned()
+            .ok_or_else(|| {
+                let known: Vec<&str> = config.tasks.iter().map(|v| v.label.as_str()).collect();
+                BenchError::Unsupported(format!(
+                    "`{t}` is not a task variant of this file; it has {known:?}"
+                ))
+            }),
+    }
+}
+
+/// The number of parallel environment copies for PPO: about `number_samples / horizon`,
+/// adjusted down to a divisor of `number_samples`.
+pub fn ppo_num_envs(number_samples: u64, horizon: usize) -> usize {
+    let target = number_samples.div_ceil(horizon.max(1) as u64).max(1);
+    (1..=target)
+        .rev()
+        .find(|n| number_samples.is_multiple_of(*n))
+        .unwrap_or(1) as usize
+}
+
+fn need<T: Copy>(value: Option<T>, row: &str, method: Method) -> Result<T, BenchError> {
+    value.ok_or_else(|| {
+        BenchError::Unsupported(format!("{} needs the row `{row}`", method.display_name()))
+    })
+}
+
+fn activation(a: crate::config::Activation) -> algos::nn::Activation {
+    match a {
+        crate::config::Activation::Tanh => algos::nn::Activation::Tanh,
+        crate::config::Activation::Relu => algos::nn::Activation::Relu,
+    }
+}
+
+/// Turns a table column into the algorithm's configuration.
+pub fn algo_config(
+    method: Method,
+    h: &Hyper,
+    task: &envs::TaskInfo,
+    iterations: u64,
+) -> Result<AlgoConfig, BenchError> {
+    let critic_layers = h.hidden_layers_critic.clone().unwrap_or_default();
+    match method {
+        Method::Ppo => {
+            let clip = need(h.normalization_clip, "normalization_clip", method)?;
+            Ok(AlgoConfig::Ppo(PpoConfig {
+                number_samples: h.number_samples as usize,
+                num_envs: ppo_num_envs(h.number_samples, task.max_steps),
+                epochs: h.epochs as usize,
+                learning_rate: h.learning_rate,
+                epochs_critic: need(h.epochs_critic, "epochs_critic", method)? as usize,
+                lr_critic: need(h.lr_critic, "lr_critic", method)?,
+                number_minibatches: need(h.number_minibatches, "number_minibatches", method)?
+                    as usize,
+                hidden_layers_policy: h.hidden_layers_policy.clone(),
+                hidden_layers_critic: critic_layers,
+                hidden_activation: activation(h.hidden_activation),
+                initial_std: h.initial_std,
+                discount: need(h.discount, "discount", method)?,
+                gae_lambda: need(h.gae_lambda, "gae_lambda", method)?,
+                ratio_clip: need(h.ratio_clip, "ratio_clip", method)?,
+                critic_clip: need(h.critic_clip, "critic_clip", method)?,
+                entropy_loss_penalty: h.entropy_coefficient,
+                normalize_observations: need(
+                    h.normalize_observations,
+                    "normalize_observations",
+                    method,
+                )?,
+                normalize_rewards: need(h.normalize_rewards, "normalize_rewards", method)?,
+                clip_observations: clip,
+                clip_rewards: clip,
+                // The learning rate decays linearly to zero over the run.
+                lr_decay_iterations: iterations,
+                ..PpoConfig::default()
+            }))
+        }
+        Method::BbrlPpo => Ok(AlgoConfig::BbrlPpo(BbrlPpoConfig {
+            number_samples: h.number_samples as usize,
+            epochs: h.epochs as usize,
+            learning_rate: h.learning_rate,
+            use_critic: h.use_critic,
+            epochs_critic: h.epochs_critic.unwrap_or(0) as usize,
+            lr_critic: h.lr_critic.unwrap_or(h.learning_rate),
+            hidden_layers_policy: h.hidden_layers_policy.clone(),
+            hidden_layers_critic: critic_layers,
+            hidden_activation: activation(h.hidden_activation),
+            initial_std: h.initial_std,
+            ratio_clip: need(h.ratio_clip, "ratio_clip", method)?,
+            critic_clip: h.critic_clip.unwrap_or(0.0),
+            entropy_loss_penalty: h.entropy_coefficient,
+            ..BbrlPpoConfig::default()
+        })),
+        Method::BbrlTrpl => bbrl_trpl_config(h, critic_layers),
+        Method::Ndp => Err(BenchError::Unsupported("NDP is not implemented yet".into())),
+    }
+}
+
+fn bbrl_trpl_config(h: &Hyper, critic_layers: Vec<usize>) -> Result<AlgoConfig, BenchError> {
+    let method = Method::BbrlTrpl;
+    Ok(AlgoConfig::BbrlTrpl(algos::BbrlTrplConfig {
+        number_samples: h.number_samples as usize,
+        epsilon_mean: need(h.eps_mean, "eps_mean", method)?,
+        epsilon_cov: need(h.eps_cov, "eps_cov", method)?,
+        epochs: h.epochs as usize,
+        learning_rate: h.learning_rate,
+        use_critic: h.use_critic,
+        epochs_critic: h.epochs_critic.unwrap_or(0) as usize,
+        lr_critic: h.lr_critic.unwrap_or(h.learning_rate),
+        trust_region_loss_weight: need(
+            h.trust_region_loss_weight,
+            "trust_region_loss_weight",
+            method,
+        )?,
+        hidden_layers_policy: h.hidden_layers_policy.clone(),
+        hidden_layers_critic: critic_layers,
+        hidden_activation: activation(h.hidden_activation),
+        initial_std: h.initial_std,
+        entropy_loss_penalty: h.entropy_coefficient,
+        ..algos::BbrlTrplConfig::default()
+    }))
+}
+
+/// Checks the movement-primitive rows of the table against the registered task.
+fn check_task_rows(method: Method, h: &Hyper, task: &envs::TaskInfo) -> Result<(), BenchError> {
+    if !method.is_black_box() {
+        return Ok(());
+    }
+    if let (Some(basis), Some(zero)) = (h.basis_functions, h.zero_basis) {
+        let per_dof = basis + zero + h.zero_goal_basis.unwrap_or(0);
+        tracing::debug!(
+            per_dof,
+            params = task.num_params,
+            "movement primitive of {}",
+            task.name
+        );
+    }
+    if h.weight_scale.is_some_and(|s| s != 1.0) {
+        return Err(BenchError::Unsupported(format!(
+            "weight_scale {} differs from the task's movement primitive (1)",
+            h.weight_scale.unwrap_or(1.0)
+        )));
+    }
+    Ok(())
+}
+
+/// The task object an algorithm trains on.
+pub fn make_task(config: &AlgoConfig, task: &str, threads: usize) -> Result<Task, BenchError> {
+    Ok(match config {
+        AlgoConfig::Ppo(c) => Task::Step(envs::make_vec_env(task, c.num_envs)?),
+        _ => Task::Episodic(envs::make_episodic(task, threads)?),
+    })
+}
+
+/// Appends every record to `metrics.jsonl` and `metrics.csv`, and drives the progress bar.
+struct RunSink {
+    jsonl: std::fs::File,
+    csv: std::fs::File,
+    csv_header: bool,
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl MetricsSink for RunSink {
+    fn record(
+        &mut self,
+        record: &IterationRecord,
+    ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+        let values = record.entries.iter().cloned().collect();
+        let m = MetricRecord {
+            iteration: record.iteration,
+            values,
+        };
+        writeln!(self.jsonl, "{}", serde_json::to_string(&m)?)?;
+        if !self.csv_header {
+            let names: Vec<&str> = record.entries.iter().map(|(n, _)| n.as_str()).collect();
+            writeln!(self.csv, "iteration,{}", names.join(","))?;
+            self.csv_header = true;
+        }
+        let values: Vec<String> = record.entries.iter().map(|(_, v)| v.to_string()).collect();
+        writeln!(self.csv, "{},{}", record.iteration, values.join(","))?;
+        if let Some(bar) = &self.bar {
+            bar.set_position(record.iteration);
+            bar.set_message(format!(
+                "{:.0} interactions, success {:.2}",
+                record.get(INTERACTIONS_KEY).unwrap_or(0.0),
+                record.get(SUCCESS_KEY).unwrap_or(0.0)
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl RunSink {
+    /// Opens the metric files of `dir`, keeping only the records up to `iteration` (the
+    /// checkpoint's), which are rewritten in both files.
+    fn open(
+        dir: &Path,
+        iteration: u64,
+        bar: Option<indicatif::ProgressBar>,
+    ) -> Result<Self, BenchError> {
+        let kept = rundir::read_metrics(dir, Some(iteration))?;
+        if kept.is_empty() {
+            for f in [METRICS_JSONL, METRICS_CSV] {
+                let _ = std::fs::remove_file(dir.join(f));
+            }
+        } else {
+            write_metrics_keep_order(dir, &kept)?;
+        }
+        let open = |name: &str| {
+            let path = dir.join(name);
+            OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(&path)
+                .map_err(|source| BenchError::Io { path, source })
+        };
+        Ok(RunSink {
+            jsonl: open(METRICS_JSONL)?,
+            csv: open(METRICS_CSV)?,
+            csv_header: !kept.is_empty(),
+            bar,
+        })
+    }
+}
+
+/// Rewrites both metric files from `records`, with the CSV columns in the records' own
+/// order (the algorithm's fixed order), as the appending sink writes them.
+fn write_metrics_keep_order(dir: &Path, records: &[MetricRecord]) -> Result<(), BenchError> {
+    let jsonl: String = records
+        .iter()
+        .map(|r| serde_json::to_string(r).expect("metric records serialise") + "\n")
+        .collect();
+    rundir::write_atomic(&dir.join(METRICS_JSONL), jsonl.as_bytes())?;
+    // The JSONL map is sorted by name; the CSV written on resume uses that order too.
+    rundir::write_atomic(
+        &dir.join(METRICS_CSV),
+        rundir::metrics_csv(records).as_bytes(),
+    )
+}
+
+/// Trains (or resumes) one run and returns its summary.
+pub fn train(req: &TrainRequest) -> Result<RunSummary, BenchError> {
+    let exp = &req.experiment;
+    if let Some(reason) = &exp.unsupported {
+        return Err(BenchError::Unsupported(format!(
+            "{}: {reason}",
+            req.config_path.display()
+        )));
+    }
+    let variant = select_variant(exp, req.task.as_deref())?;
+    let task_name = variant.task_for(exp.method);
+    let info = envs::task_info(&task_name)?;
+    check_task_rows(exp.method, &exp.hyper, &info)?;
+    let iterations = match req.iterations {
+        Some(n) => n,
+        None => crate::reproduce::iterations_for(exp, &task_name, req.budget)?,
+    };
+    let spec = RunSpec {
+        table: exp.table,
+        label: variant.label.clone(),
+        task: task_name.clone(),
+        method: exp.method,
+        seed: req.seed,
+        budget: req.budget,
+        iterations,
+    };
+    let dir = req
+        .out
+        .clone()
+        .unwrap_or_else(|| rundir::run_dir(&req.results, &spec));
+    std::fs::create_dir_all(&dir).map_err(|source| BenchError::Io {
+        path: dir.clone(),
+        source,
+    })?;
+    let _ = std::fs::remove_file(dir.join(crate::FAILED_TXT));
+    let result = train_in(req, &spec, &info, &dir);
+    if let Err(e) = &result {
+        let mut text = format!("{e}\n");
+        let mut source = std::error::Error::source(e);
+        while let Some(s) = source {
+            text.push_str(&format!("caused by: {s}\n"));
+            source = s.source();
+        }
+        let _ = rundir::write_atomic(&dir.join(crate::FAILED_TXT), text.as_bytes());
+    }
+    result
+}
+
+fn train_in(
+    req: &TrainRequest,
+    spec: &RunSpec,
+    info: &envs::TaskInfo,
+    dir: &Path,
+) -> Result<RunSummary, BenchError> {
+    let threads = if req.threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        req.threads
+    };
+    // All data-parallel work (rollouts, projections) runs on this pool; results do not
+    // depend on its size. A second call in the same process keeps the first pool.
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global();
+
+    if dir.join(DONE_JSON).is_file() {
+        tracing::info!("{} already finished", dir.display());
+        return rundir::read_json(&dir.join(DONE_JSON));
+    }
+    let algorithm = algo_config(spec.method, &req.experiment.hyper, info, spec.iterations)?;
+    let resolved = ResolvedConfig {
+        run: spec.clone(),
+        threads,
+        algorithm: algorithm.clone(),
+        experiment: req.experiment.clone(),
+    };
+    let toml_text = toml::to_string(&resolved).map_err(|e| BenchError::Corrupt {
+        path: dir.join(CONFIG_TOML),
+        message: e.to_string(),
+    })?;
+    rundir::write_atomic(&dir.join(CONFIG_TOML), toml_text.as_bytes())?;
+    rundir::write_json(&dir.join(RUN_JSON), spec)?;
+    if !dir.join(PROVENANCE_JSON).is_file() {
+        let workspace = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
+        let provenance = Provenance::collect(&workspace, &spec.task, spec.seed, threads);
+        rundir::write_json(&dir.join(PROVENANCE_JSON), &provenance)?;
+    }
+
+    let task = make_task(&algorithm, &spec.task, threads)?;
+    let options = TrainerOptions {
+        checkpoint_dir: Some(dir.join(CHECKPOINT_DIR)),
+        checkpoint_every: spec.iterations.div_ceil(CHECKPOINTS_PER_RUN).max(1),
+    };
+    let mut trainer =
+        Trainer::new_or_resume(algorithm, task, spec.seed, options).map_err(algo_error)?;
+    let start_iteration = trainer.iteration();
+    if start_iteration > 0 {
+        tracing::info!(
+            "resuming {} from iteration {start_iteration}",
+            dir.display()
+        );
+    }
+    let bar = req.progress.then(|| {
+        let bar = indicatif::ProgressBar::new(spec.iterations);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{prefix} [{bar:30}] {pos}/{len} it · {msg} · ETA {eta}",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        );
+        bar.set_prefix(format!(
+            "{} {} seed {}",
+            spec.task,
+            spec.method.slug(),
+            spec.seed
+        ));
+        bar.set_position(start_iteration);
+        bar
+    });
+    let mut sink = RunSink::open(dir, start_iteration, bar.clone())?;
+    let started = Instant::now();
+    trainer
+        .run_until(spec.iterations, &mut sink)
+        .map_err(algo_error)?;
+    trainer.save_checkpoint().map_err(algo_error)?;
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    let eval = trainer
+        .eval_mean_policy(EVAL_EPISODES, EVAL_SEED)
+        .map_err(algo_error)?;
+    let records = rundir::read_metrics(dir, None)?;
+    let wall: f64 = records
+        .iter()
+        .filter_map(|r| r.values.get("time/total"))
+        .sum::<f64>()
+        .max(started.elapsed().as_secs_f64());
+    let summary = RunSummary {
+        iterations: trainer.iteration(),
+        interactions: trainer.env_steps(),
+        final_success_rate: eval.success_rate,
+        final_return: eval.mean_return,
+        eval_episodes: eval.episodes,
+        wall_time_s: wall,
+    };
+    rundir::write_json(&dir.join(DONE_JSON), &summary)?;
+    Ok(summary)
+}
+
+fn algo_error(e: algos::AlgoError) -> BenchError {
+    BenchError::Algo(Box::new(e))
+}
+
+/// Evaluates the mean policy stored in a run directory's checkpoint.
+pub fn evaluate_run(
+    path: &Path,
+    episodes: usize,
+    seed: u64,
+) -> Result<algos::EvalResult, BenchError> {
+    let dir = if path.ends_with(CHECKPOINT_DIR) {
+        path.parent().unwrap_or(path).to_path_buf()
+    } else {
+        path.to_path_buf()
+    };
+    let text = std::fs::read_to_string(dir.join(CONFIG_TOML)).map_err(|source| BenchError::Io {
+        path: dir.join(CONFIG_TOML),
+        source,
+    })?;
+    let resolved: ResolvedConfig = toml::from_str(&text).map_err(|e| BenchError::Corrupt {
+        path: dir.join(CONFIG_TOML),
+        message: e.to_string(),
+    })?;
+    let task = make_task(&resolved.algorithm, &resolved.run.task, resolved.threads)?;
+    let options = TrainerOptions {
+        checkpoint_dir: Some(dir.join(CHECKPOINT_DIR)),
+        checkpoint_every: 0,
+    };
+    let mut trainer = Trainer::resume(resolved.algorithm, task, resolved.run.seed, options)
+        .map_err(algo_error)?;
+    trainer.eval_mean_policy(episodes, seed).map_err(algo_error)
+}
+
+/// One episode of a registered task as JSON (see `envs::rollout_json`): `params` is a
+/// JSON array of parameters (black-box tasks), `actions` a JSON array of action arrays
+/// (step-based tasks).
+pub fn rollout(
+    task: &str,
+    seed: u64,
+    params: Option<&str>,
+    actions: Option<&str>,
+) -> Result<String, BenchError> {
+    fn parse<T: for<'de> Deserialize<'de>>(what: &str, s: &str) -> Result<T, BenchError> {
+        serde_json::from_str(s).map_err(|e| {
+            BenchError::Unsupported(format!("--{what} is not a JSON array of numbers: {e}"))
+        })
+    }
+    let request = envs::RolloutRequest {
+        task: task.to_string(),
+        seed,
+        params: params.map(|p| parse("params", p)).transpose()?,
+        actions: actions.map(|a| parse("actions", a)).transpose()?,
+        ..envs::RolloutRequest::default()
+    };
+    let value = envs::rollout_json(&request)?;
+    Ok(serde_json::to_string_pretty(&value).expect("JSON values serialise"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ppo_env_count_divides_the_samples() {
+        assert_eq!(ppo_num_envs(16000, 100), 160);
+        assert_eq!(ppo_num_envs(16000, 200), 80);
+        // 16384 / 250 = 65.5: the largest divisor at most 66 is 64.
+        assert_eq!(ppo_num_envs(16384, 250), 64);
+        assert_eq!(ppo_num_envs(16000, 350), 40);
+        assert_eq!(ppo_num_envs(7, 100), 1);
+    }
+}

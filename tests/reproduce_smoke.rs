@@ -1,0 +1,128 @@
+//! End to end: `bbrl reproduce table2 --budget smoke` produces the report, the plots and
+//! the metrics with all nine rows (three rewards × PPO, BBRL-PPO, BBRL-TRPL); killing it
+//! part-way and running it again finishes without redoing the runs that had finished.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use bbrl_tests::workspace_root;
+
+const BBRL: &str = env!("CARGO_BIN_EXE_bbrl-e2e");
+
+fn done_files(results: &Path) -> Vec<PathBuf> {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            return;
+        };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.file_name().is_some_and(|n| n == "done.json") {
+                out.push(p);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(results, &mut out);
+    out.sort();
+    out
+}
+
+fn reproduce(results: &Path) -> Command {
+    let mut cmd = Command::new(BBRL);
+    cmd.args([
+        "reproduce",
+        "table2",
+        "--budget",
+        "smoke",
+        "--seeds",
+        "1",
+        "--jobs",
+        "2",
+    ])
+    .arg("--configs")
+    .arg(workspace_root().join("configs"))
+    .arg("--results")
+    .arg(results)
+    .current_dir(workspace_root())
+    .env("RUST_LOG", "warn");
+    cmd
+}
+
+#[test]
+fn smoke_reproduction_survives_a_kill_and_reports_nine_rows() {
+    let results = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("reproduce-smoke");
+    let _ = std::fs::remove_dir_all(&results);
+
+    // First invocation: killed (with its children) as soon as one run has finished.
+    let mut child = {
+        use std::os::unix::process::CommandExt;
+        reproduce(&results)
+            .process_group(0)
+            .spawn()
+            .expect("bbrl starts")
+    };
+    let deadline = Instant::now() + Duration::from_secs(900);
+    while done_files(&results).is_empty() {
+        assert!(
+            Instant::now() < deadline,
+            "no run finished within 15 minutes"
+        );
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("reproduce exited early with {status}");
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    let pgid = child.id().to_string();
+    let killed = Command::new("kill")
+        .args(["-KILL", "--", &format!("-{pgid}")])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let _ = child.wait();
+    let finished_before: Vec<(PathBuf, std::time::SystemTime)> = done_files(&results)
+        .into_iter()
+        .map(|p| {
+            let t = std::fs::metadata(&p).unwrap().modified().unwrap();
+            (p, t)
+        })
+        .collect();
+    assert!(!finished_before.is_empty() && finished_before.len() < 9);
+
+    // Second invocation: completes the rest.
+    let out = reproduce(&results).output().unwrap();
+    assert!(
+        out.status.success(),
+        "reproduce failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for (path, modified) in &finished_before {
+        let now = std::fs::metadata(path).unwrap().modified().unwrap();
+        assert_eq!(&now, modified, "{} was redone", path.display());
+    }
+    assert_eq!(done_files(&results).len(), 9);
+
+    let table = results.join("table2");
+    let report = std::fs::read_to_string(table.join("report.md")).unwrap();
+    for label in ["dense", "temporal sparse", "temporal-spatial sparse"] {
+        for method in ["PPO", "BBRL-PPO", "BBRL-TRPL"] {
+            let row = format!("| {label} | {method} |");
+            assert_eq!(report.matches(&row).count(), 1, "row `{row}` in:\n{report}");
+        }
+    }
+    assert!(report.contains("runs finished: 9 of 9"), "{report}");
+    assert!(report.contains("Budget: **smoke**"));
+    assert!(report.contains("## Provenance"));
+    for file in ["curves.png", "curves.svg", "metrics.csv"] {
+        let len = std::fs::metadata(table.join(file))
+            .map(|m| m.len())
+            .unwrap_or(0);
+        assert!(len > 1000, "{file}: {len} bytes");
+    }
+    let csv = std::fs::read_to_string(table.join("metrics.csv")).unwrap();
+    // Three smoke iterations per run.
+    assert_eq!(csv.lines().count(), 1 + 9 * 3, "{csv}");
+}
