@@ -1,30 +1,27 @@
-//! Checks that the MuJoCo library is in place and records an absolute rpath to it.
-//!
-//! mujoco-rs's own build script only re-runs when environment variables change, so on an
-//! existing target folder a missing library would show up only as a loader error at run
-//! time. This script re-runs when the library file changes or disappears, and fails the
-//! build with the command that fixes it. The absolute rpath lets doc tests (linked in a
-//! temporary folder) and binaries in a target folder outside the workspace find MuJoCo.
+//! Checks that MuJoCo is in place before anything links it, and gives this crate's doc
+//! tests (which rustdoc links in a temporary folder, out of reach of the workspace's
+//! relative rpath) an absolute rpath to the library placed by `cargo xtask setup`.
+
+const LIB: &str = "libmujoco.so.3.17.0";
 
 fn main() {
     println!("cargo::rerun-if-env-changed=MUJOCO_DYNAMIC_LINK_DIR");
-    println!("cargo::rerun-if-changed=build.rs");
     let Ok(dir) = std::env::var("MUJOCO_DYNAMIC_LINK_DIR") else {
-        println!(
-            "cargo::error=MUJOCO_DYNAMIC_LINK_DIR is not set; run `cargo xtask setup` \
-             (it is set by .cargo/config.toml in the workspace)"
+        panic!(
+            "MUJOCO_DYNAMIC_LINK_DIR is not set; build inside the workspace (its \
+             .cargo/config.toml sets it) after running `cargo xtask setup`"
         );
-        return;
     };
-    let lib = std::path::Path::new(&dir).join("libmujoco.so.3.17.0");
+    let lib = std::path::Path::new(&dir).join(LIB);
+    // Re-run when the library appears, disappears or changes, so that a deleted library
+    // is reported here rather than as a loader error when a test binary starts.
     println!("cargo::rerun-if-changed={}", lib.display());
     if !lib.is_file() {
-        println!(
-            "cargo::error=MuJoCo library `{}` does not exist; run `cargo xtask setup` \
-             (or set BBRL_MUJOCO_DIR to an existing MuJoCo 3.17.0 `lib/` folder)",
+        panic!(
+            "MuJoCo 3.17.0 is missing: {} does not exist. Run `cargo xtask setup` (or set \
+             BBRL_MUJOCO_DIR to an existing MuJoCo 3.17.0 lib/ folder and run it).",
             lib.display()
         );
-        return;
     }
     println!("cargo::rustc-link-arg=-Wl,-rpath,{dir}");
 }
