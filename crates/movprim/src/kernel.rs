@@ -50,15 +50,27 @@ pub(crate) fn fmadd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
 }
 
 /// Writes the first `lanes` values of `acc` to `out[..lanes]`.
+///
+/// With `spill`, a short group may write all eight values when `out` has room: the extra
+/// values land on the start of the next time row, which is written afterwards (the caller
+/// guarantees that order: a single DoF group, time ascending). Otherwise every length is a
+/// separate constant-size copy, which compiles to register moves; a variable-length copy
+/// would become a `memmove` call per row and keep the accumulators out of registers.
 #[inline(always)]
-pub(crate) fn store(out: &mut [f64], acc: &Lanes, lanes: usize) {
-    if lanes == LANES {
+pub(crate) fn store(out: &mut [f64], acc: &Lanes, lanes: usize, spill: bool) {
+    if lanes == LANES || (spill && out.len() >= LANES) {
         out[..LANES].copy_from_slice(acc);
-    } else {
-        for (o, a) in out[..lanes].iter_mut().zip(acc) {
-            *o = *a;
-        }
+        return;
     }
+    macro_rules! copy {
+        ($($n:literal)*) => {
+            match lanes {
+                $($n => out[..$n].copy_from_slice(&acc[..$n]),)*
+                _ => {}
+            }
+        };
+    }
+    copy!(1 2 3 4 5 6 7);
 }
 
 /// Evaluates `nt` time steps of a generator that is linear in its per-DoF coefficients:
@@ -68,7 +80,8 @@ pub(crate) fn store(out: &mut [f64], acc: &Lanes, lanes: usize) {
 ///
 /// for the DoF group starting at `lane0` with `lanes` members. Rows are `ncols` wide and
 /// row-major; outputs are time-major with row length `stride` (the number of DoF) and start
-/// at time index `t0`.
+/// at time index `t0`. Common column counts get a fully unrolled version whose
+/// coefficients and accumulators stay in registers.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn linear_rows<const FMA: bool>(
@@ -85,7 +98,80 @@ pub(crate) fn linear_rows<const FMA: bool>(
     lane0: usize,
     t0: usize,
 ) {
+    macro_rules! fixed {
+        ($($n:literal)*) => {
+            match ncols {
+                $($n => linear_rows_fixed::<FMA, $n>(
+                    rows_pos, rows_vel, nt, coeff, off, lanes, pos_out, vel_out, stride, lane0, t0,
+                ),)*
+                _ => linear_rows_any::<FMA>(
+                    rows_pos, rows_vel, ncols, nt, coeff, off, lanes, pos_out, vel_out, stride,
+                    lane0, t0,
+                ),
+            }
+        };
+    }
+    fixed!(1 2 3 4 5 6 7 8 9 10);
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn linear_rows_fixed<const FMA: bool, const NC: usize>(
+    rows_pos: &[f64],
+    rows_vel: &[f64],
+    nt: usize,
+    coeff: &[Lanes],
+    off: &Lanes,
+    lanes: usize,
+    pos_out: &mut [f64],
+    vel_out: &mut [f64],
+    stride: usize,
+    lane0: usize,
+    t0: usize,
+) {
+    let c: [Lanes; NC] = coeff[..NC].try_into().expect("NC columns");
+    let spill = stride <= LANES;
+    let rows_pos = &rows_pos[..nt * NC];
+    let rows_vel = &rows_vel[..nt * NC];
+    for (t, (rp, rv)) in rows_pos
+        .chunks_exact(NC)
+        .zip(rows_vel.chunks_exact(NC))
+        .enumerate()
+    {
+        let mut ap = *off;
+        let mut av = [0.0; LANES];
+        for j in 0..NC {
+            let (p, v) = (rp[j], rv[j]);
+            for l in 0..LANES {
+                ap[l] = fmadd::<FMA>(p, c[j][l], ap[l]);
+                av[l] = fmadd::<FMA>(v, c[j][l], av[l]);
+            }
+        }
+        let base = (t0 + t) * stride + lane0;
+        store(&mut pos_out[base..], &ap, lanes, spill);
+        store(&mut vel_out[base..], &av, lanes, spill);
+    }
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn linear_rows_any<const FMA: bool>(
+    rows_pos: &[f64],
+    rows_vel: &[f64],
+    ncols: usize,
+    nt: usize,
+    coeff: &[Lanes],
+    off: &Lanes,
+    lanes: usize,
+    pos_out: &mut [f64],
+    vel_out: &mut [f64],
+    stride: usize,
+    lane0: usize,
+    t0: usize,
+) {
     let coeff = &coeff[..ncols];
+    // One DoF group: rows are written in time order, so spilling into the next is safe.
+    let spill = stride <= LANES;
     for t in 0..nt {
         let rp = &rows_pos[t * ncols..(t + 1) * ncols];
         let rv = &rows_vel[t * ncols..(t + 1) * ncols];
@@ -98,8 +184,8 @@ pub(crate) fn linear_rows<const FMA: bool>(
             }
         }
         let base = (t0 + t) * stride + lane0;
-        store(&mut pos_out[base..], &ap, lanes);
-        store(&mut vel_out[base..], &av, lanes);
+        store(&mut pos_out[base..], &ap, lanes, spill);
+        store(&mut vel_out[base..], &av, lanes, spill);
     }
 }
 
@@ -111,13 +197,19 @@ pub(crate) struct DmpState {
     pub g: Lanes,
 }
 
-/// Integrates `nt` steps of the DMP ÿ = α(β(g − y) − v) + f with f = Σ_k rows[i][k] w[k]
-/// the forcing at the previous time and `ds[i]` the scaled-time increment of step i:
-/// v += Δs · acc, y += Δs · v (semi-implicit Euler), reporting y and v/τ.
+/// Integrates `nt` steps of the DMP ÿ = α(β(g − y) − v) + f for `S` trajectories that share
+/// their forcing rows (same τ, delay and times): f = Σ_k rows[i][k] w[k] is the forcing at
+/// the previous time and `ds[i]` the scaled-time increment of step i; v += Δs · acc,
+/// y += Δs · v (semi-implicit Euler), reporting y and v/τ.
+///
+/// Each step depends on the previous one, so a single trajectory is bound by the latency
+/// of that chain; stepping several independent trajectories together hides it.
+/// `weights` holds `ncols` coefficient groups per trajectory, trajectory-major; the outputs
+/// are one `[T, stride]` slice per trajectory.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn dmp_steps<const FMA: bool>(
-    state: &mut DmpState,
+pub(crate) fn dmp_steps<const FMA: bool, const S: usize>(
+    states: &mut [DmpState; S],
     rows: &[f64],
     ds: &[f64],
     ncols: usize,
@@ -127,32 +219,81 @@ pub(crate) fn dmp_steps<const FMA: bool>(
     beta: f64,
     inv_tau: f64,
     lanes: usize,
-    pos_out: &mut [f64],
-    vel_out: &mut [f64],
+    pos_out: &mut [&mut [f64]; S],
+    vel_out: &mut [&mut [f64]; S],
     stride: usize,
     lane0: usize,
     t0: usize,
 ) {
-    let weights = &weights[..ncols];
-    let DmpState { y, v, g } = state;
-    for i in 0..nt {
-        let row = &rows[i * ncols..(i + 1) * ncols];
-        let mut f = [0.0; LANES];
-        for (&r, w) in row.iter().zip(weights) {
-            for l in 0..LANES {
-                f[l] = fmadd::<FMA>(r, w[l], f[l]);
+    macro_rules! fixed {
+        ($($n:literal)*) => {
+            match ncols {
+                $($n => dmp_steps_n::<FMA, S, $n>(
+                    states, rows, ds, $n, nt, weights, alpha, beta, inv_tau, lanes, pos_out,
+                    vel_out, stride, lane0, t0,
+                ),)*
+                _ => dmp_steps_n::<FMA, S, 0>(
+                    states, rows, ds, ncols, nt, weights, alpha, beta, inv_tau, lanes, pos_out,
+                    vel_out, stride, lane0, t0,
+                ),
             }
-        }
+        };
+    }
+    fixed!(1 2 3 4 5 6 7 8 9 10);
+}
+
+/// [`dmp_steps`] with the column count `NC` known at compile time (`NC = 0`: use `ncols`).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn dmp_steps_n<const FMA: bool, const S: usize, const NC: usize>(
+    states: &mut [DmpState; S],
+    rows: &[f64],
+    ds: &[f64],
+    ncols: usize,
+    nt: usize,
+    weights: &[Lanes],
+    alpha: f64,
+    beta: f64,
+    inv_tau: f64,
+    lanes: usize,
+    pos_out: &mut [&mut [f64]; S],
+    vel_out: &mut [&mut [f64]; S],
+    stride: usize,
+    lane0: usize,
+    t0: usize,
+) {
+    let nc = if NC == 0 { ncols } else { NC };
+    let spill = stride <= LANES;
+    let (mut y, mut v, g): ([Lanes; S], [Lanes; S], [Lanes; S]) = (
+        std::array::from_fn(|s| states[s].y),
+        std::array::from_fn(|s| states[s].v),
+        std::array::from_fn(|s| states[s].g),
+    );
+    for i in 0..nt {
+        let row = &rows[i * nc..(i + 1) * nc];
         let h = ds[i];
-        let mut vel = [0.0; LANES];
-        for l in 0..LANES {
-            let acc = alpha * (beta * (g[l] - y[l]) - v[l]) + f[l];
-            v[l] = fmadd::<FMA>(h, acc, v[l]);
-            y[l] = fmadd::<FMA>(h, v[l], y[l]);
-            vel[l] = v[l] * inv_tau;
-        }
         let base = (t0 + i) * stride + lane0;
-        store(&mut pos_out[base..], y, lanes);
-        store(&mut vel_out[base..], &vel, lanes);
+        for s in 0..S {
+            let w = &weights[s * nc..(s + 1) * nc];
+            let mut f = [0.0; LANES];
+            for j in 0..nc {
+                for l in 0..LANES {
+                    f[l] = fmadd::<FMA>(row[j], w[j][l], f[l]);
+                }
+            }
+            let mut vel = [0.0; LANES];
+            for l in 0..LANES {
+                let acc = alpha * (beta * (g[s][l] - y[s][l]) - v[s][l]) + f[l];
+                v[s][l] = fmadd::<FMA>(h, acc, v[s][l]);
+                y[s][l] = fmadd::<FMA>(h, v[s][l], y[s][l]);
+                vel[l] = v[s][l] * inv_tau;
+            }
+            store(&mut pos_out[s][base..], &y[s], lanes, spill);
+            store(&mut vel_out[s][base..], &vel, lanes, spill);
+        }
+    }
+    for s in 0..S {
+        states[s].y = y[s];
+        states[s].v = v[s];
     }
 }

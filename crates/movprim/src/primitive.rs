@@ -877,11 +877,28 @@ struct DmpBatch<'a> {
     a: BatchArgs<'a>,
 }
 
-impl Kernel for DmpBatch<'_> {
-    type Output = ();
+/// Trajectories integrated together when they share τ and delay.
+const DMP_INTERLEAVE: usize = 4;
 
+/// Per-call scratch of the DMP evaluation (on the stack, initialised once per call).
+struct DmpScratch {
+    weights: [Lanes; DMP_INTERLEAVE * MAX_BASIS],
+    rows: [f64; CHUNK * MAX_BASIS],
+    ds: [f64; CHUNK],
+}
+
+impl DmpBatch<'_> {
+    /// Integrates trajectories `b0 .. b0 + S`, which share τ and delay (fixed phase), or
+    /// the single trajectory `b0` (S = 1) with its own.
     #[inline(always)]
-    fn run<const FMA: bool>(self) {
+    fn block<const FMA: bool, const S: usize>(
+        &self,
+        b0: usize,
+        pos_out: &mut [f64],
+        vel_out: &mut [f64],
+        cache: Option<&DmpCache>,
+        scratch: &mut DmpScratch,
+    ) {
         let DmpBatch { mp, e, a } = self;
         let d = mp.num_dof;
         let np = mp.num_params();
@@ -890,97 +907,124 @@ impl Kernel for DmpBatch<'_> {
         let k = e.learned;
         let nt = a.times.len();
         let per = nt * d;
-        let groups = d.div_ceil(LANES);
+        let (tau, delay) = mp.phase_of(&a.params[b0 * np..(b0 + 1) * np]);
         let (alpha, beta) = (e.alpha, e.beta());
-        let fixed = mp.phase_fixed();
-        let cache = if fixed && a.init_time <= mp.delay && a.times == mp.grid.as_slice() {
-            e.cache.as_ref()
-        } else {
-            None
-        };
-        let mut w = [[0.0; LANES]; MAX_BASIS];
-        let mut rows = [0.0; CHUNK * MAX_BASIS];
-        let mut ds = [0.0; CHUNK];
-        for b in 0..a.batch {
-            let p = &a.params[b * np..(b + 1) * np];
-            let (tau, delay) = mp.phase_of(p);
-            let wts = &p[nph..];
-            let y0 = &a.init_pos[b * d..(b + 1) * d];
-            let v0 = &a.init_vel[b * d..(b + 1) * d];
-            let po = &mut a.pos_out[b * per..(b + 1) * per];
-            let vo = &mut a.vel_out[b * per..(b + 1) * per];
-            for g in 0..groups {
-                let lane0 = g * LANES;
-                let lanes = LANES.min(d - lane0);
-                let mut state = DmpState {
-                    y: [0.0; LANES],
-                    v: [0.0; LANES],
-                    g: [0.0; LANES],
-                };
-                for c in w[..k].iter_mut() {
+        let DmpScratch { weights, rows, ds } = scratch;
+        for g in 0..d.div_ceil(LANES) {
+            let lane0 = g * LANES;
+            let lanes = LANES.min(d - lane0);
+            let mut states: [DmpState; S] = std::array::from_fn(|_| DmpState {
+                y: [0.0; LANES],
+                v: [0.0; LANES],
+                g: [0.0; LANES],
+            });
+            for (s, state) in states.iter_mut().enumerate() {
+                let b = b0 + s;
+                let wts = &a.params[b * np + nph..(b + 1) * np];
+                let w = &mut weights[s * k..(s + 1) * k];
+                for c in w.iter_mut() {
                     *c = [0.0; LANES];
                 }
                 for l in 0..lanes {
                     let dof = lane0 + l;
                     let pw = &wts[dof * wpd..(dof + 1) * wpd];
-                    for (c, &v) in w[..k].iter_mut().zip(&pw[..k]) {
+                    for (c, &v) in w.iter_mut().zip(&pw[..k]) {
                         c[l] = v;
                     }
                     state.g[l] = e.goal_scale * pw[k];
-                    state.y[l] = y0[dof];
-                    state.v[l] = tau * v0[dof];
+                    state.y[l] = a.init_pos[b * d + dof];
+                    state.v[l] = tau * a.init_vel[b * d + dof];
                 }
-                if let Some(cache) = cache {
-                    kernel::dmp_steps::<FMA>(
-                        &mut state,
-                        &cache.rows,
-                        &cache.ds,
+            }
+            let mut pos_it = pos_out[b0 * per..(b0 + S) * per].chunks_exact_mut(per);
+            let mut vel_it = vel_out[b0 * per..(b0 + S) * per].chunks_exact_mut(per);
+            let mut po: [&mut [f64]; S] = std::array::from_fn(|_| pos_it.next().expect("S rows"));
+            let mut vo: [&mut [f64]; S] = std::array::from_fn(|_| vel_it.next().expect("S rows"));
+            if let Some(cache) = cache {
+                kernel::dmp_steps::<FMA, S>(
+                    &mut states,
+                    &cache.rows,
+                    &cache.ds,
+                    k,
+                    nt,
+                    &weights[..],
+                    alpha,
+                    beta,
+                    1.0 / tau,
+                    lanes,
+                    &mut po,
+                    &mut vo,
+                    d,
+                    lane0,
+                    0,
+                );
+            } else {
+                for t0 in (0..nt).step_by(CHUNK) {
+                    let n = CHUNK.min(nt - t0);
+                    for i in 0..n {
+                        ds[i] = e.step_row(
+                            a.times,
+                            t0 + i,
+                            a.init_time,
+                            tau,
+                            delay,
+                            &mut rows[i * k..(i + 1) * k],
+                        );
+                    }
+                    kernel::dmp_steps::<FMA, S>(
+                        &mut states,
+                        &rows[..],
+                        &ds[..],
                         k,
-                        nt,
-                        &w,
+                        n,
+                        &weights[..],
                         alpha,
                         beta,
                         1.0 / tau,
                         lanes,
-                        po,
-                        vo,
+                        &mut po,
+                        &mut vo,
                         d,
                         lane0,
-                        0,
+                        t0,
                     );
-                } else {
-                    for t0 in (0..nt).step_by(CHUNK) {
-                        let n = CHUNK.min(nt - t0);
-                        for i in 0..n {
-                            ds[i] = e.step_row(
-                                a.times,
-                                t0 + i,
-                                a.init_time,
-                                tau,
-                                delay,
-                                &mut rows[i * k..(i + 1) * k],
-                            );
-                        }
-                        kernel::dmp_steps::<FMA>(
-                            &mut state,
-                            &rows,
-                            &ds,
-                            k,
-                            n,
-                            &w,
-                            alpha,
-                            beta,
-                            1.0 / tau,
-                            lanes,
-                            po,
-                            vo,
-                            d,
-                            lane0,
-                            t0,
-                        );
-                    }
                 }
             }
+        }
+    }
+}
+
+impl Kernel for DmpBatch<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run<const FMA: bool>(mut self) {
+        let fixed = self.mp.phase_fixed();
+        let cache = if fixed
+            && self.a.init_time <= self.mp.delay
+            && self.a.times == self.mp.grid.as_slice()
+        {
+            self.e.cache.as_ref()
+        } else {
+            None
+        };
+        let pos_out = std::mem::take(&mut self.a.pos_out);
+        let vel_out = std::mem::take(&mut self.a.vel_out);
+        let mut scratch = DmpScratch {
+            weights: [[0.0; LANES]; DMP_INTERLEAVE * MAX_BASIS],
+            rows: [0.0; CHUNK * MAX_BASIS],
+            ds: [0.0; CHUNK],
+        };
+        let mut b = 0;
+        if fixed {
+            while b + DMP_INTERLEAVE <= self.a.batch {
+                self.block::<FMA, DMP_INTERLEAVE>(b, pos_out, vel_out, cache, &mut scratch);
+                b += DMP_INTERLEAVE;
+            }
+        }
+        while b < self.a.batch {
+            self.block::<FMA, 1>(b, pos_out, vel_out, cache, &mut scratch);
+            b += 1;
         }
     }
 }

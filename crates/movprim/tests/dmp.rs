@@ -237,51 +237,58 @@ fn time_ordering() {
     );
 }
 
-/// The cached default-grid path, the uncached per-sample path (learned τ set to the fixed
-/// value) and batches agree, for 1, 7 and 11 DoF.
+/// The cached default-grid path, the chunked shared-phase path (a later start), the
+/// per-sample path (learned τ set to the fixed value) and batches (interleaved blocks of
+/// four plus a remainder) agree, for 1, 7 and 11 DoF.
 #[test]
 fn evaluation_paths_agree() {
     let mut r = rng(13);
     for num_dof in [1, 7, 11] {
-        let fixed = build(DmpConfig {
-            num_dof,
-            ..config()
-        });
-        let learned = build(DmpConfig {
-            num_dof,
-            learn_tau: true,
-            ..config()
-        });
-        let batch = 4;
-        let np = fixed.num_params();
-        let params: Vec<f64> = (0..batch)
-            .flat_map(|_| random_params(&fixed, &mut r, 2.0))
-            .collect();
-        let y0 = uniform(&mut r, batch * num_dof, -1.0, 1.0);
-        let v0 = uniform(&mut r, batch * num_dof, -1.0, 1.0);
-        let times = fixed.default_times().to_vec();
-        let n = times.len() * num_dof;
-        let (mut pos, mut vel) = (vec![0.0; batch * n], vec![0.0; batch * n]);
-        fixed
-            .trajectories_into(&params, 0.0, &y0, &v0, &times, &mut pos, &mut vel)
-            .expect("valid batch");
-        let mut worst: f64 = 0.0;
-        for b in 0..batch {
-            let p = &params[b * np..(b + 1) * np];
-            let mut pl = vec![fixed.duration()];
-            pl.extend_from_slice(p);
-            let (y, v) = (
-                &y0[b * num_dof..(b + 1) * num_dof],
-                &v0[b * num_dof..(b + 1) * num_dof],
+        for init_time in [0.0, 0.1] {
+            let fixed = build(DmpConfig {
+                num_dof,
+                ..config()
+            });
+            let learned = build(DmpConfig {
+                num_dof,
+                learn_tau: true,
+                ..config()
+            });
+            let batch = 6;
+            let np = fixed.num_params();
+            let params: Vec<f64> = (0..batch)
+                .flat_map(|_| random_params(&fixed, &mut r, 2.0))
+                .collect();
+            let y0 = uniform(&mut r, batch * num_dof, -1.0, 1.0);
+            let v0 = uniform(&mut r, batch * num_dof, -1.0, 1.0);
+            let times: Vec<f64> = fixed
+                .default_times()
+                .iter()
+                .map(|t| t + init_time)
+                .collect();
+            let n = times.len() * num_dof;
+            let (mut pos, mut vel) = (vec![0.0; batch * n], vec![0.0; batch * n]);
+            fixed
+                .trajectories_into(&params, init_time, &y0, &v0, &times, &mut pos, &mut vel)
+                .expect("valid batch");
+            let mut worst: f64 = 0.0;
+            for b in 0..batch {
+                let p = &params[b * np..(b + 1) * np];
+                let mut pl = vec![fixed.duration()];
+                pl.extend_from_slice(p);
+                let (y, v) = (
+                    &y0[b * num_dof..(b + 1) * num_dof],
+                    &v0[b * num_dof..(b + 1) * num_dof],
+                );
+                let (lp, lv) = eval(&learned, &pl, init_time, y, v, &times);
+                worst = worst.max(max_abs_diff(&lp, &pos[b * n..(b + 1) * n]));
+                worst = worst.max(max_abs_diff(&lv, &vel[b * n..(b + 1) * n]));
+            }
+            assert!(
+                worst < EXACT_TOL,
+                "largest disagreement ({num_dof} DoF, start {init_time}): {worst}"
             );
-            let (lp, lv) = eval(&learned, &pl, 0.0, y, v, &times);
-            worst = worst.max(max_abs_diff(&lp, &pos[b * n..(b + 1) * n]));
-            worst = worst.max(max_abs_diff(&lv, &vel[b * n..(b + 1) * n]));
         }
-        assert!(
-            worst < EXACT_TOL,
-            "largest disagreement ({num_dof} DoF): {worst}"
-        );
     }
 }
 
