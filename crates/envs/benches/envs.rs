@@ -13,7 +13,9 @@ use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_main};
 use envs::rng::{TaskRng, uniform};
-use envs::tasks::box_pushing::{ACTION_SCALE, BoxPushing, BoxPushingConfig, TORQUE_MAX};
+use envs::tasks::box_pushing::{
+    ACTION_SCALE, BoxPushing, BoxPushingConfig, BoxPushingReward, TORQUE_MAX, reward,
+};
 use envs::tasks::reacher::{Reacher, ReacherConfig};
 use envs::{Env, EpisodeJob, EpisodicBatchEnv};
 use rand::SeedableRng;
@@ -62,6 +64,29 @@ fn step_based(c: &mut Criterion) {
                 }
             }
             black_box(d.qpos()[0])
+        })
+    });
+
+    // The task-side work of one box-pushing step without the physics: controls from the
+    // action and the held gravity term, the reward snapshot (body, site and joint reads),
+    // the three rewards' terms and the success check.
+    bp.reset_with_seed(3, &mut obs).unwrap();
+    let coeffs = bp.config().coeffs.clone();
+    g.throughput(Throughput::Elements(1));
+    g.bench_function(BenchmarkId::new("box_pushing", "task_work_per_step"), |b| {
+        let a = &acts[..7];
+        b.iter(|| {
+            let d = bp.sim_mut().data_mut();
+            let mut ctrl = [0.0; 7];
+            let mut torque = [0.0; 7];
+            for i in 0..7 {
+                torque[i] = ACTION_SCALE * black_box(a[i]).clamp(-1.0, 1.0);
+                ctrl[i] = (torque[i] + d.qfrc_bias()[i]).clamp(-TORQUE_MAX[i], TORQUE_MAX[i]);
+            }
+            d.ctrl_mut().copy_from_slice(&ctrl);
+            let state = bp.snapshot(torque);
+            let terms = reward::reward(&state, false, BoxPushingReward::Dense, &coeffs);
+            black_box((terms.total, reward::is_success(&state)))
         })
     });
 
