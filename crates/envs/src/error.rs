@@ -111,6 +111,12 @@ pub enum EnvError {
         /// What the model has.
         got: usize,
     },
+    /// The inverse kinematics of a reset failed.
+    #[error("inverse kinematics: {reason}")]
+    InverseKinematics {
+        /// What went wrong.
+        reason: &'static str,
+    },
     /// A configuration value is out of its valid range.
     #[error("invalid configuration: {what}")]
     InvalidConfig {

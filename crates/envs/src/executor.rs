@@ -1,6 +1,6 @@
 //! Parallel step-based rollouts: N episodes of one task, actions from a policy closure.
 //!
-//! The black-box counterpart is [`crate::BlackBox::run_episodes`]. Here each episode
+//! The black-box counterpart is [`crate::EpisodicBatchEnv::run_episodes`] on a [`crate::BlackBox`]. Here each episode
 //! starts from its own seed (and optionally an explicit context), every worker owns one
 //! task instance, and the policy sees `(episode index, step, observation)`. Outcomes come
 //! back in job order and, for a deterministic policy, do not depend on the thread count.

@@ -165,8 +165,8 @@ pub fn solve(
             a[r][r] += J_REG;
             rhs[r] = PGAIN[r] * err[r] - (0..7).map(|k| jac[r][k] * qd_null[k]).sum::<f64>();
         }
-        let x = solve_spd6(a, rhs).ok_or_else(|| EnvError::InvalidConfig {
-            what: "inverse kinematics: singular damped normal matrix".into(),
+        let x = solve_spd6(a, rhs).ok_or(EnvError::InverseKinematics {
+            reason: "the damped normal matrix is not positive definite",
         })?;
         for k in 0..7 {
             qd_d[k] = (0..6).map(|r| jac[r][k] * x[r]).sum::<f64>() + qd_null[k];
