@@ -221,6 +221,9 @@ pub fn report_markdown(input: &ReportInput<'_>) -> String {
             }
         }
         match best {
+            Some((_, v)) if v <= 0.0 => {
+                let _ = writeln!(md, "- {label}: no method succeeds yet");
+            }
             Some((m, v)) => {
                 let _ = writeln!(md, "- {label}: {} ({v:.3})", m.display_name());
             }
@@ -476,6 +479,7 @@ mod tests {
         assert!(text.contains("1/2 |"), "{text}");
         assert!(text.contains("interrupted after iteration 1"), "{text}");
         assert!(text.contains("- dense: BBRL-TRPL (0.550)"), "{text}");
+        assert!(!text.contains("no method succeeds yet"), "{text}");
         for file in ["report.md", "metrics.csv", "curves.png", "curves.svg"] {
             let len = std::fs::metadata(out.join(file))
                 .map(|m| m.len())
