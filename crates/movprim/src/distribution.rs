@@ -15,6 +15,7 @@
 use faer::linalg::solvers::Solve;
 use faer::{Mat, Side};
 
+
 use crate::MpError;
 use crate::primitive::{Engine, LinearRows, MovementPrimitive};
 
@@ -182,31 +183,53 @@ impl MovementPrimitive {
     ) -> (Vec<f64>, Vec<f64>) {
         let (rows_pos, rows_vel, nc) = self.linear_rows_at(e, param_mean, init_time, times);
         let (nt, d, wpd) = (times.len(), self.num_dof(), self.weights_per_dof());
-        let nw = d * wpd;
         let columns: Vec<(usize, f64)> = (0..wpd).map(|k| e.weight_columns(k)).collect();
-        let sigma = Mat::from_fn(nw, nw, |i, j| weight_cov[i * nw + j]);
-        let map = |rows: &[f64]| {
-            Mat::from_fn(nt * d, nw, |i, j| {
-                let (t, dof) = (i / d, i % d);
-                if j / wpd != dof {
-                    return 0.0;
-                }
-                let (col, scale) = columns[j % wpd];
-                rows[t * nc + col] * scale
-            })
+        // Rows restricted to the weight columns, scaled: the per-DoF block of A.
+        let weight_rows = |rows: &[f64]| -> Vec<f64> {
+            (0..nt)
+                .flat_map(|t| columns.iter().map(move |&(c, sc)| rows[t * nc + c] * sc))
+                .collect()
         };
-        let cov = |a: Mat<f64>| {
-            let tmp = &a * &sigma;
-            let c = &tmp * a.transpose();
-            let n = nt * d;
-            let mut out = vec![0.0; n * n];
-            for i in 0..n {
-                for j in 0..n {
-                    out[i * n + j] = c[(i, j)];
+        (
+            block_covariance(&weight_rows(&rows_pos), weight_cov, nt, d, wpd),
+            block_covariance(&weight_rows(&rows_vel), weight_cov, nt, d, wpd),
+        )
+    }
+}
+
+/// A Σ Aᵀ for A = I_D ⊗ R (R: `[nt, wpd]`), exploiting the block structure: block (d, d′)
+/// of the result is R Σ_{dd′} Rᵀ, written in the time-major order t·D + d. Only d′ ≥ d is
+/// computed; the rest follows by symmetry.
+fn block_covariance(r: &[f64], sigma: &[f64], nt: usize, d: usize, wpd: usize) -> Vec<f64> {
+    let n = nt * d;
+    let nw = d * wpd;
+    let mut out = vec![0.0; n * n];
+    let mut m = vec![0.0; nt * wpd];
+    for a in 0..d {
+        for b in a..d {
+            // m = R Σ_ab, Σ_ab[k][k2] = sigma[(a·wpd + k)·nw + b·wpd + k2].
+            for t in 0..nt {
+                let rt = &r[t * wpd..(t + 1) * wpd];
+                let mt = &mut m[t * wpd..(t + 1) * wpd];
+                mt.fill(0.0);
+                for (k, &rk) in rt.iter().enumerate() {
+                    let srow = &sigma[(a * wpd + k) * nw + b * wpd..(a * wpd + k) * nw + (b + 1) * wpd];
+                    for (mv, &sv) in mt.iter_mut().zip(srow) {
+                        *mv += rk * sv;
+                    }
                 }
             }
-            out
-        };
-        (cov(map(&rows_pos)), cov(map(&rows_vel)))
+            for t in 0..nt {
+                let mt = &m[t * wpd..(t + 1) * wpd];
+                for t2 in 0..nt {
+                    let r2 = &r[t2 * wpd..(t2 + 1) * wpd];
+                    let v: f64 = mt.iter().zip(r2).map(|(x, y)| x * y).sum();
+                    let (i, j) = (t * d + a, t2 * d + b);
+                    out[i * n + j] = v;
+                    out[j * n + i] = v;
+                }
+            }
+        }
     }
+    out
 }
