@@ -98,6 +98,25 @@ fn benches(c: &mut Criterion) {
         false,
     );
 
+    // One trajectory per call, as a per-episode rollout worker calls it.
+    let mp = promp(false);
+    let mut x = inputs(&mp, false);
+    let (np, n) = (mp.num_params(), x.times.len() * DOF);
+    c.bench_function("promp_single_7dof_5+1basis_100steps", |b| {
+        b.iter(|| {
+            mp.trajectory_into(
+                black_box(&x.params[..np]),
+                0.0,
+                &x.init_pos[..DOF],
+                &x.init_vel[..DOF],
+                &x.times,
+                &mut x.pos[..n],
+                &mut x.vel[..n],
+            )
+            .expect("valid inputs")
+        })
+    });
+
     let prodmp = MpConfig::Prodmp(ProDmpConfig {
         num_dof: DOF,
         ..ProDmpConfig::default()

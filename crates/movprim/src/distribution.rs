@@ -15,7 +15,6 @@
 use faer::linalg::solvers::Solve;
 use faer::{Mat, Side};
 
-
 use crate::MpError;
 use crate::primitive::{Engine, LinearRows, MovementPrimitive};
 
@@ -213,7 +212,8 @@ fn block_covariance(r: &[f64], sigma: &[f64], nt: usize, d: usize, wpd: usize) -
                 let mt = &mut m[t * wpd..(t + 1) * wpd];
                 mt.fill(0.0);
                 for (k, &rk) in rt.iter().enumerate() {
-                    let srow = &sigma[(a * wpd + k) * nw + b * wpd..(a * wpd + k) * nw + (b + 1) * wpd];
+                    let srow =
+                        &sigma[(a * wpd + k) * nw + b * wpd..(a * wpd + k) * nw + (b + 1) * wpd];
                     for (mv, &sv) in mt.iter_mut().zip(srow) {
                         *mv += rk * sv;
                     }
