@@ -585,6 +585,40 @@ pub fn entropy_diag(std: Tensor<2>) -> Tensor<1> {
         .squeeze_dim::<1>(1)
 }
 
+/// Entropy control for diagonal Gaussians (see [`crate::entropy`]): every row of `std`
+/// whose entropy is below `beta` is scaled by `exp((β − H)/d)`, the others pass through.
+/// Ordinary burn operations, so it is differentiable.
+pub fn entropy_control_diag(std: Tensor<2>, beta: f64) -> Tensor<2> {
+    let d = std.dims()[1] as f64;
+    let deficit = entropy_diag(std.clone())
+        .neg()
+        .add_scalar(beta)
+        .clamp_min(0.0); // [rows]
+    // `mul_scalar(1/d)`, not `div_scalar(d)`: burn 0.22 differentiates `div_scalar` with
+    // the reciprocal rounded to f32 even for f64 tensors.
+    let scale = deficit.mul_scalar(1.0 / d).exp().unsqueeze_dim::<2>(1); // [rows, 1]
+    std * scale
+}
+
+/// Entropy control for Cholesky factors `[rows, d, d]`, as [`entropy_control_diag`].
+pub fn entropy_control_full(chol: Tensor<3>, beta: f64) -> Tensor<3> {
+    let d = chol.dims()[1];
+    let device = chol.device();
+    let eye: Tensor<2> = Tensor::<2>::eye(d, &device).cast(chol.dtype());
+    let diag = (chol.clone() * eye.unsqueeze_dim::<3>(0)).sum_dim(2); // [rows, d, 1]
+    let h = diag
+        .log()
+        .sum_dim(1)
+        .add_scalar(0.5 * d as f64 * (1.0 + crate::divergence::LN_2PI)); // [rows, 1, 1]
+    let scale = h
+        .neg()
+        .add_scalar(beta)
+        .clamp_min(0.0)
+        .mul_scalar(1.0 / d as f64)
+        .exp();
+    chol * scale
+}
+
 /// Log-density `ln N(x; μ, L Lᵀ)` per row, `[n]`, differentiable w.r.t. `mean` and `chol`
 /// (`x` is a constant, e.g. sampled actions). `chol` is `[n or 1, d, d]`.
 ///

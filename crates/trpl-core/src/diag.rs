@@ -167,48 +167,55 @@ pub fn project_cov_diag(
     scratch: &mut [f64],
     out: &mut [f64],
 ) -> CovStep {
+    if kind == ProjectionKind::Kl {
+        // Whitened precision ratios a_i = σ_o,i²/σ_i²; KL_Σ(Σ‖Σ_o) and its η-derivative come
+        // out of the solver's own evaluation at η = 0 (one logarithm for the state).
+        let d = std.len();
+        let a = &mut scratch[..d];
+        for i in 0..d {
+            let r = old_std[i] / std[i];
+            a[i] = r * r;
+        }
+        let ratios = kl_solver::Ratios::of(a);
+        let at_zero = kl_solver::kl_at(0.0, a, ratios);
+        let part = at_zero.0;
+        if part <= eps_cov * (1.0 + ACTIVE_REL_TOL) {
+            out.copy_from_slice(std);
+            return CovStep::inactive(part);
+        }
+        let sol = kl_solver::solve_from(a, eps_cov, ratios, at_zero);
+        for i in 0..d {
+            out[i] = old_std[i] / (sol.t * (sol.eta + a[i])).sqrt();
+        }
+        return CovStep {
+            part,
+            active: true,
+            eta: sol.eta,
+            t: sol.t,
+            iterations: sol.iterations,
+            converged: sol.converged,
+        };
+    }
     let part = cov_part_diag(kind, std, old_std);
     if part <= eps_cov * (1.0 + ACTIVE_REL_TOL) {
         out.copy_from_slice(std);
         return CovStep::inactive(part);
     }
+    let k = (eps_cov / part).sqrt();
     match kind {
-        ProjectionKind::Kl => {
-            let d = std.len();
-            let a = &mut scratch[..d];
-            for i in 0..d {
-                let r = old_std[i] / std[i];
-                a[i] = r * r;
-            }
-            let sol = kl_solver::solve(a, eps_cov);
-            for i in 0..d {
-                out[i] = old_std[i] / (sol.t * (sol.eta + a[i])).sqrt();
-            }
-            CovStep {
-                part,
-                active: true,
-                eta: sol.eta,
-                t: sol.t,
-                iterations: sol.iterations,
-                converged: sol.converged,
-            }
-        }
-        ProjectionKind::W2 | ProjectionKind::W2Prec => {
-            let k = (eps_cov / part).sqrt();
-            for ((o, &s), &so) in out.iter_mut().zip(std).zip(old_std) {
-                *o = so + k * (s - so);
-            }
-            closed_form_step(part, k)
-        }
         ProjectionKind::Frobenius => {
-            let k = (eps_cov / part).sqrt();
             for ((o, &s), &so) in out.iter_mut().zip(std).zip(old_std) {
                 let vo = so * so;
                 *o = (vo + k * (s * s - vo)).sqrt();
             }
-            closed_form_step(part, k)
+        }
+        _ => {
+            for ((o, &s), &so) in out.iter_mut().zip(std).zip(old_std) {
+                *o = so + k * (s - so);
+            }
         }
     }
+    closed_form_step(part, k)
 }
 
 fn closed_form_step(part: f64, k: f64) -> CovStep {
@@ -223,7 +230,8 @@ fn closed_form_step(part: f64, k: f64) -> CovStep {
 }
 
 /// Backward of [`project_cov_diag`]: maps `g = ∂L/∂σ̃` to `∂L/∂σ` (written to `grad_std`).
-/// `proj_std` is the forward output.
+/// `proj_std` is the forward output; `scratch` needs length `3d`.
+#[allow(clippy::too_many_arguments)]
 pub fn project_cov_diag_backward(
     kind: ProjectionKind,
     step: &CovStep,
@@ -231,6 +239,7 @@ pub fn project_cov_diag_backward(
     old_std: &[f64],
     proj_std: &[f64],
     grad_proj_std: &[f64],
+    scratch: &mut [f64],
     grad_std: &mut [f64],
 ) {
     if !step.active {
@@ -240,33 +249,33 @@ pub fn project_cov_diag_backward(
     let d = std.len();
     match kind {
         ProjectionKind::Kl => {
-            // 1 + η = 1/t; all quantities are element-wise (diagonal matrices).
+            // 1 + η = 1/t; all quantities are element-wise (diagonal matrices). With
+            // G = g/(2σ̃): dΛ = −σ̃⁴ G = −σ̃³ g/2, and ∂L/∂σ = 2σ (−Q² dQ) = −2 dQ/σ³.
             let t = step.t;
+            let (d_lambda, rest) = scratch.split_at_mut(d);
+            let (f, inv_s) = rest.split_at_mut(d);
             let mut d_eta = 0.0;
             let mut denom = 0.0;
             for i in 0..d {
-                let q = 1.0 / (std[i] * std[i]);
-                let qo = 1.0 / (old_std[i] * old_std[i]);
-                let st = proj_std[i] * proj_std[i];
-                let g = grad_proj_std[i] / (2.0 * proj_std[i]);
-                let d_lambda = -st * g * st;
-                d_eta += d_lambda * (qo - q);
-                let f = st - st * qo * st;
-                denom += f * (qo - q);
+                let is = 1.0 / std[i];
+                let iso = 1.0 / old_std[i];
+                let q = is * is;
+                let qo = iso * iso;
+                let ps = proj_std[i];
+                let st = ps * ps;
+                let dl = -0.5 * st * ps * grad_proj_std[i];
+                let fi = st - st * qo * st;
+                d_eta += dl * (qo - q);
+                denom += fi * (qo - q);
+                d_lambda[i] = dl;
+                f[i] = fi;
+                inv_s[i] = is;
             }
-            d_eta *= t * t;
-            denom *= t;
-            let ratio = kkt_ratio(d_eta, denom);
+            let ratio = kkt_ratio(d_eta * t * t, denom * t);
             for i in 0..d {
-                let q = 1.0 / (std[i] * std[i]);
-                let qo = 1.0 / (old_std[i] * old_std[i]);
-                let st = proj_std[i] * proj_std[i];
-                let g = grad_proj_std[i] / (2.0 * proj_std[i]);
-                let d_lambda = -st * g * st;
-                let f = st - st * qo * st;
-                let d_q = -ratio * f + d_lambda * t;
-                let g_sigma = -q * d_q * q;
-                grad_std[i] = 2.0 * std[i] * g_sigma;
+                let d_q = -ratio * f[i] + d_lambda[i] * t;
+                let is = inv_s[i];
+                grad_std[i] = -2.0 * d_q * is * is * is;
             }
         }
         ProjectionKind::W2 | ProjectionKind::W2Prec => {
@@ -366,10 +375,16 @@ pub(crate) fn check_finite(
 }
 
 fn check_std(field: &'static str, data: &[f64], d: usize) -> Result<(), TrplError> {
-    check_finite(field, data, d)?;
-    match data.iter().position(|&x| x <= 0.0) {
+    // One pass: `x > 0 && x < ∞` fails for NaN, ±∞, 0 and negatives alike.
+    match data.iter().position(|&x| !(x > 0.0 && x < f64::INFINITY)) {
         None => Ok(()),
-        Some(p) => Err(TrplError::NonPositiveStd {
+        Some(p) if data[p].is_finite() => Err(TrplError::NonPositiveStd {
+            field,
+            state: p / d,
+            index: p % d,
+            value: data[p],
+        }),
+        Some(p) => Err(TrplError::NonFinite {
             field,
             state: p / d,
             index: p % d,
@@ -599,7 +614,7 @@ impl DiagProjection {
             &mut grad,
             &mut dummy,
             d,
-            |first, out, _, _scratch: &mut ()| {
+            |first, out, _, scratch: &mut Vec<f64>| {
                 for (j, o) in out.chunks_exact_mut(d).enumerate() {
                     let i = first + j;
                     project_cov_diag_backward(
@@ -609,11 +624,12 @@ impl DiagProjection {
                         row(old_std, os_rows, i, d),
                         &proj_std[i * d..(i + 1) * d],
                         &grad_proj_std[i * d..(i + 1) * d],
+                        scratch,
                         o,
                     );
                 }
             },
-            || (),
+            || vec![0.0; 3 * d],
         );
         Ok(sum_rows_to(grad, self.cov_rows, self.std_rows, d))
     }

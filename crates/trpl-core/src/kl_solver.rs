@@ -1,4 +1,4 @@
-//! The 1-D dual of the KL covariance projection, solved by safeguarded Newton.
+//! The 1-D dual of the KL covariance projection, solved by safeguarded Halley iteration.
 //!
 //! In the basis that whitens the reference covariance (`Σ_o = L_o L_oᵀ`) and diagonalises
 //! the new precision, `A = L_oᵀ Σ⁻¹ L_o = V diag(a) Vᵀ` (in the diagonal case simply
@@ -17,23 +17,34 @@
 //! `ψ(y) ≤ y² / (2 (1 + min(y, 0)))`, `KL_Σ(η) ≤ Σ c_i² / (4 η²)`, so
 //! `η_hi = √(Σ c_i² / (4 ε_Σ))` is an upper bound.
 //!
-//! Within `[η_lo, η_hi]` we run Newton's method on `F(u) = ln KL_Σ(eᵘ) − ln ε_Σ` in
-//! `u = ln η`. For large η, `KL_Σ ≈ Σ c_i² / (4 (1 + η)²)`, so `F` is nearly linear in `u`
-//! and Newton converges in a handful of steps from the guess `η₀ = η_hi − 1`. Every step
-//! that would leave the current bracket is replaced by bisection in `ln η`, so the
-//! iteration always converges. The iterate is η itself (not `t`): near `η = 0`, `t` is too
-//! close to 1 to resolve `z_i = t (η + a_i)` when some `a_i` is tiny.
+//! Within `[η_lo, η_hi]` we iterate Halley's method (Newton's with second-order
+//! correction; all three derivatives come out of one pass over the `a_i`) on
+//! `h(η) = KL_Σ(η)^{-1/2} − ε_Σ^{-1/2}`. For large η, `KL_Σ ≈ Σ c_i² / (4 (1 + η)²)`, so `h`
+//! is nearly linear; when `ε_Σ ≪ KL_Σ(0)` the iteration starts from that asymptote,
+//! `η₀ = η_hi − 1`, otherwise from one Halley step off the evaluation at `η = 0` (which the
+//! activity test needs anyway). Every step that would leave the current bracket is
+//! replaced by bisection in `ln η`, so the iteration always converges; on the benchmark
+//! inputs (d = 7…35) it takes three or four evaluations of `KL_Σ`, including the one at 0.
+//! The iterate is η itself (not `t`): near `η = 0`, `t` is too close to 1 to resolve
+//! `z_i = t (η + a_i)` when some `a_i` is tiny.
 //!
 //! Stopping rule (the documented tolerance): `|KL_Σ(η) − ε_Σ| ≤ KL_REL_TOL · ε_Σ`
-//! ([`KL_REL_TOL`] = 1e-12), or the bracket has shrunk to a relative width of `8 ε_mach`.
+//! ([`KL_REL_TOL`] = 1e-10), or the bracket has shrunk to a relative width of `8 ε_mach`;
+//! the returned η then gets one more (free) Halley correction from the last evaluation.
 //! After [`MAX_ITERATIONS`] evaluations without either, the feasible end of the bracket
 //! (`KL_Σ ≤ ε_Σ`) is returned with `converged = false`; no NaN is ever produced for valid
 //! input.
 
 use crate::numeric::{SERIES_THRESHOLD, psi};
 
-/// Relative tolerance on the constraint `KL_Σ = ε_Σ` at which the solver stops.
-pub const KL_REL_TOL: f64 = 1e-12;
+/// Relative tolerance on the constraint `KL_Σ = ε_Σ` at which the solver stops. The
+/// evaluation of `KL_Σ` itself carries up to ~1e-12 relative rounding noise (for d = 35
+/// and ε_Σ far below the terms it sums), so a tighter stop would chase noise; the returned
+/// η gets one further Halley correction, which puts it at rounding level.
+pub const KL_REL_TOL: f64 = 1e-10;
+
+/// Above `KL_Σ(0) / ε_Σ` of this size the solver starts from the large-η asymptote.
+const ASYMPTOTIC_RATIO: f64 = 100.0;
 
 /// Iteration cap; bisection alone would need at most ~60 steps for the widest bracket.
 pub const MAX_ITERATIONS: u32 = 100;
@@ -46,7 +57,7 @@ pub struct EtaSolution {
     /// The Lagrange multiplier `η = (1 − t) / t ≥ 0`.
     pub eta: f64,
     /// `KL_Σ(Σ̃ ‖ Σ_o)` at the last evaluation (when converged, the returned η has had one
-    /// further Newton correction, so its KL is closer still to ε_Σ).
+    /// further Halley correction, so its KL is closer still to ε_Σ).
     pub kl: f64,
     /// Number of KL evaluations.
     pub iterations: u32,
@@ -54,40 +65,135 @@ pub struct EtaSolution {
     pub converged: bool,
 }
 
-/// `(KL_Σ(η), dKL_Σ/dη)` for the whitened precision ratios `a` (`c_i = a_i − 1`).
+/// Per-state constants of the KL evaluation, computed once from the ratios `a`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ratios {
+    /// `max_i |a_i − 1|`, which decides between the series and the closed form.
+    pub max_abs_c: f64,
+    /// Whether every `a_i` lies in `[1e-50, 1e50]`; then the running products of the
+    /// closed form can be renormalised once per four factors instead of once per factor.
+    pub moderate: bool,
+    /// `Σ_i (a_i − 1)²`, which gives the analytic upper bound on η.
+    pub sum_c2: f64,
+}
+
+impl Ratios {
+    /// Scans the ratios.
+    pub fn of(a: &[f64]) -> Self {
+        let mut max_abs_c = 0.0f64;
+        let mut moderate = true;
+        let mut sum_c2 = 0.0;
+        for &ai in a {
+            let c = ai - 1.0;
+            max_abs_c = max_abs_c.max(c.abs());
+            sum_c2 += c * c;
+            moderate &= (1e-50..=1e50).contains(&ai);
+        }
+        Self {
+            max_abs_c,
+            moderate,
+            sum_c2,
+        }
+    }
+}
+
+/// Lanes of the vectorisable evaluation loop.
+const LANES: usize = 4;
+
+/// `(KL_Σ(η), dKL_Σ/dη, d²KL_Σ/dη²)` for the whitened precision ratios `a`
+/// (`c_i = a_i − 1`).
 ///
 /// The whitened projected precision `z_i = (η + a_i)/(1 + η) = 1 + t c_i` is evaluated as
 /// `t (η + a_i)`, a product of non-negative terms, so it keeps full relative accuracy for
 /// every `η ≥ 0`, also when `a_i ≪ 1` (a new variance far larger than the old one) and
 /// `η ≪ 1`, where `t = 1/(1 + η)` itself is too close to 1 to resolve `z_i`.
+///
+/// Away from `a ≈ 1`, `Σ_i ψ` is summed as `ln Π z_i − Σ y_i/z_i`: one logarithm per
+/// evaluation. The sums run in four fixed lanes (so the loop vectorises; the summation
+/// order, and hence the result, is fixed), and the running products are renormalised so
+/// that they can neither overflow nor underflow.
 #[inline]
-pub fn kl_at(eta: f64, a: &[f64], max_abs_c: f64) -> (f64, f64) {
+pub fn kl_at(eta: f64, a: &[f64], r: Ratios) -> (f64, f64, f64) {
     let t = 1.0 / (1.0 + eta);
-    // dKL/dt = ½ Σ c_i y_i / z_i², and dt/dη = −t².
+    // With y = t c, z = 1 + y, u = 1/z, w = y u:
+    // dKL/dt = ½ Σ c w u and dt/dη = −t²;  d²KL/dη² = ½ t² Σ w² u (3 + y).
     let mut dkl_dt = 0.0;
-    let kl = if t * max_abs_c < SERIES_THRESHOLD {
+    let mut d2 = 0.0;
+    let kl = if t * r.max_abs_c < SERIES_THRESHOLD {
         let mut kl = 0.0;
         for &ai in a {
             let c = ai - 1.0;
             let y = t * c;
             let u = 1.0 / (t * (eta + ai));
+            let w = y * u;
             kl += psi(y);
-            dkl_dt += c * y * u * u;
+            dkl_dt += c * w * u;
+            d2 += w * w * u * (3.0 + y);
         }
         0.5 * kl
+    } else if r.moderate {
+        let mut sw = [0.0; LANES];
+        let mut dk = [0.0; LANES];
+        let mut dd = [0.0; LANES];
+        let mut pr = [1.0; LANES];
+        let mut log_prod = 0.0;
+        let renorm = |pr: &mut [f64; LANES], log_prod: &mut f64| {
+            for p in pr.iter_mut() {
+                if !(1e-75..=1e75).contains(p) {
+                    *log_prod += p.ln();
+                    *p = 1.0;
+                }
+            }
+        };
+        let chunks = a.chunks_exact(LANES);
+        let tail = chunks.remainder();
+        for (k, q) in chunks.enumerate() {
+            for l in 0..LANES {
+                let ai = q[l];
+                let c = ai - 1.0;
+                let y = t * c;
+                let z = t * (eta + ai);
+                let u = 1.0 / z;
+                let w = y * u;
+                sw[l] += w;
+                dk[l] += c * w * u;
+                dd[l] += w * w * u * (3.0 + y);
+                pr[l] *= z;
+            }
+            if k % 4 == 3 {
+                renorm(&mut pr, &mut log_prod);
+            }
+        }
+        for (l, &ai) in tail.iter().enumerate() {
+            let c = ai - 1.0;
+            let y = t * c;
+            let z = t * (eta + ai);
+            let u = 1.0 / z;
+            let w = y * u;
+            sw[l] += w;
+            dk[l] += c * w * u;
+            dd[l] += w * w * u * (3.0 + y);
+            pr[l] *= z;
+        }
+        renorm(&mut pr, &mut log_prod);
+        dkl_dt = (dk[0] + dk[1]) + (dk[2] + dk[3]);
+        d2 = (dd[0] + dd[1]) + (dd[2] + dd[3]);
+        let sum_w = (sw[0] + sw[1]) + (sw[2] + sw[3]);
+        let prod = (pr[0] * pr[1]) * (pr[2] * pr[3]);
+        (0.5 * (log_prod + prod.ln() - sum_w)).max(0.0)
     } else {
-        // ψ summed as ln Π z_i − Σ y_i/z_i: one logarithm per evaluation. The product is
-        // renormalised so that it can neither overflow nor underflow.
         let mut log_prod = 0.0;
         let mut prod = 1.0;
         let mut sum_w = 0.0;
         for &ai in a {
             let c = ai - 1.0;
+            let y = t * c;
             let z = t * (eta + ai);
             let u = 1.0 / z;
-            let w = t * c * u;
+            let w = y * u;
             sum_w += w;
             dkl_dt += c * w * u;
+            d2 += w * w * u * (3.0 + y);
             prod *= z;
             if !(1e-100..=1e100).contains(&prod) {
                 log_prod += prod.ln();
@@ -96,22 +202,24 @@ pub fn kl_at(eta: f64, a: &[f64], max_abs_c: f64) -> (f64, f64) {
         }
         (0.5 * (log_prod + prod.ln() - sum_w)).max(0.0)
     };
-    (kl, -0.5 * dkl_dt * t * t)
+    (kl, -0.5 * dkl_dt * t * t, 0.5 * d2 * t * t)
 }
 
 /// Solves `KL_Σ(η) = eps` for `η > 0` given the whitened precision ratios `a_i > 0`.
 /// The caller guarantees that the constraint is active, i.e. `KL_Σ(0) > eps > 0`.
 pub fn solve(a: &[f64], eps: f64) -> EtaSolution {
-    let mut max_abs_c = 0.0f64;
-    let mut sum_c2 = 0.0;
-    for &ai in a {
-        let c = ai - 1.0;
-        max_abs_c = max_abs_c.max(c.abs());
-        sum_c2 += c * c;
-    }
+    let r = Ratios::of(a);
+    let at_zero = kl_at(0.0, a, r);
+    solve_from(a, eps, r, at_zero)
+}
+
+/// [`solve`] with the [`Ratios`] and `(KL_Σ, KL_Σ′, KL_Σ″)` at η = 0 already evaluated (the
+/// projections compute them for the activity test).
+pub fn solve_from(a: &[f64], eps: f64, r: Ratios, at_zero: (f64, f64, f64)) -> EtaSolution {
+    let sum_c2 = r.sum_c2;
+    let (kl0, dkl0, d2kl0) = at_zero;
     // KL_Σ is convex and decreasing in η, so the tangent at η = 0 reaches ε before the
     // function does: a positive lower bound. The upper bound is the analytic one.
-    let (kl0, dkl0) = kl_at(0.0, a, max_abs_c);
     let mut lo = if dkl0 < 0.0 {
         ((kl0 - eps) / -dkl0).max(f64::MIN_POSITIVE)
     } else {
@@ -122,18 +230,24 @@ pub fn solve(a: &[f64], eps: f64) -> EtaSolution {
         hi = lo * 2.0;
     }
     let mut kl_hi = f64::NAN;
-    // For large η, KL_Σ ≈ Σ c_i² / (4 (1 + η)²): the asymptotic guess is `hi − 1`.
-    let guess = hi - 1.0;
-    let mut eta = if guess > lo && guess < hi {
-        guess
+    let inv_sqrt_eps = 1.0 / eps.sqrt();
+    // Starting point: deep inside the asymptotic regime (ε ≪ KL_Σ(0)) the large-η model
+    // `KL_Σ ≈ Σ c_i² / (4 (1 + η)²)` gives `η ≈ η_hi − 1`; otherwise one Halley step from
+    // the evaluation at η = 0 that the activity test already paid for.
+    let first = if kl0 > ASYMPTOTIC_RATIO * eps {
+        hi - 1.0
+    } else {
+        step(0.0, kl0, dkl0, d2kl0, inv_sqrt_eps)
+    };
+    let mut eta = if first > lo && first < hi {
+        first
     } else {
         (lo * hi).sqrt()
     };
-    let ln_eps = eps.ln();
     let mut iterations = 1; // the evaluation at η = 0
     while iterations < MAX_ITERATIONS {
         iterations += 1;
-        let (kl, dkl) = kl_at(eta, a, max_abs_c);
+        let (kl, dkl, d2kl) = kl_at(eta, a, r);
         let done = (kl - eps).abs() <= KL_REL_TOL * eps;
         if !done {
             if kl > eps {
@@ -146,26 +260,45 @@ pub fn solve(a: &[f64], eps: f64) -> EtaSolution {
                 break;
             }
         }
-        // Newton step on F(u) = ln KL − ln ε in u = ln η: Δu = −F / F′, F′ = η KL′ / KL.
-        let slope = eta * dkl / kl;
-        let step = -(kl.ln() - ln_eps) / slope;
-        let eta_new = eta * step.exp();
-        let newton_ok = slope < 0.0 && eta_new > lo && eta_new < hi;
+        let eta_new = if dkl < 0.0 {
+            step(eta, kl, dkl, d2kl, inv_sqrt_eps)
+        } else {
+            f64::NAN
+        };
+        let step_ok = eta_new > lo && eta_new < hi;
         if done {
-            // One free Newton correction from the last evaluation squares the residual, so
+            // One free Halley correction from the last evaluation cubes the residual, so
             // the returned η sits at rounding level instead of anywhere below the
             // tolerance (this keeps η a smooth function of the input).
-            let eta = if newton_ok { eta_new } else { eta };
+            let eta = if step_ok { eta_new } else { eta };
             return solution(eta, kl, iterations, true);
         }
-        eta = if newton_ok { eta_new } else { (lo * hi).sqrt() };
+        eta = if step_ok { eta_new } else { (lo * hi).sqrt() };
     }
     // Best feasible iterate: the upper end of the bracket has KL_Σ ≤ ε.
     let converged = hi / lo - 1.0 <= 8.0 * f64::EPSILON;
     if kl_hi.is_nan() {
-        kl_hi = kl_at(hi, a, max_abs_c).0;
+        kl_hi = kl_at(hi, a, r).0;
     }
     solution(hi, kl_hi, iterations, converged)
+}
+
+/// One Halley step on `h(η) = KL^{-1/2} − ε^{-1/2}`, which is increasing and
+/// asymptotically linear in η (`KL_Σ ≈ C/(1+η)²` for large η, where the step from η = 0 is
+/// exact). Falls back to the Newton step if the Halley denominator is not positive.
+#[inline]
+fn step(eta: f64, kl: f64, dkl: f64, d2kl: f64, inv_sqrt_eps: f64) -> f64 {
+    let s = 1.0 / kl.sqrt();
+    let h = s - inv_sqrt_eps;
+    let s3 = s * s * s;
+    let h1 = -0.5 * s3 * dkl;
+    let h2 = 0.75 * s3 * s * s * dkl * dkl - 0.5 * s3 * d2kl;
+    let denom = 2.0 * h1 * h1 - h * h2;
+    if denom > 0.0 && denom.is_finite() {
+        eta - 2.0 * h * h1 / denom
+    } else {
+        eta - h / h1
+    }
 }
 
 fn solution(eta: f64, kl: f64, iterations: u32, converged: bool) -> EtaSolution {
@@ -237,7 +370,7 @@ mod tests {
     #[test]
     fn derivative_matches_finite_differences() {
         let a = [1.7, 0.6, 3.5, 1.001];
-        let m = 2.5;
+        let m = Ratios::of(&a);
         for &eta in &[1e-4, 0.1, 3.0, 1e4] {
             let h = 1e-6 * eta;
             let fd = (kl_at(eta + h, &a, m).0 - kl_at(eta - h, &a, m).0) / (2.0 * h);

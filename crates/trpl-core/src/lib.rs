@@ -20,7 +20,8 @@
 //! Formulas per projection and their backward passes: [`diag`] (diagonal covariances),
 //! [`full`] (full covariances as Cholesky factors), [`kl_solver`] (the 1-D dual of the KL
 //! covariance projection), [`divergence`] (the divergences themselves, log-density and
-//! entropy), [`loss`] (the trust-region regression loss).
+//! entropy), [`loss`] (the trust-region regression loss), [`entropy`] (optional entropy
+//! control).
 //!
 //! Two tiers: per-state kernels on `f64` slices that allocate nothing
 //! ([`diag::project_cov_diag`], [`full::project_cov_full`], ...), and batch types
@@ -36,6 +37,7 @@
 pub mod config;
 pub mod diag;
 pub mod divergence;
+pub mod entropy;
 mod error;
 pub mod full;
 #[doc(hidden)]
@@ -54,6 +56,7 @@ pub use divergence::{
     cov_part_diag, cov_part_full, entropy_diag, entropy_full, log_density_diag, log_density_full,
     mean_part_diag, mean_part_full,
 };
+pub use entropy::{EntropyControl, EntropySchedule};
 pub use error::TrplError;
 pub use full::FullProjection;
 pub use loss::{

@@ -402,3 +402,65 @@ fn full_log_density_matches_the_plain_density_and_its_gradient() {
     let an = dot(&gc, &v);
     assert!(rel_err(an, fd, 1e-3) < 1e-6, "analytic {an} vs fd {fd}");
 }
+
+#[test]
+fn entropy_control_matches_the_plain_functions() {
+    use trpl_core::entropy::{
+        entropy_project_diag, entropy_project_diag_backward, entropy_project_full,
+        entropy_project_full_backward,
+    };
+    let (n, d) = (4, 3);
+    let mut r = rng(71);
+    let std = stds(&mut r, n, d, 0.2, 1.5);
+    let beta = trpl_core::entropy_diag(&std[..d]) + 0.2; // row 0 is below the bound
+    let dev = ad();
+    let std_t = t2(&std, n, d, &dev, DType::F64).require_grad();
+    let out = burn_ops::entropy_control_diag(std_t.clone(), beta);
+    let g = vectors(&mut r, n, d, 1.0);
+    let grads = (out.clone() * t2(&g, n, d, &dev, DType::F64))
+        .sum()
+        .backward();
+    let got = values(&out);
+    let got_g = values(&std_t.grad(&grads).expect("grad"));
+    let mut changed = 0;
+    for s in 0..n {
+        let sl = s * d..(s + 1) * d;
+        let mut o = vec![0.0; d];
+        let scale = entropy_project_diag(&std[sl.clone()], beta, &mut o);
+        changed += usize::from(scale != 1.0);
+        let mut gs = vec![0.0; d];
+        entropy_project_diag_backward(&std[sl.clone()], scale, &o, &g[sl.clone()], &mut gs);
+        assert!(max_rel(&got[sl.clone()], &o) < F64_TOL);
+        assert!(
+            max_rel(&got_g[sl.clone()], &gs) < 1e-10,
+            "state {s}: {:?} vs {gs:?}",
+            &got_g[sl]
+        );
+    }
+    assert!(changed >= 1);
+    // Cholesky factors.
+    let chol = chols(&mut r, n, d);
+    let beta = trpl_core::entropy_full(&chol[..d * d], d) + 0.2;
+    let chol_t = t3(&chol, n, d, &dev, DType::F64).require_grad();
+    let out = burn_ops::entropy_control_full(chol_t.clone(), beta);
+    let g = lower_direction(&mut r, n, d);
+    let grads = (out.clone() * t3(&g, n, d, &dev, DType::F64))
+        .sum()
+        .backward();
+    let got = values(&out);
+    let got_g = values(&chol_t.grad(&grads).expect("grad"));
+    for s in 0..n {
+        let sl = s * d * d..(s + 1) * d * d;
+        let mut o = vec![0.0; d * d];
+        let scale = entropy_project_full(&chol[sl.clone()], d, beta, &mut o);
+        let mut gs = vec![0.0; d * d];
+        entropy_project_full_backward(&chol[sl.clone()], d, scale, &o, &g[sl.clone()], &mut gs);
+        assert!(max_rel(&got[sl.clone()], &o) < F64_TOL);
+        // burn also reports gradient on the (zero) upper triangle entries; compare all.
+        assert!(
+            max_rel(&got_g[sl.clone()], &gs) < 1e-10,
+            "state {s}: {:?} vs {gs:?}",
+            &got_g[sl]
+        );
+    }
+}
