@@ -19,9 +19,11 @@
 //! y(s) = ξ₁(s) y₀ + ξ₂(s) τẏ₀ + Σ_j [B_j(s) − ξ₁(s) B_j(s₀) − ξ₂(s) B_j′(s₀)] θ_j,
 //!
 //! ξ₁ = (y₂′(s₀) y₁(s) − y₁′(s₀) y₂(s))/det, ξ₂ = (y₁(s₀) y₂(s) − y₂(s₀) y₁(s))/det,
-//! det = y₁(s₀) y₂′(s₀) − y₂(s₀) y₁′(s₀), θ the scaled weights and goal. Velocities per unit
-//! time are the s-derivative divided by τ. y₁, y₂ and their derivatives are evaluated in
-//! closed form (the reference interpolates them too; on grid points both agree).
+//! det = y₁(s₀) y₂′(s₀) − y₂(s₀) y₁′(s₀) = y₁(s₀)², θ the scaled weights and goal. With
+//! u = s − s₀ these simplify to ξ₁ = e^{−αu/2}(1 + αu/2) and ξ₂ = u e^{−αu/2}, which is how
+//! they are evaluated: exactly, and without the underflow of det for late starts (the
+//! reference interpolates y₁, y₂ on the grid and divides by det; on grid points the results
+//! agree to rounding). Velocities per unit time are the s-derivative divided by τ.
 //!
 //! Beyond the pre-computed range (s > 6) the basis values are held at their last grid
 //! point. By then the weight basis has decayed with the phase (≈ (4/α²) x(s) φ, x(6) =
@@ -166,25 +168,11 @@ pub(crate) struct ProDmp {
 pub(crate) struct ProDmpCtx {
     pub tau: f64,
     pub delay: f64,
-    pub y1_0: f64,
-    pub y2_0: f64,
-    pub dy1_0: f64,
-    pub dy2_0: f64,
-    pub inv_det: f64,
+    /// Scaled time of the initial condition.
+    pub s0: f64,
     /// Basis values B_j(s₀) and derivatives B_j′(s₀) at the initial time.
     pub b0: [f64; MAX_COLS],
     pub db0: [f64; MAX_COLS],
-}
-
-impl ProDmp {
-    /// y₁, y₂, y₁′, y₂′ at scaled time s.
-    #[inline(always)]
-    fn homogeneous(&self, s: f64) -> (f64, f64, f64, f64) {
-        let half = 0.5 * self.alpha;
-        let y1 = (-half * s).exp();
-        let y2 = s * y1;
-        (y1, y2, -half * y1, -half * y2 + y1)
-    }
 }
 
 impl LinearRows for ProDmp {
@@ -198,16 +186,10 @@ impl LinearRows for ProDmp {
     #[inline(always)]
     fn context(&self, tau: f64, delay: f64, init_time: f64) -> ProDmpCtx {
         let s0 = phase::scaled_time(init_time, tau, delay);
-        let (y1_0, y2_0, dy1_0, dy2_0) = self.homogeneous(s0);
-        let det = y1_0 * dy2_0 - y2_0 * dy1_0;
         let mut ctx = ProDmpCtx {
             tau,
             delay,
-            y1_0,
-            y2_0,
-            dy1_0,
-            dy2_0,
-            inv_det: 1.0 / det,
+            s0,
             b0: [0.0; MAX_COLS],
             db0: [0.0; MAX_COLS],
         };
@@ -220,11 +202,16 @@ impl LinearRows for ProDmp {
         let s = phase::scaled_time(t, ctx.tau, ctx.delay);
         let nb = self.tables.cols;
         self.tables.interp(s, pos, vel);
-        let (y1, y2, dy1, dy2) = self.homogeneous(s);
-        let xi1 = (ctx.dy2_0 * y1 - ctx.dy1_0 * y2) * ctx.inv_det;
-        let xi2 = (ctx.y1_0 * y2 - ctx.y2_0 * y1) * ctx.inv_det;
-        let dxi1 = (ctx.dy2_0 * dy1 - ctx.dy1_0 * dy2) * ctx.inv_det;
-        let dxi2 = (ctx.y1_0 * dy2 - ctx.y2_0 * dy1) * ctx.inv_det;
+        // The 2×2 initial-value system solved in closed form: with u = s − s₀ and
+        // e = exp(−αu/2), ξ₁ = e(1 + αu/2), ξ₂ = e u, ξ₁′ = −(α²/4) u e, ξ₂′ = e(1 − αu/2).
+        // (Dividing by det = y₁(s₀)² explicitly would underflow for late starts.)
+        let half = 0.5 * self.alpha;
+        let u = s - ctx.s0;
+        let e = (-half * u).exp();
+        let xi1 = e * (1.0 + half * u);
+        let xi2 = e * u;
+        let dxi1 = -half * half * u * e;
+        let dxi2 = e * (1.0 - half * u);
         let inv_tau = 1.0 / ctx.tau;
         for j in 0..nb {
             pos[j] -= xi1 * ctx.b0[j] + xi2 * ctx.db0[j];

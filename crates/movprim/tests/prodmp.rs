@@ -397,3 +397,28 @@ fn precomputation_limits_are_errors() {
     assert!(matches!(e, MpError::GridTooLarge { .. }), "{e}");
     assert_eq!(e.field(), Some("basis_dt"));
 }
+
+/// Regression: a start long after the movement began (s₀ = 250 with a short learned τ)
+/// made det = y₁(s₀)² underflow to 0 and every output NaN; the initial-value terms are now
+/// evaluated in closed form relative to s₀, so the start state is still matched.
+#[test]
+fn late_start_keeps_the_initial_conditions() {
+    let mp = build(ProDmpConfig {
+        learn_tau: true,
+        ..config()
+    });
+    let mut params = vec![0.3; mp.num_params()];
+    params[0] = 0.04;
+    let init_time = 10.0;
+    let (y0, v0) = ([0.5, -0.5], [0.2, 0.1]);
+    let times: Vec<f64> = std::iter::once(init_time)
+        .chain(mp.default_times().iter().map(|t| t + init_time))
+        .collect();
+    let (pos, vel) = eval(&mp, &params, init_time, &y0, &v0, &times);
+    assert!(
+        pos.iter().chain(&vel).all(|v| v.is_finite()),
+        "outputs must be finite"
+    );
+    let err = max_abs_diff(&pos[..2], &y0).max(max_abs_diff(&vel[..2], &v0));
+    assert!(err < EXACT_TOL, "initial-condition error {err}");
+}
