@@ -8,6 +8,11 @@
 //!
 //! Inputs are random with both constraints active in every state (the expensive case).
 //! Criterion reports throughput in states per second (`Throughput::Elements(n)`).
+//!
+//! The `cpu_*` groups measure the CPU time of the single worker thread (from
+//! `/proc/thread-self/schedstat`) instead of wall-clock time, so that their per-state cost
+//! does not depend on how many other processes share the machine. Wall-clock groups are
+//! the ones to read for multi-core speed-ups — on an otherwise idle machine.
 // criterion_group! generates undocumented items.
 #![allow(missing_docs)]
 
@@ -85,6 +90,97 @@ fn full_input(n: usize, d: usize) -> FullInput {
         old_chol,
         g_mean,
         g_chol,
+    }
+}
+
+/// CPU time consumed so far by the calling thread (Linux `schedstat`, nanoseconds).
+fn thread_cpu_ns() -> u64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().and_then(|v| v.parse().ok()))
+        .expect("/proc/thread-self/schedstat (Linux) is needed for the cpu_* benchmarks")
+}
+
+/// Runs `f` `iters` times on the single thread of `pool` and returns that thread's CPU time.
+fn cpu_time<R>(
+    pool: &rayon::ThreadPool,
+    iters: u64,
+    f: impl Fn() -> R + Sync,
+) -> std::time::Duration {
+    pool.install(|| {
+        let start = thread_cpu_ns();
+        for _ in 0..iters {
+            std::hint::black_box(f());
+        }
+        std::time::Duration::from_nanos(thread_cpu_ns() - start)
+    })
+}
+
+fn bench_cpu(c: &mut Criterion) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("pool");
+    let cfg = ProjectionConfig::new(ProjectionKind::Kl, 0.005, 0.0005);
+    for d in DIMS {
+        let mut group = c.benchmark_group(format!("cpu_diag_kl/d{d}"));
+        for n in BATCHES {
+            group.throughput(Throughput::Elements(n as u64));
+            group.bench_function(BenchmarkId::new("fwd/1thread", n), |b| {
+                let x = diag_input(n, d);
+                b.iter_custom(|iters| {
+                    cpu_time(&pool, iters, || {
+                        DiagProjection::new(&cfg, d, &x.mean, &x.std, &x.old_mean, &x.old_std)
+                            .expect("valid")
+                    })
+                })
+            });
+            group.bench_function(BenchmarkId::new("fwd_bwd/1thread", n), |b| {
+                let x = diag_input(n, d);
+                b.iter_custom(|iters| {
+                    cpu_time(&pool, iters, || {
+                        let p =
+                            DiagProjection::new(&cfg, d, &x.mean, &x.std, &x.old_mean, &x.old_std)
+                                .expect("valid");
+                        (
+                            p.backward_mean(&x.g).expect("shape"),
+                            p.backward_std(&x.g).expect("shape"),
+                        )
+                    })
+                })
+            });
+        }
+        group.finish();
+    }
+    for kind in ProjectionKind::ALL {
+        let cfg = ProjectionConfig::new(kind, 0.005, 0.0005);
+        let mut group = c.benchmark_group(format!("cpu_full_{}/n64", kind.name()));
+        group.sample_size(10);
+        let n = 64;
+        group.throughput(Throughput::Elements(n as u64));
+        for d in DIMS {
+            group.bench_function(BenchmarkId::new("fwd_bwd/1thread", d), |b| {
+                let x = full_input(n, d);
+                b.iter_custom(|iters| {
+                    cpu_time(&pool, iters, || {
+                        let p = FullProjection::new(
+                            &cfg,
+                            d,
+                            &x.mean,
+                            &x.chol,
+                            &x.old_mean,
+                            &x.old_chol,
+                        )
+                        .expect("valid");
+                        (
+                            p.backward_mean(&x.g_mean).expect("shape"),
+                            p.backward_cov(CovGrad::Chol(&x.g_chol)).expect("shape"),
+                        )
+                    })
+                })
+            });
+        }
+        group.finish();
     }
 }
 
@@ -259,5 +355,5 @@ fn bench_full(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench_diag, bench_diag_kinds, bench_full);
+criterion_group!(benches, bench_cpu, bench_diag, bench_diag_kinds, bench_full);
 criterion_main!(benches);

@@ -89,3 +89,9 @@ impl ProjectionStats {
         }
     }
 }
+
+/// `docs/trpl.md`, compiled here so that its example is run as a doctest and cannot drift
+/// from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../../../docs/trpl.md")]
+pub struct DocsTrplMd;

@@ -191,11 +191,16 @@ pub fn gram_eigen(f: &mut [f64], d: usize, vt: &mut [f64], w: &mut [f64]) -> usi
     vt[..d * d].fill(0.0);
     for i in 0..d {
         vt[i * d + i] = 1.0;
-        w[i] = dot(&f[i * d..(i + 1) * d], &f[i * d..(i + 1) * d]);
     }
     let mut sweeps = 0;
     while sweeps < MAX_JACOBI_SWEEPS {
         sweeps += 1;
+        // Exact squared row norms once per sweep; within the sweep they are updated in
+        // closed form (‖x_p‖² ← ‖x_p‖² − t γ, ‖x_q‖² ← ‖x_q‖² + t γ), which saves two of the
+        // three dot products per rotation.
+        for i in 0..d {
+            w[i] = dot(&f[i * d..(i + 1) * d], &f[i * d..(i + 1) * d]);
+        }
         let mut rotated = false;
         for p in 0..d {
             for q in p + 1..d {
@@ -226,13 +231,16 @@ pub fn gram_eigen(f: &mut [f64], d: usize, vt: &mut [f64], w: &mut [f64]) -> usi
                     *x = c * xp - s * xq;
                     *y = s * xp + c * xq;
                 }
-                w[p] = dot(row_p, row_p);
-                w[q] = dot(row_q, row_q);
+                w[p] = alpha - t * gamma;
+                w[q] = beta + t * gamma;
             }
         }
         if !rotated {
             break;
         }
+    }
+    for i in 0..d {
+        w[i] = dot(&f[i * d..(i + 1) * d], &f[i * d..(i + 1) * d]);
     }
     sweeps
 }
