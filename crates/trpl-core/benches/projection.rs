@@ -9,16 +9,18 @@
 //! Inputs are random with both constraints active in every state (the expensive case).
 //! Criterion reports throughput in states per second (`Throughput::Elements(n)`).
 //!
-//! The `cpu_*` groups measure the CPU time of the single worker thread (from
-//! `/proc/thread-self/schedstat`) instead of wall-clock time, so that their per-state cost
-//! does not depend on how many other processes share the machine. Wall-clock groups are
-//! the ones to read for multi-core speed-ups — on an otherwise idle machine.
+//! `diag_kl` and `diag_kinds` measure the steady state of a training loop: one
+//! `DiagProjection` re-projects every batch into its buffers (`reproject`, `backward_*_into`),
+//! so nothing is allocated. `diag_alloc` is the same work with a fresh `DiagProjection`
+//! (and fresh gradient vectors) per call, as the burn operation does. The full-covariance
+//! groups use fresh values (their cost is arithmetic).
 // criterion_group! generates undocumented items.
 #![allow(missing_docs)]
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::hint::black_box;
 use trpl_core::full::CovGrad;
 use trpl_core::{DiagProjection, FullProjection, ProjectionConfig, ProjectionKind};
 
@@ -93,95 +95,17 @@ fn full_input(n: usize, d: usize) -> FullInput {
     }
 }
 
-/// CPU time consumed so far by the calling thread (Linux `schedstat`, nanoseconds).
-fn thread_cpu_ns() -> u64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()
-        .and_then(|s| s.split_whitespace().next().and_then(|v| v.parse().ok()))
-        .expect("/proc/thread-self/schedstat (Linux) is needed for the cpu_* benchmarks")
-}
-
-/// Runs `f` `iters` times on the single thread of `pool` and returns that thread's CPU time.
-fn cpu_time<R>(
-    pool: &rayon::ThreadPool,
-    iters: u64,
-    f: impl Fn() -> R + Sync,
-) -> std::time::Duration {
+/// Runs `f` `iters` times inside `pool` and returns the wall-clock time. The hop into the
+/// pool happens once per criterion sample, not once per iteration, so a sleeping worker's
+/// wake-up latency does not pollute small batches.
+fn timed<F: FnMut() + Send>(pool: &rayon::ThreadPool, iters: u64, mut f: F) -> std::time::Duration {
     pool.install(|| {
-        let start = thread_cpu_ns();
+        let start = std::time::Instant::now();
         for _ in 0..iters {
-            std::hint::black_box(f());
+            f();
         }
-        std::time::Duration::from_nanos(thread_cpu_ns() - start)
+        start.elapsed()
     })
-}
-
-fn bench_cpu(c: &mut Criterion) {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .expect("pool");
-    let cfg = ProjectionConfig::new(ProjectionKind::Kl, 0.005, 0.0005);
-    for d in DIMS {
-        let mut group = c.benchmark_group(format!("cpu_diag_kl/d{d}"));
-        for n in BATCHES {
-            group.throughput(Throughput::Elements(n as u64));
-            group.bench_function(BenchmarkId::new("fwd/1thread", n), |b| {
-                let x = diag_input(n, d);
-                b.iter_custom(|iters| {
-                    cpu_time(&pool, iters, || {
-                        DiagProjection::new(&cfg, d, &x.mean, &x.std, &x.old_mean, &x.old_std)
-                            .expect("valid")
-                    })
-                })
-            });
-            group.bench_function(BenchmarkId::new("fwd_bwd/1thread", n), |b| {
-                let x = diag_input(n, d);
-                b.iter_custom(|iters| {
-                    cpu_time(&pool, iters, || {
-                        let p =
-                            DiagProjection::new(&cfg, d, &x.mean, &x.std, &x.old_mean, &x.old_std)
-                                .expect("valid");
-                        (
-                            p.backward_mean(&x.g).expect("shape"),
-                            p.backward_std(&x.g).expect("shape"),
-                        )
-                    })
-                })
-            });
-        }
-        group.finish();
-    }
-    for kind in ProjectionKind::ALL {
-        let cfg = ProjectionConfig::new(kind, 0.005, 0.0005);
-        let mut group = c.benchmark_group(format!("cpu_full_{}/n64", kind.name()));
-        group.sample_size(10);
-        let n = 64;
-        group.throughput(Throughput::Elements(n as u64));
-        for d in DIMS {
-            group.bench_function(BenchmarkId::new("fwd_bwd/1thread", d), |b| {
-                let x = full_input(n, d);
-                b.iter_custom(|iters| {
-                    cpu_time(&pool, iters, || {
-                        let p = FullProjection::new(
-                            &cfg,
-                            d,
-                            &x.mean,
-                            &x.chol,
-                            &x.old_mean,
-                            &x.old_chol,
-                        )
-                        .expect("valid");
-                        (
-                            p.backward_mean(&x.g_mean).expect("shape"),
-                            p.backward_cov(CovGrad::Chol(&x.g_chol)).expect("shape"),
-                        )
-                    })
-                })
-            });
-        }
-        group.finish();
-    }
 }
 
 fn pools() -> Vec<(String, rayon::ThreadPool)> {
@@ -211,43 +135,37 @@ fn bench_diag(c: &mut Criterion) {
     for d in DIMS {
         let mut group = c.benchmark_group(format!("diag_kl/d{d}"));
         for n in BATCHES {
-            // Inputs are built inside the closures, which criterion only calls for the
-            // benchmarks a filter selects.
-            let input = || {
-                let x = diag_input(n, d);
-                let check = DiagProjection::new(&cfg, d, &x.mean, &x.std, &x.old_mean, &x.old_std)
-                    .expect("valid");
-                assert_eq!(check.stats().cov_active, n, "every state active");
-                x
-            };
             group.throughput(Throughput::Elements(n as u64));
             for (name, pool) in &pools {
+                // Inputs are built inside the closures, which criterion only calls for the
+                // benchmarks a filter selects.
                 group.bench_function(BenchmarkId::new(format!("fwd/{name}"), n), |b| {
-                    let x = input();
-                    b.iter(|| {
-                        pool.install(|| {
-                            DiagProjection::new(&cfg, d, &x.mean, &x.std, &x.old_mean, &x.old_std)
-                                .expect("valid")
+                    let x = diag_input(n, d);
+                    let mut p =
+                        DiagProjection::new(&cfg, d, &x.mean, &x.std, &x.old_mean, &x.old_std)
+                            .expect("valid");
+                    assert_eq!(p.stats().cov_active, n, "every state active");
+                    b.iter_custom(|iters| {
+                        timed(pool, iters, || {
+                            p.reproject(&cfg, d, &x.mean, &x.std, &x.old_mean, &x.old_std)
+                                .expect("valid");
+                            black_box(p.proj_std());
                         })
                     })
                 });
                 group.bench_function(BenchmarkId::new(format!("fwd_bwd/{name}"), n), |b| {
-                    let x = input();
-                    b.iter(|| {
-                        pool.install(|| {
-                            let p = DiagProjection::new(
-                                &cfg,
-                                d,
-                                &x.mean,
-                                &x.std,
-                                &x.old_mean,
-                                &x.old_std,
-                            )
+                    let x = diag_input(n, d);
+                    let mut p =
+                        DiagProjection::new(&cfg, d, &x.mean, &x.std, &x.old_mean, &x.old_std)
                             .expect("valid");
-                            (
-                                p.backward_mean(&x.g).expect("shape"),
-                                p.backward_std(&x.g).expect("shape"),
-                            )
+                    let (mut gm, mut gs) = (Vec::new(), Vec::new());
+                    b.iter_custom(|iters| {
+                        timed(pool, iters, || {
+                            p.reproject(&cfg, d, &x.mean, &x.std, &x.old_mean, &x.old_std)
+                                .expect("valid");
+                            p.backward_mean_into(&x.g, &mut gm).expect("shape");
+                            p.backward_std_into(&x.g, &mut gs).expect("shape");
+                            black_box((&gm, &gs));
                         })
                     })
                 });
@@ -255,6 +173,27 @@ fn bench_diag(c: &mut Criterion) {
         }
         group.finish();
     }
+    // The same work with fresh allocations per call (what the burn operation does).
+    let d = 15;
+    let pool = &pools[0].1;
+    let mut group = c.benchmark_group(format!("diag_alloc/d{d}"));
+    for n in BATCHES {
+        group.throughput(Throughput::Elements(n as u64));
+        group.bench_function(BenchmarkId::new("fwd_bwd/1thread", n), |b| {
+            let x = diag_input(n, d);
+            b.iter_custom(|iters| {
+                timed(pool, iters, || {
+                    let p = DiagProjection::new(&cfg, d, &x.mean, &x.std, &x.old_mean, &x.old_std)
+                        .expect("valid");
+                    black_box((
+                        p.backward_mean(&x.g).expect("shape"),
+                        p.backward_std(&x.g).expect("shape"),
+                    ));
+                })
+            })
+        });
+    }
+    group.finish();
 }
 
 fn bench_diag_kinds(c: &mut Criterion) {
@@ -355,5 +294,5 @@ fn bench_full(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench_cpu, bench_diag, bench_diag_kinds, bench_full);
+criterion_group!(benches, bench_diag, bench_diag_kinds, bench_full);
 criterion_main!(benches);

@@ -393,6 +393,33 @@ fn check_std(field: &'static str, data: &[f64], d: usize) -> Result<(), TrplErro
     }
 }
 
+/// Widens `src` into `dst` (reusing its capacity) and validates it in the same pass:
+/// finite, and positive when `positive`. Errors name the first offending component.
+pub(crate) fn load<T: Real>(
+    field: &'static str,
+    src: &[T],
+    dst: &mut Vec<f64>,
+    per_state: usize,
+    positive: bool,
+) -> Result<(), TrplError> {
+    dst.clear();
+    let mut bad = false;
+    let lo = if positive { 0.0 } else { f64::NEG_INFINITY };
+    dst.extend(src.iter().map(|x| {
+        let v = x.to_f64();
+        // Fails for NaN, ±∞ and (when `positive`) for v ≤ 0.
+        bad |= !(v > lo && v < f64::INFINITY);
+        v
+    }));
+    if bad {
+        if positive {
+            check_std(field, dst, per_state)?;
+        }
+        check_finite(field, dst, per_state)?;
+    }
+    Ok(())
+}
+
 pub(crate) fn to_f64_vec<T: Real>(x: &[T]) -> Vec<f64> {
     x.iter().map(|v| v.to_f64()).collect()
 }
@@ -437,41 +464,61 @@ impl DiagProjection {
         old_mean: &[T],
         old_std: &[T],
     ) -> Result<Self, TrplError> {
-        cfg.validate()?;
-        let n = rows_of("mean", mean.len(), d, None)?;
-        let old_mean_rows = rows_of("old_mean", old_mean.len(), d, Some(n))?;
-        let std_rows = rows_of("std", std.len(), d, Some(n))?;
-        let old_std_rows = rows_of("old_std", old_std.len(), d, Some(n))?;
-        let (mean, std, old_mean, old_std) = (
-            to_f64_vec(mean),
-            to_f64_vec(std),
-            to_f64_vec(old_mean),
-            to_f64_vec(old_std),
-        );
-        check_finite("mean", &mean, d)?;
-        check_finite("old_mean", &old_mean, d)?;
-        check_std("std", &std, d)?;
-        check_std("old_std", &old_std, d)?;
-        let cov_rows = std_rows.max(old_std_rows);
         let mut out = Self {
             cfg: *cfg,
-            n,
+            n: 0,
             d,
-            old_mean_rows,
-            std_rows,
-            old_std_rows,
-            cov_rows,
-            proj_mean: vec![0.0; n * d],
-            proj_std: vec![0.0; cov_rows * d],
-            mean_steps: vec![MeanStep::default(); n],
-            cov_steps: vec![CovStep::default(); cov_rows],
-            mean,
-            std,
-            old_mean,
-            old_std,
+            old_mean_rows: 0,
+            std_rows: 0,
+            old_std_rows: 0,
+            cov_rows: 0,
+            mean: Vec::new(),
+            std: Vec::new(),
+            old_mean: Vec::new(),
+            old_std: Vec::new(),
+            proj_mean: Vec::new(),
+            proj_std: Vec::new(),
+            mean_steps: Vec::new(),
+            cov_steps: Vec::new(),
         };
-        out.run_forward();
+        out.reproject(cfg, d, mean, std, old_mean, old_std)?;
         Ok(out)
+    }
+
+    /// Projects a new batch into this value, reusing its buffers: once the batch shape has
+    /// been seen, nothing is allocated (the steady state of a training loop). On error the
+    /// previous contents are lost.
+    ///
+    /// # Errors
+    /// As [`Self::new`].
+    pub fn reproject<T: Real>(
+        &mut self,
+        cfg: &ProjectionConfig,
+        d: usize,
+        mean: &[T],
+        std: &[T],
+        old_mean: &[T],
+        old_std: &[T],
+    ) -> Result<(), TrplError> {
+        cfg.validate()?;
+        let n = rows_of("mean", mean.len(), d, None)?;
+        self.old_mean_rows = rows_of("old_mean", old_mean.len(), d, Some(n))?;
+        self.std_rows = rows_of("std", std.len(), d, Some(n))?;
+        self.old_std_rows = rows_of("old_std", old_std.len(), d, Some(n))?;
+        load("mean", mean, &mut self.mean, d, false)?;
+        load("std", std, &mut self.std, d, true)?;
+        load("old_mean", old_mean, &mut self.old_mean, d, false)?;
+        load("old_std", old_std, &mut self.old_std, d, true)?;
+        self.cfg = *cfg;
+        self.n = n;
+        self.d = d;
+        self.cov_rows = self.std_rows.max(self.old_std_rows);
+        self.proj_mean.resize(n * d, 0.0);
+        self.proj_std.resize(self.cov_rows * d, 0.0);
+        self.mean_steps.resize(n, MeanStep::default());
+        self.cov_steps.resize(self.cov_rows, CovStep::default());
+        self.run_forward();
+        Ok(())
     }
 
     fn run_forward(&mut self) {
@@ -566,15 +613,29 @@ impl DiagProjection {
     /// # Errors
     /// [`TrplError::ShapeMismatch`] if `grad_proj_mean` is not `[n, d]`.
     pub fn backward_mean(&self, grad_proj_mean: &[f64]) -> Result<Vec<f64>, TrplError> {
+        let mut grad = Vec::new();
+        self.backward_mean_into(grad_proj_mean, &mut grad)?;
+        Ok(grad)
+    }
+
+    /// [`Self::backward_mean`] into a reused buffer (resized to `[n, d]`).
+    ///
+    /// # Errors
+    /// As [`Self::backward_mean`].
+    pub fn backward_mean_into(
+        &self,
+        grad_proj_mean: &[f64],
+        grad: &mut Vec<f64>,
+    ) -> Result<(), TrplError> {
         let d = self.d;
         expect_len("grad_proj_mean", grad_proj_mean.len(), self.n, d)?;
-        let mut grad = vec![0.0; self.n * d];
+        grad.resize(self.n * d, 0.0);
         let (mean, old_mean, old_std) = (&self.mean, &self.old_mean, &self.old_std);
         let (om_rows, os_rows, kind) = (self.old_mean_rows, self.old_std_rows, self.cfg.kind);
         let steps = &self.mean_steps;
         let mut dummy = vec![(); self.n];
         for_each_chunk(
-            &mut grad,
+            grad,
             &mut dummy,
             d,
             |first, out, _, _scratch: &mut ()| {
@@ -593,7 +654,7 @@ impl DiagProjection {
             },
             || (),
         );
-        Ok(grad)
+        Ok(())
     }
 
     /// Gradient `∂L/∂σ` (`[std_rows, d]`) from `∂L/∂σ̃` (`[cov_rows, d]`). When a single
@@ -603,15 +664,29 @@ impl DiagProjection {
     /// # Errors
     /// [`TrplError::ShapeMismatch`] if `grad_proj_std` is not `[cov_rows, d]`.
     pub fn backward_std(&self, grad_proj_std: &[f64]) -> Result<Vec<f64>, TrplError> {
+        let mut grad = Vec::new();
+        self.backward_std_into(grad_proj_std, &mut grad)?;
+        Ok(grad)
+    }
+
+    /// [`Self::backward_std`] into a reused buffer (resized to `[std_rows, d]`).
+    ///
+    /// # Errors
+    /// As [`Self::backward_std`].
+    pub fn backward_std_into(
+        &self,
+        grad_proj_std: &[f64],
+        grad: &mut Vec<f64>,
+    ) -> Result<(), TrplError> {
         let d = self.d;
         expect_len("grad_proj_std", grad_proj_std.len(), self.cov_rows, d)?;
-        let mut grad = vec![0.0; self.cov_rows * d];
+        grad.resize(self.cov_rows * d, 0.0);
         let (std, old_std, proj_std) = (&self.std, &self.old_std, &self.proj_std);
         let (s_rows, os_rows, kind) = (self.std_rows, self.old_std_rows, self.cfg.kind);
         let steps = &self.cov_steps;
         let mut dummy = vec![(); self.cov_rows];
         for_each_chunk(
-            &mut grad,
+            grad,
             &mut dummy,
             d,
             |first, out, _, scratch: &mut Vec<f64>| {
@@ -631,7 +706,17 @@ impl DiagProjection {
             },
             || vec![0.0; 3 * d],
         );
-        Ok(sum_rows_to(grad, self.cov_rows, self.std_rows, d))
+        if self.cov_rows != self.std_rows {
+            // A single std row broadcast against per-state old stds: sum in state order.
+            let (first, rest) = grad.split_at_mut(d);
+            for r in rest.chunks_exact(d) {
+                for (a, g) in first.iter_mut().zip(r) {
+                    *a += g;
+                }
+            }
+            grad.truncate(d);
+        }
+        Ok(())
     }
 }
 

@@ -290,4 +290,23 @@ proptest! {
             }
         }
     }
+
+    #[test]
+    fn reprojecting_into_a_used_value_equals_a_fresh_projection(a in diag_batch(8), b in diag_batch(8), kind in kind(), em in bound(), ec in bound()) {
+        // A value that held another batch (of another shape) must give bit-identical
+        // results to a fresh projection, gradients included.
+        let cfg = ProjectionConfig::new(kind, em, ec);
+        let mut reused = DiagProjection::new(&cfg, a.d, &a.mean, &a.std, &a.old_mean, &a.old_std).expect("valid");
+        reused.reproject(&cfg, b.d, &b.mean, &b.std, &b.old_mean, &b.old_std).expect("valid");
+        let fresh = DiagProjection::new(&cfg, b.d, &b.mean, &b.std, &b.old_mean, &b.old_std).expect("valid");
+        prop_assert_eq!(reused.proj_mean(), fresh.proj_mean());
+        prop_assert_eq!(reused.proj_std(), fresh.proj_std());
+        let g: Vec<f64> = (0..b.mean.len()).map(|i| (i as f64 * 0.3).sin()).collect();
+        let mut gm = vec![1.0; 3];
+        let mut gs = vec![];
+        reused.backward_mean_into(&g, &mut gm).expect("shape");
+        reused.backward_std_into(&g, &mut gs).expect("shape");
+        prop_assert_eq!(gm, fresh.backward_mean(&g).expect("shape"));
+        prop_assert_eq!(gs, fresh.backward_std(&g).expect("shape"));
+    }
 }
