@@ -5,6 +5,9 @@
 //!   package index, into `.mujoco/lib` and `.mujoco/include`.
 //! - The task models (MJCF files and meshes) of `fancy-gym==0.3.0` (MIT licence), into
 //!   `assets/<task>/`.
+//! - The Meta-World models (Sawyer MJCF files, meshes, textures) of `metaworld==3.1.1`
+//!   (MIT licence), into `assets/metaworld/` with the wheel's folder tree kept (the XMLs
+//!   include each other by relative path).
 //!
 //! Wheels are fetched with `python3 -m pip download` (pip knows the registry; nothing
 //! here names it), kept in `.downloads/`, and verified against pinned SHA-256 digests
@@ -54,6 +57,16 @@ const FANCY_GYM_WHEEL: Wheel = Wheel {
     sha256: "04813bfc806b3cb3542464b696c33b98d44d4ca9c2f0d6194b6e5950310ee03b",
 };
 
+const METAWORLD_WHEEL: Wheel = Wheel {
+    requirement: "metaworld==3.1.1",
+    pip_args: &[],
+    file: "metaworld-3.1.1-py3-none-any.whl",
+    sha256: "99e25d9baf97f2f1a19ca89c0d2ca9c6a2b396d9a9be81729de64eedc683f0d3",
+};
+
+/// The folder of the Meta-World models inside the asset folder.
+const METAWORLD_DIR: &str = "metaworld";
+
 /// The MuJoCo library file the binaries load (its SONAME).
 pub const MUJOCO_LIB: &str = "libmujoco.so.3.17.0";
 
@@ -73,6 +86,8 @@ pub const MODEL_FILES: &[&str] = &[
     "beerpong/beerpong_wo_cup_big_table.xml",
     "table_tennis/xml/table_tennis_env.xml",
     "reacher/reacher_5links.xml",
+    "metaworld/sawyer_xyz/sawyer_reach_v3.xml",
+    "metaworld/sawyer_xyz/sawyer_push_v3.xml",
 ];
 
 /// The one patch the models need under MuJoCo 3.17: `box_pushing.xml` sets
@@ -193,7 +208,8 @@ fn place_mujoco(root: &Path, force: bool) -> Result<()> {
 
 fn place_assets(root: &Path, force: bool) -> Result<()> {
     let dest = root.join("assets");
-    if !force && stamp_matches(&dest, FANCY_GYM_WHEEL.sha256) && check_models(&dest).is_ok() {
+    let stamp = assets_stamp();
+    if !force && stamp_matches(&dest, &stamp) && check_models(&dest).is_ok() {
         eprintln!(
             "setup: task models already in place ({}); nothing to do",
             dest.display()
@@ -225,10 +241,42 @@ fn place_assets(root: &Path, force: bool) -> Result<()> {
         write_entry(&mut entry, &tmp.join(task.as_ref()).join(parts.as_path()))?;
     }
     apply_patch(&tmp, BOX_PUSHING_PATCH)?;
+    place_metaworld(root, &tmp.join(METAWORLD_DIR))?;
     check_models(&tmp)?;
-    fs::write(tmp.join(STAMP), FANCY_GYM_WHEEL.sha256)?;
+    fs::write(tmp.join(STAMP), stamp)?;
     replace_dir(&tmp, &dest)?;
     eprintln!("setup: task models placed in {}", dest.display());
+    Ok(())
+}
+
+/// The stamp of the asset folder: the digests of both model wheels, so adding or changing
+/// a wheel re-places the folder.
+fn assets_stamp() -> String {
+    format!("{} {}", FANCY_GYM_WHEEL.sha256, METAWORLD_WHEEL.sha256)
+}
+
+/// Unpacks the Meta-World wheel's `metaworld/assets/` tree into `dest`, keeping its layout.
+fn place_metaworld(root: &Path, dest: &Path) -> Result<()> {
+    let wheel = fetch(root, &METAWORLD_WHEEL)?;
+    let mut archive = open_wheel(&wheel)?;
+    let mut files = 0usize;
+    for i in 0..archive.len() {
+        let mut entry = archive.by_index(i)?;
+        if entry.is_dir() {
+            continue;
+        }
+        let Some(name) = entry.enclosed_name() else {
+            continue;
+        };
+        let Ok(rest) = name.strip_prefix("metaworld/assets") else {
+            continue;
+        };
+        write_entry(&mut entry, &dest.join(rest))?;
+        files += 1;
+    }
+    if files == 0 {
+        bail!("{} does not contain metaworld/assets/", wheel.display());
+    }
     Ok(())
 }
 
