@@ -5,7 +5,9 @@
 //! tests can use small pure-Rust problems, and every MuJoCo task of this crate plugs in
 //! through the registry. All buffers are flat `f64` slices, row-major.
 
-use crate::EnvError;
+use serde::{Deserialize, Serialize};
+
+use crate::{EnvError, PdGains};
 
 /// The fixed dimensions of a step-based task.
 #[derive(Clone, Debug, PartialEq)]
@@ -66,6 +68,82 @@ pub trait VecEnv: Send {
         final_obs: &mut [f64],
         out: &mut [StepOutcome],
     ) -> Result<(), EnvError>;
+
+    /// The task's tracking controller, which turns a desired state of the controlled
+    /// degrees of freedom into an action (what step-based movement-primitive policies
+    /// such as NDP act through). Default: none.
+    fn controller(&self) -> Option<Controller> {
+        None
+    }
+
+    /// Position and velocity of every copy's controlled degrees of freedom now, each
+    /// `[num_envs * dof]` with `dof` = [`Controller::num_dof`] (after an automatic reset:
+    /// the state at the start of the new episode). Default: unsupported, a
+    /// [`EnvError::WrongTaskKind`].
+    fn controlled_state(&self, pos: &mut [f64], vel: &mut [f64]) -> Result<(), EnvError> {
+        let _ = (pos, vel);
+        Err(EnvError::WrongTaskKind {
+            name: self.spec().name.clone(),
+            requested: "a task with a tracking controller",
+            actual: "a step-based task without one",
+        })
+    }
+}
+
+/// A task's tracking controller: desired state of the controlled degrees of freedom →
+/// action.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Controller {
+    /// Joint-space PD, `a = clip(P (q_d − q) + D (q̇_d − q̇), −1, 1)`, the controller of
+    /// [`crate::EpisodicTask::track`] with the task's black-box gains.
+    JointPd {
+        /// Gains, one per controlled joint.
+        gains: PdGains,
+    },
+    /// End-effector position deltas, `a = clip(gain (x_d − x), −1, 1)` per Cartesian
+    /// axis (velocities unused), for tasks whose actions move the end effector.
+    EndEffectorDelta {
+        /// Number of controlled Cartesian coordinates.
+        dof: usize,
+        /// Action units per metre of position error.
+        gain: f64,
+    },
+}
+
+impl Controller {
+    /// Number of controlled degrees of freedom (the desired state's dimension).
+    pub fn num_dof(&self) -> usize {
+        match self {
+            Controller::JointPd { gains } => gains.p.len(),
+            Controller::EndEffectorDelta { dof, .. } => *dof,
+        }
+    }
+
+    /// Proportional and derivative gain of degree of freedom `i`, before the clip.
+    pub fn gains_of(&self, i: usize) -> (f64, f64) {
+        match self {
+            Controller::JointPd { gains } => (gains.p[i], gains.d[i]),
+            Controller::EndEffectorDelta { gain, .. } => (*gain, 0.0),
+        }
+    }
+
+    /// The action for one copy: every argument has length [`Self::num_dof`] (the action
+    /// too; a task with further action entries fills them itself).
+    pub fn apply(
+        &self,
+        des_pos: &[f64],
+        des_vel: &[f64],
+        pos: &[f64],
+        vel: &[f64],
+        action: &mut [f64],
+    ) {
+        for i in 0..self.num_dof() {
+            let (p, d) = self.gains_of(i);
+            let a = p * (des_pos[i] - pos[i]) + d * (des_vel[i] - vel[i]);
+            action[i] = a.clamp(-1.0, 1.0);
+        }
+    }
 }
 
 /// One black-box episode to run: a context and the movement-primitive parameters.

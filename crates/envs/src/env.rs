@@ -146,6 +146,15 @@ pub trait EpisodicTask: Env {
         TrajectoryCheck::Valid
     }
 
+    /// The tracking controller of the step-based form ([`crate::VecEnv::controller`]),
+    /// for step-based policies that act through it (NDP). Default: joint PD with the
+    /// black-box gains, as [`EpisodicTask::track`].
+    fn step_controller(config: &Self::Config) -> crate::api::Controller {
+        crate::api::Controller::JointPd {
+            gains: Self::default_black_box(config).gains,
+        }
+    }
+
     /// The tracking controller: the action that follows the desired point. Default: PD,
     /// `P (q_d − q) + D (q̇_d − q̇)`, then clipped to [−1, 1] (the action bounds of every
     /// task so far).

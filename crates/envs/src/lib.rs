@@ -30,6 +30,7 @@ mod vec_env;
 pub use api::{
     EpisodeJob, EpisodeOutcome, EpisodicBatchEnv, Metric, StepOutcome, StepSpec, VecEnv,
 };
+pub use api::Controller;
 pub use blackbox::{
     BlackBox, BlackBoxConfig, DesiredVelocity, EpisodeRecord, StepRecord, TimeGrid,
 };

@@ -8,15 +8,16 @@
 
 use rayon::prelude::*;
 
-use crate::env::{Env, StepInfo, check_len};
+use crate::env::{Env, EpisodicTask, StepInfo, check_len};
 use crate::rng::derive_seed;
-use crate::{EnvError, StepOutcome, StepSpec, VecEnv};
+use crate::{Controller, EnvError, StepOutcome, StepSpec, VecEnv};
 
 /// A batch of independent copies of a step-based task.
 #[derive(Debug)]
 pub struct VecOf<E: Env> {
     envs: Vec<E>,
     spec: StepSpec,
+    config: E::Config,
     ready: bool,
 }
 
@@ -37,6 +38,7 @@ impl<E: Env> VecOf<E> {
         Ok(Self {
             envs,
             spec,
+            config: config.clone(),
             ready: false,
         })
     }
@@ -47,7 +49,7 @@ impl<E: Env> VecOf<E> {
     }
 }
 
-impl<E: Env> VecEnv for VecOf<E> {
+impl<E: EpisodicTask> VecEnv for VecOf<E> {
     fn spec(&self) -> &StepSpec {
         &self.spec
     }
@@ -107,5 +109,27 @@ impl<E: Env> VecEnv for VecOf<E> {
                 }
                 Ok(())
             })
+    }
+
+    /// [`EpisodicTask::step_controller`] of the task configuration.
+    fn controller(&self) -> Option<Controller> {
+        Some(E::step_controller(&self.config))
+    }
+
+    /// [`EpisodicTask::current_state`] of every copy.
+    fn controlled_state(&self, pos: &mut [f64], vel: &mut [f64]) -> Result<(), EnvError> {
+        let dof = self.envs[0].num_dof();
+        let n = self.envs.len();
+        check_len("controlled_state positions", n * dof, pos.len())?;
+        check_len("controlled_state velocities", n * dof, vel.len())?;
+        for ((env, p), v) in self
+            .envs
+            .iter()
+            .zip(pos.chunks_mut(dof))
+            .zip(vel.chunks_mut(dof))
+        {
+            env.current_state(p, v);
+        }
+        Ok(())
     }
 }
