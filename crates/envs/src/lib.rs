@@ -27,10 +27,10 @@ pub mod sim;
 pub mod tasks;
 mod vec_env;
 
+pub use api::Controller;
 pub use api::{
     EpisodeJob, EpisodeOutcome, EpisodicBatchEnv, Metric, StepOutcome, StepSpec, VecEnv,
 };
-pub use api::Controller;
 pub use blackbox::{
     BlackBox, BlackBoxConfig, DesiredVelocity, EpisodeRecord, StepRecord, TimeGrid,
 };

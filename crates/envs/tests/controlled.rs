@@ -33,7 +33,9 @@ fn controlled_state_is_each_copys_current_state() {
     v.reset_all(5, &mut obs).unwrap();
     let mut fin = vec![0.0; n * od];
     let mut out = vec![StepOutcome::default(); n];
-    let actions: Vec<f64> = (0..n * ad).map(|i| ((i * 37) % 11) as f64 / 11.0 - 0.5).collect();
+    let actions: Vec<f64> = (0..n * ad)
+        .map(|i| ((i * 37) % 11) as f64 / 11.0 - 0.5)
+        .collect();
     for _ in 0..3 {
         v.step_all(&actions, &mut obs, &mut fin, &mut out).unwrap();
     }
