@@ -2,8 +2,10 @@
 //!
 //! - `step_based/<task>/env`: full episodes (reset + every control step) of the task;
 //!   `step_based/<task>/raw_mj_step`: the same episodes with only the controls written
-//!   and `mj_step` called (no observation, reward or instability check). The ratio is our
-//!   overhead per step over the physics.
+//!   and `mj_step` called (no observation, reward or instability check; beer pong keeps
+//!   its gravity compensation and its ball pinned until the release, the physics of the
+//!   task). Before measuring, the bench checks that the raw loop ends in the env's state,
+//!   bit for bit. The ratio is our overhead per step over the physics.
 //! - `black_box/<task>/threads_<n>`: batches of black-box episodes (trajectory generation,
 //!   PD tracking, simulation) on n threads.
 //!
@@ -19,7 +21,7 @@ use envs::tasks::box_pushing::{
 };
 use envs::tasks::hopper_jump::{HopperJump, HopperJumpConfig};
 use envs::tasks::reacher::{Reacher, ReacherConfig};
-use envs::tasks::table_tennis::{TableTennis, TableTennisConfig};
+use envs::tasks::table_tennis::{self, TableTennis, TableTennisConfig};
 use envs::{Env, EpisodeJob, EpisodicBatchEnv};
 use rand::SeedableRng;
 
@@ -151,43 +153,92 @@ fn step_based(c: &mut Criterion) {
         })
     });
 
-    // Beer pong's episodic form (300 steps, the ball released at step 62); the raw
-    // baseline keeps the per-substep gravity-compensated control law.
+    // Beer pong's episodic form (300 steps, the ball released at step 62). The raw
+    // baseline does the same physics: the per-substep gravity-compensated control law and
+    // the ball pinned to the hand until the release; it leaves out observations, contact
+    // classification and rewards.
     let mut bp = BeerPong::new(&BeerPongConfig::default(), 0).expect("beer pong");
     let t = bp.spec().max_steps;
     let acts = actions(t, 7);
     let mut obs = vec![0.0; bp.spec().obs_dim];
-    g.throughput(Throughput::Elements(t as u64));
-    g.bench_function(BenchmarkId::new("beer_pong", "env"), |b| {
-        b.iter(|| {
-            bp.reset_with_seed(3, &mut obs).unwrap();
-            let mut ret = 0.0;
-            for a in acts.chunks(7) {
-                ret += bp.step(a, &mut obs).unwrap().reward;
-            }
-            black_box(ret)
-        })
-    });
-    g.bench_function(BenchmarkId::new("beer_pong", "raw_mj_step"), |b| {
-        b.iter(|| {
-            bp.reset_with_seed(3, &mut obs).unwrap();
-            let d = bp.sim_mut().data_mut();
-            for a in acts.chunks(7) {
-                for _ in 0..beer_pong::SUBSTEPS {
-                    let mut ctrl = [0.0; 7];
-                    for i in 0..7 {
-                        ctrl[i] = a[i] + d.qfrc_bias()[i] / beer_pong::GEARS[i];
-                    }
-                    d.ctrl_mut().copy_from_slice(&ctrl);
-                    d.step();
+    let env_episode = |bp: &mut BeerPong, obs: &mut [f64]| {
+        bp.reset_with_seed(3, obs).unwrap();
+        let mut ret = 0.0;
+        for a in acts.chunks(7) {
+            ret += bp.step(a, obs).unwrap().reward;
+        }
+        ret
+    };
+    let raw_episode = |bp: &mut BeerPong, obs: &mut [f64]| {
+        bp.reset_with_seed(3, obs).unwrap();
+        let release_step = bp.release_time() / beer_pong::DT;
+        for (k, a) in acts.chunks(7).enumerate() {
+            let held = (k as f64) < release_step;
+            for _ in 0..beer_pong::SUBSTEPS {
+                let d = bp.sim_mut().data_mut();
+                let mut ctrl = [0.0; 7];
+                for i in 0..7 {
+                    ctrl[i] = a[i] + d.qfrc_bias()[i] / beer_pong::GEARS[i];
+                }
+                d.ctrl_mut().copy_from_slice(&ctrl);
+                d.step();
+                if held {
+                    let hand = bp.hand_pos();
+                    let d = bp.sim_mut().data_mut();
+                    let mut vel = [0.0; 3];
+                    vel.copy_from_slice(&d.sensordata()[..3]);
+                    d.qpos_mut()[7..10].copy_from_slice(&hand);
+                    d.qvel_mut()[7..10].copy_from_slice(&vel);
                 }
             }
-            black_box(d.qpos()[0])
+        }
+        bp.sim().data().qpos()[0]
+    };
+    env_episode(&mut bp, &mut obs);
+    let env_end = bp.sim().data().qpos().to_vec();
+    raw_episode(&mut bp, &mut obs);
+    assert_eq!(
+        env_end,
+        bp.sim().data().qpos(),
+        "the raw beer-pong loop must simulate exactly what the env does"
+    );
+    g.throughput(Throughput::Elements(t as u64));
+    g.bench_function(BenchmarkId::new("beer_pong", "env"), |b| {
+        b.iter(|| black_box(env_episode(&mut bp, &mut obs)))
+    });
+    g.bench_function(BenchmarkId::new("beer_pong", "raw_mj_step"), |b| {
+        b.iter(|| black_box(raw_episode(&mut bp, &mut obs)))
+    });
+
+    // Beer pong's own work per substep without the physics: classify the contact list
+    // (ball, table, rim, wall, cup base, ground, robot) and update the contact history,
+    // at the step of the episode with the longest contact list.
+    let ncon_after = |bp: &mut BeerPong, obs: &mut [f64], steps: usize| {
+        bp.reset_with_seed(3, obs).unwrap();
+        let mut most = (0, 0);
+        for (k, a) in acts.chunks(7).take(steps).enumerate() {
+            bp.step(a, obs).unwrap();
+            let n = bp.sim().data().contact().len();
+            if n > most.1 {
+                most = (k + 1, n);
+            }
+        }
+        most
+    };
+    let (busiest, ncon) = ncon_after(&mut bp, &mut obs, t);
+    ncon_after(&mut bp, &mut obs, busiest);
+    eprintln!("beer pong contacts_per_substep: {ncon} contacts (after step {busiest})");
+    g.throughput(Throughput::Elements(1));
+    g.bench_function(BenchmarkId::new("beer_pong", "contacts_per_substep"), |b| {
+        let mut history = beer_pong::BallContacts::default();
+        b.iter(|| {
+            let seen = black_box(&bp).contacts_now();
+            black_box(history.update(&seen))
         })
     });
 
     // Table tennis ends when the ball reaches the floor: both sides run the env's episode
-    // length for this seed and these actions.
+    // length for this seed and these actions, and end in the same state (checked).
     let mut tt = TableTennis::new(&TableTennisConfig::default(), 0).expect("table tennis");
     let acts = actions(tt.spec().max_steps, 7);
     let mut obs = vec![0.0; tt.spec().obs_dim];
@@ -200,7 +251,25 @@ fn step_based(c: &mut Criterion) {
             break;
         }
     }
+    let env_end = tt.sim().data().qpos().to_vec();
     let acts = &acts[..t * 7];
+    let raw_episode = |tt: &mut TableTennis, obs: &mut [f64]| {
+        tt.reset_with_seed(3, obs).unwrap();
+        let d = tt.sim_mut().data_mut();
+        for a in acts.chunks(7) {
+            d.ctrl_mut().copy_from_slice(a);
+            for _ in 0..table_tennis::FRAME_SKIP {
+                d.step();
+            }
+        }
+        d.qpos()[0]
+    };
+    raw_episode(&mut tt, &mut obs);
+    assert_eq!(
+        env_end,
+        tt.sim().data().qpos(),
+        "the raw table-tennis loop must simulate exactly what the env does"
+    );
     g.throughput(Throughput::Elements(t as u64));
     g.bench_function(BenchmarkId::new("table_tennis_4d", "env"), |b| {
         b.iter(|| {
@@ -213,17 +282,7 @@ fn step_based(c: &mut Criterion) {
         })
     });
     g.bench_function(BenchmarkId::new("table_tennis_4d", "raw_mj_step"), |b| {
-        b.iter(|| {
-            tt.reset_with_seed(3, &mut obs).unwrap();
-            let d = tt.sim_mut().data_mut();
-            for a in acts.chunks(7) {
-                d.ctrl_mut().copy_from_slice(a);
-                for _ in 0..4 {
-                    d.step();
-                }
-            }
-            black_box(d.qpos()[0])
-        })
+        b.iter(|| black_box(raw_episode(&mut tt, &mut obs)))
     });
     g.finish();
 }
