@@ -37,7 +37,35 @@ pub mod model_files {
     pub const BEER_PONG: &str = "beerpong/beerpong_wo_cup_big_table.xml";
     /// Table tennis: Barrett WAM with a bat, table and ball.
     pub const TABLE_TENNIS: &str = "table_tennis/xml/table_tennis_env.xml";
-    /// Every model file the project uses.
+    /// Meta-World reach (`reach-v3`): the Sawyer with a puck and a goal site.
+    pub const METAWORLD_REACH: &str = "metaworld/sawyer_xyz/sawyer_reach_v3.xml";
+    /// Meta-World push (`push-v3`).
+    pub const METAWORLD_PUSH: &str = "metaworld/sawyer_xyz/sawyer_push_v3.xml";
+    /// Meta-World pick-place (`pick-place-v3`).
+    pub const METAWORLD_PICK_PLACE: &str = "metaworld/sawyer_xyz/sawyer_pick_place_v3.xml";
+    /// Meta-World door-open (`door-open-v3`): the door with a handle on a hinge.
+    pub const METAWORLD_DOOR: &str = "metaworld/sawyer_xyz/sawyer_door_pull.xml";
+    /// Meta-World drawer-close (`drawer-close-v3`).
+    pub const METAWORLD_DRAWER: &str = "metaworld/sawyer_xyz/sawyer_drawer.xml";
+    /// Meta-World button-press (`button-press-v3`).
+    pub const METAWORLD_BUTTON_PRESS: &str = "metaworld/sawyer_xyz/sawyer_button_press.xml";
+    /// Meta-World window-open (`window-open-v3`): the horizontally sliding window.
+    pub const METAWORLD_WINDOW: &str = "metaworld/sawyer_xyz/sawyer_window_horizontal.xml";
+    /// Meta-World peg-insert-side (`peg-insert-side-v3`).
+    pub const METAWORLD_PEG_INSERT_SIDE: &str =
+        "metaworld/sawyer_xyz/sawyer_peg_insertion_side.xml";
+    /// Every Meta-World model file the project uses.
+    pub const METAWORLD_ALL: [&str; 8] = [
+        METAWORLD_REACH,
+        METAWORLD_PUSH,
+        METAWORLD_PICK_PLACE,
+        METAWORLD_DOOR,
+        METAWORLD_DRAWER,
+        METAWORLD_BUTTON_PRESS,
+        METAWORLD_WINDOW,
+        METAWORLD_PEG_INSERT_SIDE,
+    ];
+    /// Every model file of the other task families.
     pub const ALL: [&str; 5] = [BOX_PUSHING, REACHER_5, HOPPER_JUMP, BEER_PONG, TABLE_TENNIS];
 }
 

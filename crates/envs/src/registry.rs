@@ -2,7 +2,9 @@
 //!
 //! Step-based names: `box_pushing_dense`, `box_pushing_temporal_sparse`,
 //! `box_pushing_temporal_spatial_sparse`, `reacher5d_dense`, `reacher5d_sparse`,
-//! `hopper_jump`, `beer_pong`, `table_tennis_4d`; the black-box forms carry the suffix `_bb`. Most families
+//! `hopper_jump`, `beer_pong`, `table_tennis_4d`, and the eight Meta-World ML1 tasks
+//! `metaworld_{reach, push, pick_place, door_open, drawer_close, button_press,
+//! window_open, peg_insert_side}`; the black-box forms carry the suffix `_bb`. Most families
 //! use the same configuration in both forms; hopper jump pays its step-based reward in
 //! `hopper_jump` and its episodic (non-Markovian) reward in `hopper_jump_bb`, and beer
 //! pong's step-based form releases the ball at a fixed step and simulates the rest of the
@@ -21,6 +23,7 @@ use crate::env::EpisodicTask;
 use crate::tasks::beer_pong::{BeerPong, BeerPongConfig, BeerPongForm, BeerPongPreset};
 use crate::tasks::box_pushing::{BoxPushing, BoxPushingConfig, BoxPushingPreset, BoxPushingReward};
 use crate::tasks::hopper_jump::{HopperJump, HopperJumpConfig, HopperPreset, HopperReward};
+use crate::tasks::metaworld::{MetaWorld, MetaWorldConfig, MetaWorldTask};
 use crate::tasks::reacher::{Reacher, ReacherConfig, ReacherReward};
 use crate::tasks::table_tennis::{TableTennis, TableTennisConfig};
 use crate::vec_env::VecOf;
@@ -59,6 +62,8 @@ pub enum TaskConfig {
     BeerPong(BeerPongConfig),
     /// Table tennis with the four-dimensional context.
     TableTennis(TableTennisConfig),
+    /// A Meta-World ML1 task.
+    MetaWorld(MetaWorldConfig),
 }
 
 /// Dimensions and facts about a registered task.
@@ -101,6 +106,10 @@ fn beer_pong(form: BeerPongForm) -> TaskConfig {
 
 fn hopper(reward: HopperReward) -> TaskConfig {
     TaskConfig::HopperJump(HopperJumpConfig::new(reward, HopperPreset::Code))
+}
+
+fn metaworld(task: MetaWorldTask) -> TaskConfig {
+    TaskConfig::MetaWorld(MetaWorldConfig::new(task))
 }
 
 fn reacher(reward: ReacherReward) -> TaskConfig {
@@ -151,6 +160,22 @@ static ENTRIES: &[Entry] = entries! {
         beer_pong(BeerPongForm::StepBased), beer_pong(BeerPongForm::Episodic);
     "table_tennis_4d", "table_tennis_4d_bb", assets::model_files::TABLE_TENNIS,
         TaskConfig::TableTennis(TableTennisConfig::default());
+    "metaworld_reach", "metaworld_reach_bb", assets::model_files::METAWORLD_REACH,
+        metaworld(MetaWorldTask::Reach);
+    "metaworld_push", "metaworld_push_bb", assets::model_files::METAWORLD_PUSH,
+        metaworld(MetaWorldTask::Push);
+    "metaworld_pick_place", "metaworld_pick_place_bb", assets::model_files::METAWORLD_PICK_PLACE,
+        metaworld(MetaWorldTask::PickPlace);
+    "metaworld_door_open", "metaworld_door_open_bb", assets::model_files::METAWORLD_DOOR,
+        metaworld(MetaWorldTask::DoorOpen);
+    "metaworld_drawer_close", "metaworld_drawer_close_bb", assets::model_files::METAWORLD_DRAWER,
+        metaworld(MetaWorldTask::DrawerClose);
+    "metaworld_button_press", "metaworld_button_press_bb",
+        assets::model_files::METAWORLD_BUTTON_PRESS, metaworld(MetaWorldTask::ButtonPress);
+    "metaworld_window_open", "metaworld_window_open_bb", assets::model_files::METAWORLD_WINDOW,
+        metaworld(MetaWorldTask::WindowOpen);
+    "metaworld_peg_insert_side", "metaworld_peg_insert_side_bb",
+        assets::model_files::METAWORLD_PEG_INSERT_SIDE, metaworld(MetaWorldTask::PegInsertSide);
 };
 
 fn entry(name: &str) -> Result<&'static Entry, EnvError> {
@@ -213,6 +238,7 @@ pub fn make_vec_env_with(
         TaskConfig::HopperJump(c) => Box::new(VecOf::<HopperJump>::new(name, c, num_envs)?),
         TaskConfig::BeerPong(c) => Box::new(VecOf::<BeerPong>::new(name, c, num_envs)?),
         TaskConfig::TableTennis(c) => Box::new(VecOf::<TableTennis>::new(name, c, num_envs)?),
+        TaskConfig::MetaWorld(c) => Box::new(VecOf::<MetaWorld>::new(name, c, num_envs)?),
     })
 }
 
@@ -240,6 +266,7 @@ pub fn make_episodic_with(
         TaskConfig::HopperJump(c) => Box::new(BlackBox::<HopperJump>::new(name, c, bb, threads)?),
         TaskConfig::BeerPong(c) => Box::new(BlackBox::<BeerPong>::new(name, c, bb, threads)?),
         TaskConfig::TableTennis(c) => Box::new(BlackBox::<TableTennis>::new(name, c, bb, threads)?),
+        TaskConfig::MetaWorld(c) => Box::new(BlackBox::<MetaWorld>::new(name, c, bb, threads)?),
     })
 }
 
@@ -251,6 +278,7 @@ pub fn default_black_box(config: &TaskConfig) -> BlackBoxConfig {
         TaskConfig::HopperJump(c) => HopperJump::default_black_box(c),
         TaskConfig::BeerPong(c) => BeerPong::default_black_box(c),
         TaskConfig::TableTennis(c) => TableTennis::default_black_box(c),
+        TaskConfig::MetaWorld(c) => MetaWorld::default_black_box(c),
     }
 }
 
@@ -261,6 +289,7 @@ fn family_of(config: &TaskConfig) -> &'static str {
         TaskConfig::HopperJump(_) => "hopper_jump",
         TaskConfig::BeerPong(_) => "beer_pong",
         TaskConfig::TableTennis(_) => "table_tennis",
+        TaskConfig::MetaWorld(_) => "metaworld",
     }
 }
 
@@ -292,6 +321,7 @@ pub fn task_info(name: &str) -> Result<TaskInfo, EnvError> {
         TaskConfig::HopperJump(c) => spec_of::<HopperJump>(c)?,
         TaskConfig::BeerPong(c) => spec_of::<BeerPong>(c)?,
         TaskConfig::TableTennis(c) => spec_of::<TableTennis>(c)?,
+        TaskConfig::MetaWorld(c) => spec_of::<MetaWorld>(c)?,
     };
     let num_params = match e.kind {
         TaskKind::StepBased => 0,

@@ -23,6 +23,7 @@ use crate::rng::context_rng;
 use crate::tasks::beer_pong::BeerPong;
 use crate::tasks::box_pushing::BoxPushing;
 use crate::tasks::hopper_jump::HopperJump;
+use crate::tasks::metaworld::MetaWorld;
 use crate::tasks::reacher::Reacher;
 use crate::tasks::table_tennis::TableTennis;
 use crate::{EnvError, EpisodeJob, EpisodeOutcome, Metric};
@@ -99,6 +100,10 @@ pub fn rollout_json(request: &RolloutRequest) -> Result<Value, EnvError> {
         }
         (TaskKind::BlackBox, TaskConfig::TableTennis(c)) => {
             bb_rollout::<TableTennis>(request, c, &config)?
+        }
+        (TaskKind::StepBased, TaskConfig::MetaWorld(c)) => step_rollout::<MetaWorld>(request, c)?,
+        (TaskKind::BlackBox, TaskConfig::MetaWorld(c)) => {
+            bb_rollout::<MetaWorld>(request, c, &config)?
         }
     };
     doc["task"] = json!(request.task);

@@ -1,0 +1,869 @@
+//! Meta-World ML1 (Table 3): a Sawyer arm moved by a mocap body, on the models of the
+//! `metaworld==3.1.1` package, one family type ([`MetaWorld`]) parametrised by a task
+//! description ([`MetaWorldTask`] → [`TaskSpec`], data) and pure reward functions
+//! ([`tasks`], [`reward`]).
+//!
+//! - Step: action `a ∈ [−1, 1]⁴` (clipped); mocap position `+= a[0..3] / 100`, clipped to
+//!   the task's mocap bounds; mocap quaternion fixed at (1, 0, 1, 0); gripper controls
+//!   `(a₃, −a₃)`; frame skip 5 at timestep 0.0025 → dt 0.0125 s; 500 steps (6.25 s),
+//!   truncated, never terminated. After the substeps MuJoCo's kinematics are recomputed
+//!   (`mj_kinematics`: the positions `mj_forward` would give, which the reference reads).
+//! - Unstable simulation (MuJoCo reset itself, or a non-finite state): the step returns
+//!   the last stable observation, reward 0, no success, and the episode ends (truncated).
+//! - Model: the mocap weld's `eq_data` row has 12 entries in MuJoCo 3.17 (11 in the
+//!   MuJoCo the package pins); the first 11 are set to anchor (0, 0, 0), relative
+//!   position (0, 0, 0), relative quaternion (−1, 0, 0, 0), torque scale 5 — without it
+//!   the hand does not follow the mocap. The model parameters are constant, so this is
+//!   done once when the model is compiled (through MuJoCo's model-editing API), which
+//!   equals writing them at every reset.
+//! - Reset: `mj_resetData`; the task's fixtures placed (body positions of door, drawer,
+//!   button box, window, hole box); 50 times the mocap set to the hand start and 5
+//!   substeps with the gripper open (controls (−1, 1)); the initial TCP recorded (the
+//!   midpoint of the sites `rightEndEffector` and `leftEndEffector`); then the task's
+//!   objects placed from the context (the random vector, drawn from the episode's own
+//!   generator, [`crate::rng::context_rng`]).
+//! - Observation (39): the current frame (18), the previous frame (18, equal to the
+//!   current at reset), the goal (3). A frame: the `hand` body's position, the gripper
+//!   opening `‖rightclaw − leftclaw‖ / 0.1` clipped to [0, 1], then the object block (14):
+//!   position (3) and quaternion (4, x y z w), zero-padded. Clipped to the hand bounds
+//!   (hand), [−1, 1] (gripper) and the task's goal bounds (goal).
+//! - Black-box: ProMP over (100 × mocap position, gripper), 5 + 1 zero-start basis
+//!   functions, action = (x_d − x, g_d) ([`EpisodicTask::track`] overridden).
+
+pub mod reward;
+pub mod tasks;
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
+
+use mujoco_rs::prelude::{MjModel, MjSpec, MjtEq};
+use serde::{Deserialize, Serialize};
+
+use movprim::{MpConfig, ProMpConfig};
+
+use crate::api::StepSpec;
+use crate::assets;
+use crate::blackbox::{BlackBoxConfig, DesiredVelocity, TimeGrid};
+use crate::env::{Env, EpisodicTask, PdGains, Step, StepInfo, check_finite, check_len};
+use crate::rng::{SeedStream, TaskRng, uniform};
+use crate::sim::Sim;
+use crate::{EnvError, Metric};
+
+pub use tasks::{MetaWorldTask, MwEpisode, MwEval, MwState, PosSource, QuatSource, TaskSpec};
+
+/// Control steps per episode.
+pub const MAX_STEPS: usize = 500;
+/// MuJoCo substeps per control step.
+pub const FRAME_SKIP: usize = 5;
+/// The models' timestep (s); checked against the loaded model.
+pub const TIMESTEP: f64 = 0.0025;
+/// Observation length: current frame, previous frame, goal.
+pub const OBS_DIM: usize = 39;
+/// Length of one observation frame.
+pub const FRAME_DIM: usize = 18;
+/// Action length: xyz displacement and gripper command.
+pub const ACT_DIM: usize = 4;
+/// Metres of mocap displacement per unit of action.
+pub const ACTION_SCALE: f64 = 0.01;
+/// The fixed mocap orientation (w x y z).
+pub const MOCAP_QUAT: [f64; 4] = [1.0, 0.0, 1.0, 0.0];
+/// Hand-reset iterations (each `FRAME_SKIP` substeps).
+pub const HAND_RESET_STEPS: usize = 50;
+/// The first 11 entries of the mocap weld's `eq_data`: anchor, relative position,
+/// relative quaternion, torque scale.
+pub const WELD_EQ_DATA: [f64; 11] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 5.0];
+/// Lower bound of the observed hand position (m).
+pub const HAND_OBS_LOW: [f64; 3] = [-0.525, 0.348, -0.0525];
+/// Upper bound of the observed hand position (m).
+pub const HAND_OBS_HIGH: [f64; 3] = [0.525, 1.025, 0.7];
+/// The gripper opening is the claw distance divided by this (m).
+pub const GRIPPER_NORM: f64 = 0.1;
+/// Longest random vector (context) of the tasks here.
+pub const MAX_CONTEXT_DIM: usize = 6;
+
+fn fixed_models() -> &'static Mutex<HashMap<&'static str, Arc<MjModel>>> {
+    static CACHE: OnceLock<Mutex<HashMap<&'static str, Arc<MjModel>>>> = OnceLock::new();
+    CACHE.get_or_init(|| Mutex::new(HashMap::new()))
+}
+
+/// Compiles a Meta-World model with the weld fix (once per process; later calls return
+/// the cached model). Fails if the model has no weld equality.
+pub fn load_fixed_model(relative: &'static str) -> Result<Arc<MjModel>, EnvError> {
+    let mut guard = fixed_models()
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
+    if let Some(m) = guard.get(relative) {
+        return Ok(Arc::clone(m));
+    }
+    let path = assets::model_path(relative)?;
+    let err = |message: String| EnvError::ModelLoad {
+        path: path.clone(),
+        message,
+    };
+    let mut spec = MjSpec::from_xml(&path).map_err(|e| err(e.to_string()))?;
+    let mut welds = 0;
+    for eq in spec.equality_iter_mut() {
+        if eq.type_() == MjtEq::mjEQ_WELD {
+            eq.data_mut()[..WELD_EQ_DATA.len()].copy_from_slice(&WELD_EQ_DATA);
+            welds += 1;
+        }
+    }
+    if welds == 0 {
+        return Err(EnvError::MissingElement {
+            model: relative.to_string(),
+            kind: "equality",
+            name: "mocap weld".to_string(),
+        });
+    }
+    let model = Arc::new(spec.compile().map_err(|e| err(e.to_string()))?);
+    guard.insert(relative, Arc::clone(&model));
+    Ok(model)
+}
+
+/// The quaternion (x y z w) of a row-major rotation matrix, by the largest of the
+/// diagonal and the trace (the component chosen by that maximum comes out positive).
+pub fn mat_to_quat_xyzw(m: &[f64; 9]) -> [f64; 4] {
+    let at = |i: usize, j: usize| m[3 * i + j];
+    let trace = at(0, 0) + at(1, 1) + at(2, 2);
+    let decision = [at(0, 0), at(1, 1), at(2, 2), trace];
+    let mut choice = 0;
+    for k in 1..4 {
+        if decision[k] > decision[choice] {
+            choice = k;
+        }
+    }
+    let mut q = [0.0; 4];
+    if choice == 3 {
+        q[0] = at(2, 1) - at(1, 2);
+        q[1] = at(0, 2) - at(2, 0);
+        q[2] = at(1, 0) - at(0, 1);
+        q[3] = 1.0 + trace;
+    } else {
+        let i = choice;
+        let j = (i + 1) % 3;
+        let k = (j + 1) % 3;
+        q[i] = 1.0 - trace + 2.0 * at(i, i);
+        q[j] = at(j, i) + at(i, j);
+        q[k] = at(k, i) + at(i, k);
+        q[3] = at(k, j) - at(j, k);
+    }
+    let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+    q.map(|x| x / n)
+}
+
+/// Configuration of a Meta-World task.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MetaWorldConfig {
+    /// Which task.
+    pub task: MetaWorldTask,
+    /// The ProMP's weight scale in the black-box form: 1 (the paper-era code, default)
+    /// or 10 (later code).
+    pub weights_scale: f64,
+}
+
+impl Default for MetaWorldConfig {
+    fn default() -> Self {
+        Self::new(MetaWorldTask::default())
+    }
+}
+
+impl MetaWorldConfig {
+    /// The default configuration of a task.
+    pub fn new(task: MetaWorldTask) -> Self {
+        Self {
+            task,
+            weights_scale: 1.0,
+        }
+    }
+}
+
+/// What a Meta-World step reports.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct MetaWorldInfo {
+    /// The task's reward terms and success.
+    pub eval: MwEval,
+    /// MuJoCo reset the simulation (or the state became non-finite) during this step.
+    pub unstable: bool,
+    /// Control steps taken in this episode.
+    pub num_steps: usize,
+}
+
+impl StepInfo for MetaWorldInfo {
+    fn success(&self) -> bool {
+        self.eval.success && !self.unstable
+    }
+    fn unstable(&self) -> bool {
+        self.unstable
+    }
+    fn write_metrics(&self, out: &mut Vec<Metric>) {
+        out.push(("obj_to_target", self.eval.obj_to_target));
+        out.push(("tcp_to_obj", self.eval.tcp_to_obj));
+        out.push(("grasp_reward", self.eval.grasp_reward));
+        out.push(("in_place", self.eval.in_place));
+    }
+}
+
+/// Resolved element ids of one task's model.
+#[derive(Clone, Copy, Debug)]
+struct Ids {
+    mocap: usize,
+    hand: usize,
+    right_claw: usize,
+    left_claw: usize,
+    left_pad: usize,
+    right_pad: usize,
+    right_ee: usize,
+    left_ee: usize,
+    r_close_qpos: usize,
+    obj_pos: Resolved,
+    obj_quat: ResolvedQuat,
+    /// qpos / qvel address of the task's object joint (free joint or hinge / slide).
+    obj_qpos: usize,
+    obj_qvel: usize,
+    /// A body the reset moves (door, drawer, button box, window, hole box).
+    fixture: Option<usize>,
+    /// Extra sites: peg head, hole box corners ×4 / button start, hole.
+    sites: [usize; 5],
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Resolved {
+    Body(usize, [f64; 3]),
+    Geom(usize),
+    Site(usize),
+}
+
+#[derive(Clone, Copy, Debug)]
+enum ResolvedQuat {
+    GeomMat(usize),
+    SiteMat(usize),
+    BodyQuat(usize),
+    Zero,
+}
+
+/// A Meta-World task (step-based and episodic side).
+#[derive(Debug)]
+pub struct MetaWorld {
+    config: MetaWorldConfig,
+    task: MetaWorldTask,
+    tspec: TaskSpec,
+    spec: StepSpec,
+    sim: Sim,
+    ids: Ids,
+    seeds: SeedStream,
+    context: Vec<f64>,
+    episode: MwEpisode,
+    prev_frame: [f64; FRAME_DIM],
+    last_obs: [f64; OBS_DIM],
+    steps: usize,
+    running: bool,
+}
+
+impl MetaWorld {
+    /// The simulation (for inspection and tests).
+    pub fn sim(&self) -> &Sim {
+        &self.sim
+    }
+
+    /// The simulation, writable: for constructed test states and debugging.
+    pub fn sim_mut(&mut self) -> &mut Sim {
+        &mut self.sim
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &MetaWorldConfig {
+        &self.config
+    }
+
+    /// The task.
+    pub fn task(&self) -> MetaWorldTask {
+        self.task
+    }
+
+    /// The quantities fixed at this episode's reset (goal, initial object and TCP).
+    pub fn episode(&self) -> &MwEpisode {
+        &self.episode
+    }
+
+    /// The goal of the running episode (m).
+    pub fn goal(&self) -> [f64; 3] {
+        self.episode.target
+    }
+
+    /// The mocap body's position now (m).
+    pub fn mocap_pos(&self) -> [f64; 3] {
+        self.sim.data().mocap_pos()[self.ids.mocap]
+    }
+
+    /// The tool centre point now (m).
+    pub fn tcp(&self) -> [f64; 3] {
+        let r = self.sim.site_pos(self.ids.right_ee);
+        let l = self.sim.site_pos(self.ids.left_ee);
+        [
+            0.5 * (r[0] + l[0]),
+            0.5 * (r[1] + l[1]),
+            0.5 * (r[2] + l[2]),
+        ]
+    }
+
+    /// The door hinge angle (door-open), the drawer slide (drawer-close), the button
+    /// travel (button-press) or the window slide (window-open) now; 0 for tasks whose
+    /// object is free.
+    pub fn object_joint(&self) -> f64 {
+        match self.task {
+            MetaWorldTask::DoorOpen
+            | MetaWorldTask::DrawerClose
+            | MetaWorldTask::ButtonPress
+            | MetaWorldTask::WindowOpen => self.sim.data().qpos()[self.ids.obj_qpos],
+            _ => 0.0,
+        }
+    }
+
+    fn obj_pos(&self) -> [f64; 3] {
+        match self.ids.obj_pos {
+            Resolved::Body(b, off) => {
+                let p = self.sim.body_pos(b);
+                [p[0] + off[0], p[1] + off[1], p[2] + off[2]]
+            }
+            Resolved::Geom(g) => self.sim.geom_pos(g),
+            Resolved::Site(s) => self.sim.site_pos(s),
+        }
+    }
+
+    fn obj_quat(&self) -> [f64; 4] {
+        let d = self.sim.data();
+        match self.ids.obj_quat {
+            ResolvedQuat::GeomMat(g) => mat_to_quat_xyzw(&d.geom_xmat()[g]),
+            ResolvedQuat::SiteMat(s) => mat_to_quat_xyzw(&d.site_xmat()[s]),
+            ResolvedQuat::BodyQuat(b) => d.xquat()[b],
+            ResolvedQuat::Zero => [0.0; 4],
+        }
+    }
+
+    /// The current frame (18), clipped to the observation bounds.
+    fn frame(&self) -> [f64; FRAME_DIM] {
+        let mut f = [0.0; FRAME_DIM];
+        let hand = self.sim.body_pos(self.ids.hand);
+        for k in 0..3 {
+            f[k] = hand[k].clamp(HAND_OBS_LOW[k], HAND_OBS_HIGH[k]);
+        }
+        let r = self.sim.body_pos(self.ids.right_claw);
+        let l = self.sim.body_pos(self.ids.left_claw);
+        f[3] = (crate::math::dist3(r, l) / GRIPPER_NORM).clamp(0.0, 1.0);
+        f[4..7].copy_from_slice(&self.obj_pos());
+        f[7..11].copy_from_slice(&self.obj_quat());
+        f
+    }
+
+    fn write_obs(&mut self, frame: &[f64; FRAME_DIM], obs: &mut [f64]) {
+        obs[..FRAME_DIM].copy_from_slice(frame);
+        obs[FRAME_DIM..2 * FRAME_DIM].copy_from_slice(&self.prev_frame);
+        for k in 0..3 {
+            obs[2 * FRAME_DIM + k] =
+                self.episode.target[k].clamp(self.tspec.goal_low[k], self.tspec.goal_high[k]);
+        }
+        self.prev_frame = *frame;
+        self.last_obs.copy_from_slice(obs);
+    }
+
+    /// What the reward reads now, with the gripper command `grip`.
+    fn state(&self, frame: &[f64; FRAME_DIM], grip: f64) -> MwState {
+        let mut s = MwState {
+            hand: [frame[0], frame[1], frame[2]],
+            gripper_opening: frame[3],
+            obj: [frame[4], frame[5], frame[6]],
+            tcp: self.tcp(),
+            left_pad: self.sim.body_pos(self.ids.left_pad),
+            right_pad: self.sim.body_pos(self.ids.right_pad),
+            grip,
+            ..MwState::default()
+        };
+        match self.task {
+            MetaWorldTask::DoorOpen => s.door_angle = self.sim.data().qpos()[self.ids.obj_qpos],
+            MetaWorldTask::PegInsertSide => {
+                s.peg_head = self.sim.site_pos(self.ids.sites[0]);
+                for k in 0..4 {
+                    s.hole_boxes[k] = self.sim.site_pos(self.ids.sites[k + 1]);
+                }
+            }
+            _ => {}
+        }
+        s
+    }
+
+    fn set_mocap(&mut self, pos: [f64; 3]) {
+        let m = self.ids.mocap;
+        let d = self.sim.data_mut();
+        d.mocap_pos_mut()[m] = pos;
+        d.mocap_quat_mut()[m] = MOCAP_QUAT;
+    }
+
+    /// The hand reset: 50 × (mocap to the hand start, 5 substeps with the gripper open).
+    fn reset_hand(&mut self) -> Result<(), EnvError> {
+        let hand_init = self.tspec.hand_init;
+        for _ in 0..HAND_RESET_STEPS {
+            self.set_mocap(hand_init);
+            self.sim.data_mut().ctrl_mut().copy_from_slice(&[-1.0, 1.0]);
+            if self.sim.step_frames() {
+                return Err(EnvError::InvalidConfig {
+                    what: format!("{}: the hand reset became unstable", self.tspec.name),
+                });
+            }
+        }
+        self.sim.data_mut().kinematics();
+        Ok(())
+    }
+
+    /// Places a free object at `pos` (identity orientation kept as it is) and stops it.
+    fn place_free_object(&mut self, pos: [f64; 3]) {
+        let (qa, va) = (self.ids.obj_qpos, self.ids.obj_qvel);
+        let d = self.sim.data_mut();
+        d.qpos_mut()[qa..qa + 3].copy_from_slice(&pos);
+        d.qvel_mut()[va..va + 6].fill(0.0);
+    }
+
+    /// Sets the object's single joint (hinge / slide) and zeroes its velocity if asked.
+    fn set_object_joint(&mut self, value: f64, zero_vel: bool) {
+        let (qa, va) = (self.ids.obj_qpos, self.ids.obj_qvel);
+        let d = self.sim.data_mut();
+        d.qpos_mut()[qa] = value;
+        if zero_vel {
+            d.qvel_mut()[va] = 0.0;
+        }
+    }
+}
+
+fn add3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvError> {
+    let model = sim.model();
+    let mocap_body = sim.body_id("mocap")?;
+    let mocap = model.body_mocapid()[mocap_body];
+    if mocap < 0 {
+        return Err(EnvError::MissingElement {
+            model: tspec.model_file.to_string(),
+            kind: "mocap body",
+            name: "mocap".into(),
+        });
+    }
+    let obj_pos = match tspec.obj_pos {
+        PosSource::Body(b, off) => Resolved::Body(sim.body_id(b)?, off),
+        PosSource::Geom(g) => Resolved::Geom(sim.geom_id(g)?),
+        PosSource::Site(s) => Resolved::Site(sim.site_id(s)?),
+    };
+    let obj_quat = match tspec.obj_quat {
+        QuatSource::GeomMat(g) => ResolvedQuat::GeomMat(sim.geom_id(g)?),
+        QuatSource::SiteMat(s) => ResolvedQuat::SiteMat(sim.site_id(s)?),
+        QuatSource::BodyQuat(b) => ResolvedQuat::BodyQuat(sim.body_id(b)?),
+        QuatSource::Zero => ResolvedQuat::Zero,
+    };
+    let joint_of_body = |body: &str| -> Result<(usize, usize), EnvError> {
+        let b = sim.body_id(body)?;
+        let j = model.body_jntadr()[b];
+        if j < 0 {
+            return Err(EnvError::MissingElement {
+                model: tspec.model_file.to_string(),
+                kind: "joint of body",
+                name: body.to_string(),
+            });
+        }
+        let j = j as usize;
+        Ok((
+            model.jnt_qposadr()[j] as usize,
+            model.jnt_dofadr()[j] as usize,
+        ))
+    };
+    let joint = |name: &str| -> Result<(usize, usize), EnvError> {
+        let q = sim.joint_qpos_adr(name)?;
+        let id = model
+            .name_to_id(mujoco_rs::prelude::MjtObjBase::mjOBJ_JOINT, name)
+            .unwrap_or(0);
+        Ok((q, model.jnt_dofadr()[id] as usize))
+    };
+    use MetaWorldTask::*;
+    let ((obj_qpos, obj_qvel), fixture, sites) = match task {
+        Reach | Push | PickPlace => (joint("objjoint")?, None, [0; 5]),
+        DoorOpen => (joint("doorjoint")?, Some(sim.body_id("door")?), [0; 5]),
+        DrawerClose => (joint("goal_slidey")?, Some(sim.body_id("drawer")?), [0; 5]),
+        ButtonPress => (
+            joint("btnbox_joint")?,
+            Some(sim.body_id("box")?),
+            [sim.site_id("hole")?, sim.site_id("buttonStart")?, 0, 0, 0],
+        ),
+        WindowOpen => (joint("window_slide")?, Some(sim.body_id("window")?), [0; 5]),
+        PegInsertSide => (
+            joint_of_body("peg")?,
+            Some(sim.body_id("box")?),
+            [
+                sim.site_id("pegHead")?,
+                sim.site_id("bottom_right_corner_collision_box_1")?,
+                sim.site_id("top_left_corner_collision_box_1")?,
+                sim.site_id("bottom_right_corner_collision_box_2")?,
+                sim.site_id("top_left_corner_collision_box_2")?,
+            ],
+        ),
+    };
+    Ok(Ids {
+        mocap: mocap as usize,
+        hand: sim.body_id("hand")?,
+        right_claw: sim.body_id("rightclaw")?,
+        left_claw: sim.body_id("leftclaw")?,
+        left_pad: sim.body_id("leftpad")?,
+        right_pad: sim.body_id("rightpad")?,
+        right_ee: sim.site_id("rightEndEffector")?,
+        left_ee: sim.site_id("leftEndEffector")?,
+        r_close_qpos: sim.joint_qpos_adr("r_close")?,
+        obj_pos,
+        obj_quat,
+        obj_qpos,
+        obj_qvel,
+        fixture,
+        sites,
+    })
+}
+
+/// Draws a task's random vector uniformly in its reset box, resampling while the xy
+/// distance of its two halves is below the task's separation.
+pub fn sample_random_vector(tspec: &TaskSpec, rng: &mut TaskRng, out: &mut [f64]) {
+    loop {
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = uniform(rng, tspec.rand_low[k], tspec.rand_high[k]);
+        }
+        if tspec.min_xy_separation <= 0.0 || out.len() < 6 {
+            return;
+        }
+        let d = ((out[0] - out[3]).powi(2) + (out[1] - out[4]).powi(2)).sqrt();
+        if d >= tspec.min_xy_separation {
+            return;
+        }
+    }
+}
+
+impl Env for MetaWorld {
+    type Config = MetaWorldConfig;
+    type Info = MetaWorldInfo;
+
+    fn new(config: &MetaWorldConfig, seed: u64) -> Result<Self, EnvError> {
+        if !(config.weights_scale.is_finite() && config.weights_scale > 0.0) {
+            return Err(EnvError::InvalidConfig {
+                what: format!("meta-world weights scale {}", config.weights_scale),
+            });
+        }
+        let task = config.task;
+        let tspec = task.spec();
+        let model = load_fixed_model(tspec.model_file)?;
+        let sim = Sim::from_model(model, tspec.model_file, FRAME_SKIP)?;
+        sim.expect_size("nu", 2, sim.model().nu() as usize)?;
+        if sim.model().opt().timestep != TIMESTEP {
+            return Err(EnvError::InvalidConfig {
+                what: format!(
+                    "{} timestep {} is not {TIMESTEP}",
+                    tspec.model_file,
+                    sim.model().opt().timestep
+                ),
+            });
+        }
+        let ids = resolve(&sim, task, &tspec)?;
+        let spec = StepSpec {
+            name: tspec.name.to_string(),
+            obs_dim: OBS_DIM,
+            act_dim: ACT_DIM,
+            max_steps: MAX_STEPS,
+            dt: sim.dt(),
+        };
+        Ok(Self {
+            config: config.clone(),
+            task,
+            spec,
+            sim,
+            ids,
+            seeds: SeedStream::new(seed),
+            context: vec![0.0; tspec.rand_low.len()],
+            tspec,
+            episode: MwEpisode::default(),
+            prev_frame: [0.0; FRAME_DIM],
+            last_obs: [0.0; OBS_DIM],
+            steps: 0,
+            running: false,
+        })
+    }
+
+    fn spec(&self) -> &StepSpec {
+        &self.spec
+    }
+
+    fn context_dim(&self) -> usize {
+        self.tspec.rand_low.len()
+    }
+
+    fn seed_stream(&mut self) -> &mut SeedStream {
+        &mut self.seeds
+    }
+
+    fn sample_context(&self, rng: &mut TaskRng, context: &mut [f64]) {
+        sample_random_vector(&self.tspec, rng, context);
+    }
+
+    fn reset_with_context(
+        &mut self,
+        context: &[f64],
+        _episode_seed: u64,
+        obs: &mut [f64],
+    ) -> Result<(), EnvError> {
+        let n = self.context_dim();
+        check_len("meta-world context", n, context.len())?;
+        check_finite("meta-world context", context)?;
+        check_len("meta-world observation", OBS_DIM, obs.len())?;
+        self.context.copy_from_slice(context);
+        let c3 = |i: usize| [context[i], context[i + 1], context[i + 2]];
+        self.sim.reset_data();
+        // Fixtures first, so the hand reset already sees them where they belong.
+        if let Some(body) = self.ids.fixture {
+            let pos = match self.task {
+                MetaWorldTask::PegInsertSide => c3(3),
+                _ => c3(0),
+            };
+            self.sim.set_body_pos(body, pos)?;
+            self.sim.forward();
+        }
+        self.reset_hand()?;
+        let init_tcp = self.tcp();
+        let mut e = MwEpisode {
+            init_tcp,
+            hand_init: self.tspec.hand_init,
+            init_left_pad: self.sim.body_pos(self.ids.left_pad),
+            init_right_pad: self.sim.body_pos(self.ids.right_pad),
+            ..MwEpisode::default()
+        };
+        use MetaWorldTask::*;
+        match self.task {
+            Reach | PickPlace => {
+                e.obj_init = c3(0);
+                e.target = c3(3);
+                self.place_free_object(e.obj_init);
+            }
+            Push => {
+                // The puck keeps the height it has settled at; the goal takes it too.
+                let z = self.obj_pos()[2];
+                e.obj_init = [context[0], context[1], z];
+                e.target = [context[3], context[4], z];
+                self.place_free_object(e.obj_init);
+            }
+            DoorOpen => {
+                e.obj_init = c3(0);
+                e.target = add3(c3(0), [-0.3, -0.45, 0.0]);
+                self.set_object_joint(0.0, true);
+            }
+            DrawerClose => {
+                e.target = add3(c3(0), [0.0, -0.16, 0.09]);
+                // Open by 0.15 m (the reference leaves the velocity as it is).
+                self.set_object_joint(-0.15, false);
+            }
+            ButtonPress => {
+                e.obj_init = c3(0);
+                self.set_object_joint(0.0, true);
+            }
+            WindowOpen => {
+                e.obj_init = c3(0);
+                e.target = add3(c3(0), [0.2, 0.0, 0.0]);
+                e.aux_init = self.obj_pos();
+                self.set_object_joint(0.0, false);
+            }
+            PegInsertSide => {
+                e.obj_init = c3(0);
+                e.aux_init = self.sim.site_pos(self.ids.sites[0]);
+                e.target = add3(c3(3), [0.03, 0.0, 0.13]);
+                self.place_free_object(e.obj_init);
+            }
+        }
+        self.sim.forward();
+        match self.task {
+            DrawerClose => e.obj_init = self.obj_pos(),
+            ButtonPress => {
+                e.target = self.sim.site_pos(self.ids.sites[0]);
+                e.button_travel = (e.target[1] - self.sim.site_pos(self.ids.sites[1])[1]).abs();
+            }
+            _ => {}
+        }
+        self.episode = e;
+        let frame = self.frame();
+        self.prev_frame = frame;
+        self.write_obs(&frame, obs);
+        self.steps = 0;
+        self.running = true;
+        Ok(())
+    }
+
+    fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Result<Step<MetaWorldInfo>, EnvError> {
+        if !self.running {
+            return Err(EnvError::NoEpisode);
+        }
+        check_len("meta-world action", ACT_DIM, action.len())?;
+        check_finite("meta-world action", action)?;
+        check_len("meta-world observation", OBS_DIM, obs.len())?;
+        let a = [0, 1, 2, 3].map(|k| action[k].clamp(-1.0, 1.0));
+        let mut target = self.mocap_pos();
+        for k in 0..3 {
+            target[k] = (target[k] + a[k] * ACTION_SCALE)
+                .clamp(self.tspec.mocap_low[k], self.tspec.mocap_high[k]);
+        }
+        self.set_mocap(target);
+        self.sim
+            .data_mut()
+            .ctrl_mut()
+            .copy_from_slice(&[a[3], -a[3]]);
+        let unstable = self.sim.step_frames() || !self.sim.state_is_finite();
+        self.steps += 1;
+        let last = self.steps >= MAX_STEPS;
+        if unstable {
+            self.running = false;
+            obs.copy_from_slice(&self.last_obs);
+            return Ok(Step {
+                reward: 0.0,
+                terminated: false,
+                truncated: true,
+                info: MetaWorldInfo {
+                    eval: MwEval::default(),
+                    unstable: true,
+                    num_steps: self.steps,
+                },
+            });
+        }
+        self.sim.data_mut().kinematics();
+        let frame = self.frame();
+        self.write_obs(&frame, obs);
+        let eval = tasks::evaluate(self.task, &self.state(&frame, a[3]), &self.episode);
+        if last {
+            self.running = false;
+        }
+        Ok(Step {
+            reward: if eval.reward.is_finite() {
+                eval.reward
+            } else {
+                0.0
+            },
+            terminated: false,
+            truncated: last,
+            info: MetaWorldInfo {
+                eval,
+                unstable: false,
+                num_steps: self.steps,
+            },
+        })
+    }
+
+    fn context(&self) -> &[f64] {
+        &self.context
+    }
+}
+
+impl EpisodicTask for MetaWorld {
+    /// ProMP over the mocap position in centimetres and the gripper: 5 learned + 1
+    /// zero-start basis functions per degree of freedom (20 parameters), bandwidth 3,
+    /// linear phase, duration 6.25 s, the configured weight scale (1 by default). The PD
+    /// gains are not used (the controller is the end-effector delta of [`track`]).
+    ///
+    /// [`track`]: EpisodicTask::track
+    fn default_black_box(config: &MetaWorldConfig) -> BlackBoxConfig {
+        let dt = FRAME_SKIP as f64 * TIMESTEP;
+        BlackBoxConfig {
+            mp: MpConfig::Promp(ProMpConfig {
+                num_dof: ACT_DIM,
+                num_basis: 5,
+                num_basis_zero_start: 1,
+                num_basis_zero_goal: 0,
+                basis_bandwidth_factor: 3.0,
+                weights_scale: config.weights_scale,
+                duration: MAX_STEPS as f64 * dt,
+                dt,
+                ..ProMpConfig::default()
+            }),
+            gains: PdGains::uniform(ACT_DIM, 1.0, 0.0),
+            time_grid: TimeGrid::FromDt,
+            desired_velocity: DesiredVelocity::ForwardDifference,
+        }
+    }
+
+    fn num_dof(&self) -> usize {
+        ACT_DIM
+    }
+
+    /// Position: 100 × the mocap position (the action's units) and the `r_close` finger
+    /// joint; velocity: zeros (as the reference reports).
+    fn current_state(&self, pos: &mut [f64], vel: &mut [f64]) {
+        let m = self.mocap_pos();
+        for k in 0..3 {
+            pos[k] = m[k] / ACTION_SCALE;
+        }
+        pos[3] = self.sim.data().qpos()[self.ids.r_close_qpos];
+        vel.fill(0.0);
+    }
+
+    /// The end-effector delta controller: `(x_d − x, g_d)`; the step clips it to [−1, 1].
+    fn track(
+        &self,
+        _gains: &PdGains,
+        des_pos: &[f64],
+        _des_vel: &[f64],
+        pos: &[f64],
+        _vel: &[f64],
+        action: &mut [f64],
+    ) {
+        for k in 0..3 {
+            action[k] = des_pos[k] - pos[k];
+        }
+        action[3] = des_pos[3];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TOL: f64 = 1e-12;
+
+    #[test]
+    fn identity_and_axis_rotations_give_their_quaternions() {
+        let id = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+        assert_eq!(mat_to_quat_xyzw(&id), [0.0, 0.0, 0.0, 1.0]);
+        // 90° about z: R = [[0, −1, 0], [1, 0, 0], [0, 0, 1]] → (0, 0, sin 45°, cos 45°).
+        let rz = [0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+        let q = mat_to_quat_xyzw(&rz);
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        for (a, b) in q.iter().zip([0.0, 0.0, h, h]) {
+            assert!((a - b).abs() < TOL, "{q:?}");
+        }
+        // 180° about x: diag(1, −1, −1) → (1, 0, 0, 0) (the x branch).
+        let rx = [1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0];
+        let q = mat_to_quat_xyzw(&rx);
+        for (a, b) in q.iter().zip([1.0, 0.0, 0.0, 0.0]) {
+            assert!((a - b).abs() < TOL, "{q:?}");
+        }
+    }
+
+    #[test]
+    fn random_vectors_stay_in_the_box_and_keep_their_separation() {
+        use rand::SeedableRng;
+        let mut rng = TaskRng::seed_from_u64(4);
+        for t in MetaWorldTask::ALL {
+            let s = t.spec();
+            let mut v = vec![0.0; s.rand_low.len()];
+            for _ in 0..200 {
+                sample_random_vector(&s, &mut rng, &mut v);
+                for k in 0..v.len() {
+                    assert!(
+                        s.rand_low[k] <= v[k] && v[k] <= s.rand_high[k],
+                        "{t:?} {v:?}"
+                    );
+                }
+                if s.min_xy_separation > 0.0 {
+                    let d = ((v[0] - v[3]).powi(2) + (v[1] - v[4]).powi(2)).sqrt();
+                    assert!(d >= s.min_xy_separation, "{t:?}: {d}");
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,890 @@
+//! The per-task data (model, hand start, reset box, bounds, objects) and the per-task
+//! reward and success functions, pure functions of a [`MwState`] and the episode's
+//! [`MwEpisode`].
+
+use serde::{Deserialize, Serialize};
+
+use super::reward::{
+    CagingDensity, CagingParams, CagingState, Sigmoid, gripper_caging_reward, hamacher_product,
+    pick_place_caging_reward, rect_prism_tolerance, tolerance,
+};
+use crate::assets::model_files;
+use crate::math::dist3;
+
+/// The Meta-World tasks implemented here.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MetaWorldTask {
+    /// `reach-v3`: move the TCP to a goal point.
+    #[default]
+    Reach,
+    /// `push-v3`: push a puck to a goal on the table.
+    Push,
+    /// `pick-place-v3`: grasp a puck and carry it to a goal in the air.
+    PickPlace,
+    /// `door-open-v3`: pull a door open by its handle.
+    DoorOpen,
+    /// `drawer-close-v3`: push an open drawer shut.
+    DrawerClose,
+    /// `button-press-v3`: press a button facing the robot (along +y).
+    ButtonPress,
+    /// `window-open-v3`: slide a window open (along +x) by its handle.
+    WindowOpen,
+    /// `peg-insert-side-v3`: grasp a peg and insert it sideways into a hole.
+    PegInsertSide,
+}
+
+/// Where a task reads its object's position (the observation's object block).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PosSource {
+    /// A body's frame origin (`xpos`, what the reference's `get_body_com` returns) plus a
+    /// fixed offset (m).
+    Body(&'static str, [f64; 3]),
+    /// A geom's position.
+    Geom(&'static str),
+    /// A site's position.
+    Site(&'static str),
+}
+
+/// Where a task reads its object's orientation (x y z w in the observation).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum QuatSource {
+    /// From a geom's rotation matrix.
+    GeomMat(&'static str),
+    /// From a site's rotation matrix.
+    SiteMat(&'static str),
+    /// A body's `xquat` as MuJoCo stores it (w x y z), as the reference does for the
+    /// button.
+    BodyQuat(&'static str),
+    /// Zeros (the reference reports none).
+    Zero,
+}
+
+/// The constant description of one task.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TaskSpec {
+    /// Registry name of the step-based form.
+    pub name: &'static str,
+    /// Model file, relative to the asset folder.
+    pub model_file: &'static str,
+    /// Hand (mocap) position the hand reset drives to (m).
+    pub hand_init: [f64; 3],
+    /// Lower mocap bound (m).
+    pub mocap_low: [f64; 3],
+    /// Upper mocap bound (m).
+    pub mocap_high: [f64; 3],
+    /// Lower corner of the reset box of the random vector (the context).
+    pub rand_low: &'static [f64],
+    /// Upper corner of the reset box.
+    pub rand_high: &'static [f64],
+    /// Lower bound of the goal in the observation (m).
+    pub goal_low: [f64; 3],
+    /// Upper bound of the goal in the observation (m).
+    pub goal_high: [f64; 3],
+    /// Resample the random vector while the xy distance of its two 3-vectors is below this
+    /// (m); 0 for none.
+    pub min_xy_separation: f64,
+    /// The object's position in the observation.
+    pub obj_pos: PosSource,
+    /// The object's orientation in the observation.
+    pub obj_quat: QuatSource,
+}
+
+/// The reference's hand bounds of every task here (also the mocap bounds).
+const HAND_LOW: [f64; 3] = [-0.5, 0.4, 0.05];
+/// Upper hand bound.
+const HAND_HIGH: [f64; 3] = [0.5, 1.0, 0.5];
+/// The hand start of most tasks.
+const HAND_MID: [f64; 3] = [0.0, 0.6, 0.2];
+/// The reference stores some hand starts as float32; the mocap receives those values.
+const HAND_MID_F32: [f64; 3] = [0.0, 0.6_f32 as f64, 0.2_f32 as f64];
+/// The hand start of the button and window tasks (float32 in the reference).
+const HAND_NEAR_F32: [f64; 3] = [0.0, 0.4_f32 as f64, 0.2_f32 as f64];
+
+/// Puck and goal of reach and pick-place.
+const PUCK_GOAL_AIR_LOW: [f64; 6] = [-0.1, 0.6, 0.02, -0.1, 0.8, 0.05];
+const PUCK_GOAL_AIR_HIGH: [f64; 6] = [0.1, 0.7, 0.02, 0.1, 0.9, 0.3];
+
+impl MetaWorldTask {
+    /// Every task, in registry order.
+    pub const ALL: [MetaWorldTask; 8] = [
+        MetaWorldTask::Reach,
+        MetaWorldTask::Push,
+        MetaWorldTask::PickPlace,
+        MetaWorldTask::DoorOpen,
+        MetaWorldTask::DrawerClose,
+        MetaWorldTask::ButtonPress,
+        MetaWorldTask::WindowOpen,
+        MetaWorldTask::PegInsertSide,
+    ];
+
+    /// The task's constant description.
+    pub fn spec(self) -> TaskSpec {
+        use MetaWorldTask::*;
+        let puck = (
+            PosSource::Body("obj", [0.0; 3]),
+            QuatSource::GeomMat("objGeom"),
+        );
+        let base = TaskSpec {
+            name: "",
+            model_file: "",
+            hand_init: HAND_MID,
+            mocap_low: HAND_LOW,
+            mocap_high: HAND_HIGH,
+            rand_low: &PUCK_GOAL_AIR_LOW,
+            rand_high: &PUCK_GOAL_AIR_HIGH,
+            goal_low: HAND_LOW,
+            goal_high: HAND_HIGH,
+            min_xy_separation: 0.0,
+            obj_pos: puck.0,
+            obj_quat: puck.1,
+        };
+        match self {
+            Reach => TaskSpec {
+                name: "metaworld_reach",
+                model_file: model_files::METAWORLD_REACH,
+                goal_low: [-0.1, 0.8, 0.05],
+                goal_high: [0.1, 0.9, 0.3],
+                min_xy_separation: 0.15,
+                ..base
+            },
+            Push => TaskSpec {
+                name: "metaworld_push",
+                model_file: model_files::METAWORLD_PUSH,
+                rand_low: &[-0.1, 0.6, 0.02, -0.1, 0.8, 0.01],
+                rand_high: &[0.1, 0.7, 0.02, 0.1, 0.9, 0.02],
+                goal_low: [-0.1, 0.8, 0.01],
+                goal_high: [0.1, 0.9, 0.02],
+                min_xy_separation: 0.15,
+                ..base
+            },
+            PickPlace => TaskSpec {
+                name: "metaworld_pick_place",
+                model_file: model_files::METAWORLD_PICK_PLACE,
+                goal_low: [-0.1, 0.8, 0.05],
+                goal_high: [0.1, 0.9, 0.3],
+                min_xy_separation: 0.15,
+                ..base
+            },
+            DoorOpen => TaskSpec {
+                name: "metaworld_door_open",
+                model_file: model_files::METAWORLD_DOOR,
+                rand_low: &[0.0, 0.85, 0.15],
+                rand_high: &[0.1, 0.95, 0.15],
+                goal_low: [-0.3, 0.4, 0.1499],
+                goal_high: [-0.2, 0.5, 0.1501],
+                obj_pos: PosSource::Geom("handle"),
+                obj_quat: QuatSource::GeomMat("handle"),
+                ..base
+            },
+            DrawerClose => TaskSpec {
+                name: "metaworld_drawer_close",
+                model_file: model_files::METAWORLD_DRAWER,
+                hand_init: HAND_MID_F32,
+                rand_low: &[-0.1, 0.9, 0.0],
+                rand_high: &[0.1, 0.9, 0.0],
+                obj_pos: PosSource::Body("drawer_link", [0.0, -0.16, 0.05]),
+                obj_quat: QuatSource::Zero,
+                ..base
+            },
+            ButtonPress => TaskSpec {
+                name: "metaworld_button_press",
+                model_file: model_files::METAWORLD_BUTTON_PRESS,
+                hand_init: HAND_NEAR_F32,
+                rand_low: &[-0.1, 0.85, 0.115],
+                rand_high: &[0.1, 0.9, 0.115],
+                obj_pos: PosSource::Body("button", [0.0, -0.193, 0.0]),
+                obj_quat: QuatSource::BodyQuat("button"),
+                ..base
+            },
+            WindowOpen => TaskSpec {
+                name: "metaworld_window_open",
+                model_file: model_files::METAWORLD_WINDOW,
+                hand_init: HAND_NEAR_F32,
+                rand_low: &[-0.1, 0.7, 0.16],
+                rand_high: &[0.1, 0.9, 0.16],
+                obj_pos: PosSource::Site("handleOpenStart"),
+                obj_quat: QuatSource::Zero,
+                ..base
+            },
+            PegInsertSide => TaskSpec {
+                name: "metaworld_peg_insert_side",
+                model_file: model_files::METAWORLD_PEG_INSERT_SIDE,
+                rand_low: &[0.0, 0.5, 0.02, -0.35, 0.4, -0.001],
+                rand_high: &[0.2, 0.7, 0.02, -0.25, 0.7, 0.001],
+                goal_low: [-0.32, 0.4, 0.129],
+                goal_high: [-0.22, 0.7, 0.131],
+                min_xy_separation: 0.1,
+                obj_pos: PosSource::Site("pegGrasp"),
+                obj_quat: QuatSource::SiteMat("pegGrasp"),
+                ..base
+            },
+        }
+    }
+
+    /// The task of a step-based registry name (`metaworld_reach`, ...).
+    pub fn from_name(name: &str) -> Option<Self> {
+        let base = name.strip_suffix("_bb").unwrap_or(name);
+        Self::ALL.into_iter().find(|t| t.spec().name == base)
+    }
+}
+
+/// What the rewards read at one step (post-step positions, m).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MwState {
+    /// Hand position as observed (clipped to the hand bounds).
+    pub hand: [f64; 3],
+    /// Gripper opening as observed, in [0, 1].
+    pub gripper_opening: f64,
+    /// Object position as observed.
+    pub obj: [f64; 3],
+    /// Tool centre point: midpoint of the two end-effector sites.
+    pub tcp: [f64; 3],
+    /// Position of the left pad body.
+    pub left_pad: [f64; 3],
+    /// Position of the right pad body.
+    pub right_pad: [f64; 3],
+    /// The gripper command `a₃`, clipped to [−1, 1].
+    pub grip: f64,
+    /// Door hinge angle (rad; door-open only, else 0).
+    pub door_angle: f64,
+    /// The peg's head site (peg-insert-side only).
+    pub peg_head: [f64; 3],
+    /// Corners of the two collision boxes around the hole (peg-insert-side only): bottom
+    /// right 1, top left 1, bottom right 2, top left 2.
+    pub hole_boxes: [[f64; 3]; 4],
+}
+
+/// What the rewards read that is fixed at reset (m).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MwEpisode {
+    /// The goal (the observation's last three entries).
+    pub target: [f64; 3],
+    /// The task's initial object position as the reference defines it per task.
+    pub obj_init: [f64; 3],
+    /// The TCP after the hand reset.
+    pub init_tcp: [f64; 3],
+    /// The hand start (the mocap target of the hand reset).
+    pub hand_init: [f64; 3],
+    /// Left pad position after the hand reset.
+    pub init_left_pad: [f64; 3],
+    /// Right pad position after the hand reset.
+    pub init_right_pad: [f64; 3],
+    /// Peg head before the peg is placed (peg-insert-side), or the window handle after the
+    /// window is placed (window-open).
+    pub aux_init: [f64; 3],
+    /// Button travel from its start to the goal in y (button-press).
+    pub button_travel: f64,
+}
+
+/// A task's reward and its parts at one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct MwEval {
+    /// The dense reward in [0, 10].
+    pub reward: f64,
+    /// The task's success criterion.
+    pub success: bool,
+    /// The task's distance from object to goal (m, task-specific measure).
+    pub obj_to_target: f64,
+    /// TCP–object distance (m).
+    pub tcp_to_obj: f64,
+    /// The grasp (or reach) term in [0, 1].
+    pub grasp_reward: f64,
+    /// The in-place term in [0, 1].
+    pub in_place: f64,
+}
+
+fn add3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+/// Success radius of reach and push, and the radius of their in-place terms (m).
+pub const TARGET_RADIUS: f64 = 0.05;
+/// Success radius of pick-place and peg-insert-side (m).
+pub const PLACE_SUCCESS_RADIUS: f64 = 0.07;
+/// Door-open succeeds when the handle's x is within this of the goal's (m).
+pub const DOOR_SUCCESS_X: f64 = 0.08;
+/// Drawer-close's in-place radius (m); success at this + 0.015.
+pub const DRAWER_RADIUS: f64 = 0.04;
+/// Button-press succeeds when the button is within this of the goal in y (m).
+pub const BUTTON_SUCCESS: f64 = 0.02;
+
+/// The reward and success of `task` at state `s` of episode `e`.
+pub fn evaluate(task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
+    match task {
+        MetaWorldTask::Reach => reach(s, e),
+        MetaWorldTask::Push => push(s, e),
+        MetaWorldTask::PickPlace => pick_place(s, e),
+        MetaWorldTask::DoorOpen => door_open(s, e),
+        MetaWorldTask::DrawerClose => drawer_close(s, e),
+        MetaWorldTask::ButtonPress => button_press(s, e),
+        MetaWorldTask::WindowOpen => window_open(s, e),
+        MetaWorldTask::PegInsertSide => peg_insert_side(s, e),
+    }
+}
+
+/// Reach: `10 · tolerance(‖tcp − goal‖, (0, 0.05), ‖hand start − goal‖, long tail)`;
+/// success at ‖tcp − goal‖ ≤ 0.05.
+pub fn reach(s: &MwState, e: &MwEpisode) -> MwEval {
+    let d = dist3(s.tcp, e.target);
+    let margin = dist3(e.hand_init, e.target);
+    let in_place = tolerance(d, (0.0, TARGET_RADIUS), margin, Sigmoid::LongTail);
+    MwEval {
+        reward: 10.0 * in_place,
+        success: d <= TARGET_RADIUS,
+        obj_to_target: d,
+        tcp_to_obj: d,
+        grasp_reward: d,
+        in_place,
+    }
+}
+
+/// Push: `2 · caging` (high density), plus `1 + reward + 5 · in_place` once the TCP is
+/// within 0.02 of the puck with the gripper open, and 10 once the puck is within 0.05 of
+/// the goal (also the success).
+pub fn push(s: &MwState, e: &MwEpisode) -> MwEval {
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let target_to_obj = dist3(s.obj, e.target);
+    let in_place = tolerance(
+        target_to_obj,
+        (0.0, TARGET_RADIUS),
+        dist3(e.obj_init, e.target),
+        Sigmoid::LongTail,
+    );
+    let grasped = gripper_caging_reward(
+        &CagingParams {
+            obj_radius: 0.015,
+            pad_success_thresh: 0.05,
+            object_reach_radius: 0.01,
+            xz_thresh: 0.005,
+            desired_gripper_effort: 1.0,
+            density: CagingDensity::High,
+        },
+        &caging_state(s, e),
+    );
+    let mut reward = 2.0 * grasped;
+    if tcp_to_obj < 0.02 && s.gripper_opening > 0.0 {
+        reward += 1.0 + reward + 5.0 * in_place;
+    }
+    if target_to_obj < TARGET_RADIUS {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: target_to_obj <= TARGET_RADIUS,
+        obj_to_target: target_to_obj,
+        tcp_to_obj,
+        grasp_reward: grasped,
+        in_place,
+    }
+}
+
+fn caging_state(s: &MwState, e: &MwEpisode) -> CagingState {
+    CagingState {
+        obj: s.obj,
+        obj_init: e.obj_init,
+        tcp: s.tcp,
+        init_tcp: e.init_tcp,
+        left_pad: s.left_pad,
+        right_pad: s.right_pad,
+        grip: s.grip,
+    }
+}
+
+/// Pick-place: `H(grasp, in_place)` with pick-place's own caging reward, plus `1 + 5 ·
+/// in_place` while the puck is lifted (> 0.01 above its start) near the TCP (< 0.02)
+/// with the gripper open, 10 once within 0.05 of the goal; success at ≤ 0.07.
+pub fn pick_place(s: &MwState, e: &MwEpisode) -> MwEval {
+    let obj_to_target = dist3(s.obj, e.target);
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let in_place = tolerance(
+        obj_to_target,
+        (0.0, TARGET_RADIUS),
+        dist3(e.obj_init, e.target),
+        Sigmoid::LongTail,
+    );
+    let grasped =
+        pick_place_caging_reward(&caging_state(s, e), e.init_left_pad[1], e.init_right_pad[1]);
+    let mut reward = hamacher_product(grasped, in_place);
+    if tcp_to_obj < 0.02 && s.gripper_opening > 0.0 && s.obj[2] - 0.01 > e.obj_init[2] {
+        reward += 1.0 + 5.0 * in_place;
+    }
+    if obj_to_target < TARGET_RADIUS {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: grasped,
+        in_place,
+    }
+}
+
+/// Door-open: `2 · H(ready, grab effort) + 8 · opened`, 10 once the handle's x is within
+/// 0.08 of the goal's (the success). `ready` combines staying above a floor that rises
+/// with the hand's xy distance to the handle and being at the handle; `opened` pays 0.2
+/// once the hinge passed −2° and 0.8 · tolerance of the angle towards 120°.
+pub fn door_open(s: &MwState, e: &MwEpisode) -> MwEval {
+    let grab = (s.grip.clamp(-1.0, 1.0) + 1.0) / 2.0;
+    let hand = s.hand;
+    let door = add3(s.obj, [-0.05, 0.0, 0.0]);
+    const THRESHOLD: f64 = 0.12;
+    let radius = ((hand[0] - door[0]).powi(2) + (hand[1] - door[1]).powi(2)).sqrt();
+    let floor = if radius <= THRESHOLD {
+        0.0
+    } else {
+        0.04 * (radius - THRESHOLD).ln() + 0.4
+    };
+    let above_floor = if hand[2] >= floor {
+        1.0
+    } else {
+        tolerance(floor - hand[2], (0.0, 0.01), floor / 2.0, Sigmoid::LongTail)
+    };
+    let offset = [
+        hand[0] - door[0] - 0.05,
+        hand[1] - door[1] - 0.03,
+        hand[2] - door[2] + 0.01,
+    ];
+    let at_handle = tolerance(
+        (offset[0].powi(2) + offset[1].powi(2) + offset[2].powi(2)).sqrt(),
+        (0.0, THRESHOLD / 2.0),
+        0.5,
+        Sigmoid::LongTail,
+    );
+    let ready = hamacher_product(above_floor, at_handle);
+    let theta = s.door_angle;
+    let pi = std::f64::consts::PI;
+    let opened = 0.2 * f64::from(u8::from(theta < -pi / 90.0))
+        + 0.8
+            * tolerance(
+                pi / 2.0 + pi / 6.0 + theta,
+                (0.0, 0.5),
+                pi / 3.0,
+                Sigmoid::LongTail,
+            );
+    let x_err = (s.obj[0] - e.target[0]).abs();
+    let mut reward = 2.0 * hamacher_product(ready, grab) + 8.0 * opened;
+    if x_err <= DOOR_SUCCESS_X {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: x_err <= DOOR_SUCCESS_X,
+        obj_to_target: x_err,
+        tcp_to_obj: dist3(s.tcp, s.obj),
+        grasp_reward: grab,
+        in_place: opened,
+    }
+}
+
+/// Drawer-close: `10 · H(H(reach, grip), in_place)`, 10 once the handle is within 0.055
+/// of the goal (the success). `reach` is a Gaussian tolerance of the TCP–handle distance.
+pub fn drawer_close(s: &MwState, e: &MwEpisode) -> MwEval {
+    let target_to_obj = dist3(s.obj, e.target);
+    let init = dist3(e.obj_init, e.target);
+    let in_place = tolerance(
+        target_to_obj,
+        (0.0, DRAWER_RADIUS),
+        (init - DRAWER_RADIUS).abs(),
+        Sigmoid::LongTail,
+    );
+    const HANDLE_REACH_RADIUS: f64 = 0.005;
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let tcp_to_obj_init = dist3(e.obj_init, e.init_tcp);
+    let reach = tolerance(
+        tcp_to_obj,
+        (0.0, HANDLE_REACH_RADIUS),
+        (tcp_to_obj_init - HANDLE_REACH_RADIUS).abs(),
+        Sigmoid::Gaussian,
+    );
+    let reach = hamacher_product(reach, s.grip.clamp(0.0, 1.0));
+    let success = target_to_obj <= DRAWER_RADIUS + 0.015;
+    let reward = if success {
+        10.0
+    } else {
+        10.0 * hamacher_product(reach, in_place)
+    };
+    MwEval {
+        reward,
+        success,
+        obj_to_target: target_to_obj,
+        tcp_to_obj,
+        grasp_reward: reach,
+        in_place,
+    }
+}
+
+/// Button-press: `2 · H(gripper opening, near button) + 8 · pressed` once the TCP is within
+/// 0.05 of the button; success when the button is within 0.02 of the goal in y.
+pub fn button_press(s: &MwState, e: &MwEpisode) -> MwEval {
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let tcp_to_obj_init = dist3(s.obj, e.init_tcp);
+    let obj_to_target = (e.target[1] - s.obj[1]).abs();
+    let closed = s.gripper_opening.max(0.0);
+    let near = tolerance(tcp_to_obj, (0.0, 0.05), tcp_to_obj_init, Sigmoid::LongTail);
+    let pressed = tolerance(
+        obj_to_target,
+        (0.0, 0.005),
+        e.button_travel,
+        Sigmoid::LongTail,
+    );
+    let mut reward = 2.0 * hamacher_product(closed, near);
+    if tcp_to_obj <= 0.05 {
+        reward += 8.0 * pressed;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= BUTTON_SUCCESS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: near,
+        in_place: pressed,
+    }
+}
+
+/// Window-open: `10 · H(reach, in_place)` with the handle's x distance to the goal's for
+/// in-place (margin |x₀ − x_goal| − 0.05 = 0.15) and the TCP–handle distance for reach;
+/// success at an x distance ≤ 0.05.
+pub fn window_open(s: &MwState, e: &MwEpisode) -> MwEval {
+    let target_to_obj = (s.obj[0] - e.target[0]).abs();
+    let init = (e.obj_init[0] - e.target[0]).abs();
+    let in_place = tolerance(
+        target_to_obj,
+        (0.0, TARGET_RADIUS),
+        (init - TARGET_RADIUS).abs(),
+        Sigmoid::LongTail,
+    );
+    const HANDLE_RADIUS: f64 = 0.02;
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let tcp_to_obj_init = dist3(e.aux_init, e.init_tcp);
+    let reach = tolerance(
+        tcp_to_obj,
+        (0.0, HANDLE_RADIUS),
+        (tcp_to_obj_init - HANDLE_RADIUS).abs(),
+        Sigmoid::LongTail,
+    );
+    MwEval {
+        reward: 10.0 * hamacher_product(reach, in_place),
+        success: target_to_obj <= TARGET_RADIUS,
+        obj_to_target: target_to_obj,
+        tcp_to_obj,
+        grasp_reward: reach,
+        in_place,
+    }
+}
+
+/// Peg-insert-side: the peg head's distance to the goal scaled by (1, 2, 2), an in-place
+/// term damped by the hole's two collision boxes, caging (high density, set to 1 while
+/// the peg is lifted near the TCP with the gripper open), `H(grasp, in_place)` plus `1 +
+/// 5 · in_place` while lifted, 10 at a scaled distance ≤ 0.07 (the success).
+pub fn peg_insert_side(s: &MwState, e: &MwEpisode) -> MwEval {
+    const SCALE: [f64; 3] = [1.0, 2.0, 2.0];
+    let scaled = |a: [f64; 3], b: [f64; 3]| {
+        (0..3)
+            .map(|k| ((a[k] - b[k]) * SCALE[k]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let obj_to_target = scaled(s.peg_head, e.target);
+    let margin = scaled(e.aux_init, e.target);
+    let in_place = tolerance(
+        obj_to_target,
+        (0.0, PLACE_SUCCESS_RADIUS),
+        margin,
+        Sigmoid::LongTail,
+    );
+    let [brc1, tlc1, brc2, tlc2] = s.hole_boxes;
+    let box1 = rect_prism_tolerance(s.peg_head, brc1, tlc1);
+    let box2 = rect_prism_tolerance(s.peg_head, brc2, tlc2);
+    let in_place = hamacher_product(in_place, hamacher_product(box2, box1));
+    let lifted = tcp_to_obj < 0.08 && s.gripper_opening > 0.0 && s.obj[2] - 0.01 > e.obj_init[2];
+    let grasped = if lifted {
+        1.0
+    } else {
+        gripper_caging_reward(
+            &CagingParams {
+                obj_radius: 0.0075,
+                pad_success_thresh: 0.03,
+                object_reach_radius: 0.01,
+                xz_thresh: 0.005,
+                desired_gripper_effort: 1.0,
+                density: CagingDensity::High,
+            },
+            &caging_state(s, e),
+        )
+    };
+    let mut reward = hamacher_product(grasped, in_place);
+    if lifted {
+        reward += 1.0 + 5.0 * in_place;
+    }
+    if obj_to_target <= PLACE_SUCCESS_RADIUS {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: grasped,
+        in_place,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TOL: f64 = 1e-12;
+    /// long tail at normalised distance d.
+    fn lt(d: f64) -> f64 {
+        1.0 / (9.0 * d * d + 1.0)
+    }
+
+    fn episode() -> MwEpisode {
+        MwEpisode {
+            target: [0.0, 0.85, 0.2],
+            obj_init: [0.0, 0.65, 0.02],
+            init_tcp: [0.0, 0.6, 0.2],
+            hand_init: [0.0, 0.6, 0.2],
+            init_left_pad: [0.0, 0.62, 0.2],
+            init_right_pad: [0.0, 0.58, 0.2],
+            aux_init: [0.0, 0.0, 0.0],
+            button_travel: 0.1,
+        }
+    }
+
+    #[test]
+    fn specs_have_consistent_boxes_and_names() {
+        for t in MetaWorldTask::ALL {
+            let s = t.spec();
+            assert_eq!(s.rand_low.len(), s.rand_high.len(), "{t:?}");
+            assert!(s.rand_low.iter().zip(s.rand_high).all(|(a, b)| a <= b));
+            assert!((0..3).all(|k| s.mocap_low[k] < s.mocap_high[k]));
+            assert!((0..3).all(|k| s.mocap_low[k] <= s.hand_init[k]));
+            assert_eq!(MetaWorldTask::from_name(s.name), Some(t));
+            let bb = format!("{}_bb", s.name);
+            assert_eq!(MetaWorldTask::from_name(&bb), Some(t));
+        }
+        assert_eq!(MetaWorldTask::from_name("metaworld_nothing"), None);
+    }
+
+    #[test]
+    fn reach_reward_is_ten_inside_and_long_tail_outside() {
+        let e = episode();
+        // ‖hand start − goal‖ = 0.25 is the margin.
+        let inside = MwState {
+            tcp: [0.03, 0.85, 0.2],
+            ..MwState::default()
+        };
+        let r = reach(&inside, &e);
+        assert_eq!(r.reward, 10.0);
+        assert!(r.success);
+        let far = MwState {
+            tcp: [0.0, 0.85, 0.0],
+            ..MwState::default()
+        };
+        // d = (0.2 − 0.05) / 0.25 = 0.6.
+        let r = reach(&far, &e);
+        assert!((r.reward - 10.0 * lt(0.6)).abs() < TOL, "{r:?}");
+        assert!(!r.success);
+    }
+
+    #[test]
+    fn push_pays_ten_at_the_goal_and_adds_the_in_place_bonus_when_close() {
+        let e = MwEpisode {
+            target: [0.0, 0.85, 0.02],
+            ..episode()
+        };
+        let at_goal = MwState {
+            obj: [0.04, 0.85, 0.02],
+            tcp: [0.0, 0.6, 0.2],
+            ..MwState::default()
+        };
+        let r = push(&at_goal, &e);
+        assert_eq!(r.reward, 10.0);
+        assert!(r.success);
+        // TCP on the puck, gripper open, pads caging it, no grip command: caging 1,
+        // grasp = (0 + 1)/2 = 0.5 → 2·0.5 = 1; then +1 + 1 + 5·in_place.
+        let s = MwState {
+            obj: [0.0, 0.65, 0.02],
+            tcp: [0.0, 0.65, 0.02],
+            left_pad: [0.0, 0.68, 0.02],
+            right_pad: [0.0, 0.62, 0.02],
+            gripper_opening: 0.5,
+            grip: 0.0,
+            ..MwState::default()
+        };
+        let r = push(&s, &e);
+        // in_place: d = (0.2 − 0.05)/0.2 (margin = ‖obj_init − target‖ = 0.2).
+        let in_place = lt(0.15 / 0.2);
+        let want = 1.0 + 1.0 + 1.0 + 5.0 * in_place;
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        assert!(!r.success);
+    }
+
+    #[test]
+    fn pick_place_needs_a_lift_for_the_bonus_and_succeeds_within_seven_cm() {
+        let e = episode();
+        let s = MwState {
+            obj: [0.0, 0.85, 0.26],
+            tcp: [0.0, 0.85, 0.26],
+            ..MwState::default()
+        };
+        let r = pick_place(&s, &e);
+        // 0.06 from the goal: not within 0.05 (no 10), but within 0.07 (success).
+        assert!(r.success && r.reward < 10.0, "{r:?}");
+        // Lifted next to the TCP with an open gripper: the bonus 1 + 5 in_place comes in.
+        let lifted = MwState {
+            gripper_opening: 0.3,
+            ..s
+        };
+        let r2 = pick_place(&lifted, &e);
+        let in_place = r.in_place;
+        assert!(
+            (r2.reward - r.reward - 1.0 - 5.0 * in_place).abs() < TOL,
+            "{r2:?}"
+        );
+    }
+
+    #[test]
+    fn door_open_reward_matches_hand_values() {
+        let e = MwEpisode {
+            target: [-0.25, 0.45, 0.15],
+            ..episode()
+        };
+        // Hand exactly at the grasp point (handle + (0, 0.03, −0.01)) with the door shut.
+        let obj = [0.05, 0.8, 0.15];
+        let s = MwState {
+            hand: [0.05, 0.83, 0.14],
+            obj,
+            grip: 1.0,
+            door_angle: 0.0,
+            ..MwState::default()
+        };
+        let r = door_open(&s, &e);
+        // ready = H(1, 1) = 1, grab = 1 → 2; opened: the angle term at 2π/3 from
+        // (0, 0.5): d = (2π/3 − 0.5)/(π/3).
+        let pi = std::f64::consts::PI;
+        let d = (2.0 * pi / 3.0 - 0.5) / (pi / 3.0);
+        let want = 2.0 + 8.0 * 0.8 * lt(d);
+        assert!((r.reward - want).abs() < TOL, "{r:?} vs {want}");
+        assert!(!r.success);
+        // Opened to 2π/3 − 0.25: 0.2 + 0.8 · tolerance(0.25) (inside (0, 0.5)) = 1.
+        let open = MwState {
+            door_angle: -(2.0 * pi / 3.0 - 0.25),
+            ..s
+        };
+        let r = door_open(&open, &e);
+        assert!((r.in_place - 1.0).abs() < TOL, "{r:?}");
+        let done = MwState {
+            obj: [-0.2, 0.5, 0.15],
+            ..open
+        };
+        let r = door_open(&done, &e);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
+    }
+
+    #[test]
+    fn drawer_close_succeeds_within_five_and_a_half_cm() {
+        let e = MwEpisode {
+            target: [0.0, 0.74, 0.09],
+            obj_init: [0.0, 0.59, 0.09],
+            ..episode()
+        };
+        let s = |y: f64| MwState {
+            obj: [0.0, y, 0.09],
+            tcp: [0.0, 0.5, 0.09],
+            ..MwState::default()
+        };
+        let r = drawer_close(&s(0.74 - 0.054), &e);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
+        let r = drawer_close(&s(0.74 - 0.056), &e);
+        assert!(!r.success, "{r:?}");
+        // No grip command → reach term 0 → reward 0.
+        assert_eq!(r.reward, 0.0);
+        // in place: margin |0.15 − 0.04| = 0.11, d = (0.056 − 0.04)/0.11.
+        assert!((r.in_place - lt(0.016 / 0.11)).abs() < 1e-9, "{r:?}");
+    }
+
+    #[test]
+    fn button_press_pays_the_press_only_near_the_button() {
+        let e = MwEpisode {
+            target: [0.0, 0.78, 0.12],
+            button_travel: 0.1,
+            init_tcp: [0.0, 0.4, 0.2],
+            ..episode()
+        };
+        let near = MwState {
+            obj: [0.0, 0.795, 0.12],
+            tcp: [0.0, 0.79, 0.12],
+            gripper_opening: 1.0,
+            ..MwState::default()
+        };
+        let r = button_press(&near, &e);
+        // near = 1 (0.005 ≤ 0.05), H(1, 1) = 1 → 2; pressed: d = (0.015 − 0.005)/0.1.
+        let want = 2.0 + 8.0 * lt(0.01 / 0.1);
+        assert!((r.reward - want).abs() < TOL, "{r:?} vs {want}");
+        assert!(r.success, "0.015 from the goal counts");
+        let far = MwState {
+            tcp: [0.0, 0.6, 0.12],
+            ..near
+        };
+        let r = button_press(&far, &e);
+        assert!(r.reward < 2.0, "{r:?}");
+    }
+
+    #[test]
+    fn window_open_uses_x_distances_only() {
+        let e = MwEpisode {
+            target: [0.2, 0.8, 0.16],
+            obj_init: [0.0, 0.8, 0.16],
+            aux_init: [-0.1, 0.7, 0.2],
+            init_tcp: [0.0, 0.4, 0.2],
+            ..episode()
+        };
+        let s = MwState {
+            obj: [0.16, 0.9, 0.3],
+            tcp: [0.16, 0.9, 0.3],
+            ..MwState::default()
+        };
+        let r = window_open(&s, &e);
+        assert!(r.success && (r.reward - 10.0).abs() < TOL, "{r:?}");
+        let s = MwState {
+            obj: [0.0, 0.8, 0.16],
+            tcp: [0.0, 0.8, 0.16],
+            ..MwState::default()
+        };
+        let r = window_open(&s, &e);
+        // in place: d = (0.2 − 0.05)/0.15 = 1 → 0.1; reach 1 → H(1, 0.1) = 0.1.
+        assert!((r.reward - 1.0).abs() < TOL, "{r:?}");
+    }
+
+    #[test]
+    fn peg_insert_side_scales_y_and_z_and_succeeds_within_seven_cm() {
+        let e = MwEpisode {
+            target: [-0.27, 0.6, 0.13],
+            obj_init: [0.1, 0.6, 0.02],
+            aux_init: [0.0, 0.6, 0.02],
+            ..episode()
+        };
+        // Head 0.03 off in z: scaled distance 0.06 ≤ 0.07.
+        let s = MwState {
+            peg_head: [-0.27, 0.6, 0.16],
+            ..MwState::default()
+        };
+        let r = peg_insert_side(&s, &e);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
+        assert!((r.obj_to_target - 0.06).abs() < TOL);
+        // 0.04 off in y: scaled 0.08 > 0.07.
+        let s = MwState {
+            peg_head: [-0.27, 0.64, 0.13],
+            ..MwState::default()
+        };
+        let r = peg_insert_side(&s, &e);
+        assert!(!r.success, "{r:?}");
+        assert!((r.obj_to_target - 0.08).abs() < TOL);
+    }
+}
