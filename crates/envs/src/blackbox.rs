@@ -71,6 +71,31 @@ pub struct BlackBoxConfig {
     pub desired_velocity: DesiredVelocity,
 }
 
+impl BlackBoxConfig {
+    /// The paper's ProMP for joint-space tasks (reacher, hopper jump): per degree of
+    /// freedom 5 learned basis functions plus 1 zero-start one, bandwidth factor 3,
+    /// weights scale 1, over `num_steps` control steps of `dt` seconds; the reference's
+    /// `dt, 2dt, …` grid and forward-difference desired velocities.
+    pub fn zero_start_promp(num_dof: usize, num_steps: usize, dt: f64, gains: PdGains) -> Self {
+        Self {
+            mp: MpConfig::Promp(movprim::ProMpConfig {
+                num_dof,
+                num_basis: 5,
+                num_basis_zero_start: 1,
+                num_basis_zero_goal: 0,
+                basis_bandwidth_factor: 3.0,
+                weights_scale: 1.0,
+                duration: num_steps as f64 * dt,
+                dt,
+                ..movprim::ProMpConfig::default()
+            }),
+            gains,
+            time_grid: TimeGrid::FromDt,
+            desired_velocity: DesiredVelocity::ForwardDifference,
+        }
+    }
+}
+
 /// One control step of a recorded black-box episode.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct StepRecord {

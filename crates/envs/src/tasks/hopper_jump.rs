@@ -27,11 +27,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use movprim::{MpConfig, ProMpConfig};
-
 use crate::api::StepSpec;
 use crate::assets::model_files;
-use crate::blackbox::{BlackBoxConfig, DesiredVelocity, TimeGrid};
+use crate::blackbox::BlackBoxConfig;
 use crate::env::{Env, EpisodicTask, PdGains, Step, StepInfo, check_finite, check_len};
 use crate::math::{dist3, sub3};
 use crate::rng::{SeedStream, TaskRng, uniform};
@@ -550,22 +548,12 @@ impl EpisodicTask for HopperJump {
     /// ProMP with 5 learned + 1 zero-start basis functions on thigh, leg and foot,
     /// bandwidth 3 (15 parameters), PD gains P = 1, D = 0.1.
     fn default_black_box(_config: &HopperJumpConfig) -> BlackBoxConfig {
-        BlackBoxConfig {
-            mp: MpConfig::Promp(ProMpConfig {
-                num_dof: NUM_DOF,
-                num_basis: 5,
-                num_basis_zero_start: 1,
-                num_basis_zero_goal: 0,
-                basis_bandwidth_factor: 3.0,
-                weights_scale: 1.0,
-                duration: MAX_STEPS as f64 * FRAME_SKIP as f64 * TIMESTEP,
-                dt: FRAME_SKIP as f64 * TIMESTEP,
-                ..ProMpConfig::default()
-            }),
-            gains: PdGains::uniform(NUM_DOF, 1.0, 0.1),
-            time_grid: TimeGrid::FromDt,
-            desired_velocity: DesiredVelocity::ForwardDifference,
-        }
+        BlackBoxConfig::zero_start_promp(
+            NUM_DOF,
+            MAX_STEPS,
+            FRAME_SKIP as f64 * TIMESTEP,
+            PdGains::uniform(NUM_DOF, 1.0, 0.1),
+        )
     }
 
     fn num_dof(&self) -> usize {
