@@ -1,0 +1,340 @@
+//! Scripted controllers, one per Meta-World task, written from each task's geometry:
+//! each must reach the task's success in at least 8 of 10 seeded episodes. An episode
+//! stops at its first success (the horizon otherwise).
+//!
+//! The controllers steer the TCP (the fingertips' midpoint) towards waypoints with a
+//! saturated proportional law; the waypoints come from the object (observation 4..7) and
+//! the goal (observation 36..39) and the task's known layout.
+
+use envs::Env;
+use envs::tasks::metaworld::{MAX_STEPS, MetaWorld, MetaWorldConfig, MetaWorldTask, OBS_DIM};
+
+/// Successes needed out of [`EPISODES`].
+const MIN_SUCCESSES: usize = 8;
+/// Seeded episodes per task.
+const EPISODES: u64 = 10;
+/// Proportional gain from a position error (m) to the action (1 = 1 cm per step).
+const GAIN: f64 = 25.0;
+
+/// The observation's parts.
+struct View<'a>(&'a [f64]);
+
+impl View<'_> {
+    fn obj(&self) -> [f64; 3] {
+        [self.0[4], self.0[5], self.0[6]]
+    }
+    fn goal(&self) -> [f64; 3] {
+        [self.0[36], self.0[37], self.0[38]]
+    }
+}
+
+fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn norm(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+fn xy_dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+/// Action that moves `from` towards `to`, with the gripper command `grip`.
+fn toward(from: [f64; 3], to: [f64; 3], grip: f64) -> [f64; 4] {
+    let e = sub(to, from);
+    [
+        (GAIN * e[0]).clamp(-1.0, 1.0),
+        (GAIN * e[1]).clamp(-1.0, 1.0),
+        (GAIN * e[2]).clamp(-1.0, 1.0),
+        grip,
+    ]
+}
+
+/// A controller's memory across the steps of one episode.
+#[derive(Default)]
+struct Memory {
+    phase: usize,
+    count: usize,
+    /// An offset fixed once (e.g. hand − peg head after the grasp).
+    offset: [f64; 3],
+}
+
+type Controller = fn(&MetaWorld, &[f64], &mut Memory) -> [f64; 4];
+
+/// Runs the seeded episodes; returns the number of successes and, per episode, the
+/// task's last object-to-target distance.
+fn run(task: MetaWorldTask, controller: Controller) -> (usize, Vec<f64>) {
+    let mut env = MetaWorld::new(&MetaWorldConfig::new(task), 0).expect("task builds");
+    let mut obs = vec![0.0; OBS_DIM];
+    let mut successes = 0;
+    let mut last = Vec::new();
+    for seed in 0..EPISODES {
+        env.reset_with_seed(1000 + seed, &mut obs).expect("reset");
+        let mut memory = Memory::default();
+        let mut dist = f64::NAN;
+        for _ in 0..MAX_STEPS {
+            let action = controller(&env, &obs, &mut memory);
+            let step = env.step(&action, &mut obs).expect("step");
+            dist = step.info.eval.obj_to_target;
+            if step.info.eval.success {
+                successes += 1;
+                break;
+            }
+            if step.truncated {
+                break;
+            }
+        }
+        if std::env::var_os("MW_DEBUG").is_some() {
+            eprintln!(
+                "{task:?} seed {seed}: phase {} obj {:?} goal {:?} joint {:.3} tcp {:?} d {dist:.3}",
+                memory.phase,
+                &obs[4..7],
+                &obs[36..39],
+                env.object_joint(),
+                env.tcp()
+            );
+        }
+        last.push(dist);
+    }
+    (successes, last)
+}
+
+fn check(task: MetaWorldTask, controller: Controller) {
+    let (n, last) = run(task, controller);
+    assert!(
+        n >= MIN_SUCCESSES,
+        "{task:?}: {n} of {EPISODES} episodes succeeded; last object-to-target distances \
+         {last:?}"
+    );
+}
+
+#[test]
+fn reach_oracle() {
+    check(MetaWorldTask::Reach, |env, obs, _| {
+        toward(env.tcp(), View(obs).goal(), -1.0)
+    });
+}
+
+/// Above the puck, down around it, close, then (push) slide it or (pick-place) lift and
+/// carry it; the TCP is steered, so the puck sits between the fingers.
+fn puck(env: &MetaWorld, obs: &[f64], m: &mut Memory, lift: bool) -> [f64; 4] {
+    let v = View(obs);
+    let tcp = env.tcp();
+    let obj = v.obj();
+    match m.phase {
+        0 => {
+            let above = add(obj, [0.0, 0.0, 0.1]);
+            if xy_dist(tcp, obj) < 0.008 {
+                m.phase = 1;
+            }
+            toward(tcp, above, -1.0)
+        }
+        1 => {
+            if (tcp[2] - obj[2]).abs() < 0.008 {
+                m.phase = 2;
+            }
+            toward(tcp, obj, -1.0)
+        }
+        2 => {
+            m.count += 1;
+            if m.count > 12 {
+                m.phase = 3;
+            }
+            toward(tcp, obj, 1.0)
+        }
+        _ if !lift => toward(tcp, v.goal(), 1.0),
+        3 => {
+            if obj[2] > 0.08 {
+                m.phase = 4;
+            }
+            toward(tcp, add(obj, [0.0, 0.0, 0.1]), 1.0)
+        }
+        _ => toward(tcp, v.goal(), 1.0),
+    }
+}
+
+#[test]
+fn push_oracle() {
+    check(MetaWorldTask::Push, |env, obs, m| puck(env, obs, m, false));
+}
+
+#[test]
+fn pick_place_oracle() {
+    check(MetaWorldTask::PickPlace, |env, obs, m| {
+        puck(env, obs, m, true)
+    });
+}
+
+/// The door turns about a vertical hinge 0.185 m in −x and 0.1 m in −y of the door
+/// body (the context); its handle sits 0.325 m out along the door. Put the fingers on the
+/// handle's trailing side and push it along its arc (clockwise seen from above) until it
+/// has swung round.
+#[test]
+fn door_open_oracle() {
+    check(MetaWorldTask::DoorOpen, |env, obs, m| {
+        let tcp = env.tcp();
+        let handle = View(obs).obj();
+        let door = env.context();
+        let hinge = [door[0] - 0.185, door[1] - 0.1, handle[2]];
+        let r = sub(handle, hinge);
+        let len = norm(r);
+        // Direction of the handle's motion as the door opens.
+        let t = [r[1] / len, -r[0] / len, 0.0];
+        let scaled = |k: f64| [t[0] * k, t[1] * k, 0.0];
+        let behind = add(handle, scaled(-0.04));
+        match m.phase {
+            0 => {
+                if xy_dist(tcp, behind) < 0.015 {
+                    m.phase = 1;
+                }
+                toward(tcp, add(behind, [0.0, 0.0, 0.12]), -1.0)
+            }
+            1 => {
+                if (tcp[2] - behind[2]).abs() < 0.015 {
+                    m.phase = 2;
+                }
+                toward(tcp, behind, -1.0)
+            }
+            _ => toward(tcp, add(handle, scaled(0.06)), 1.0),
+        }
+    });
+}
+
+/// The drawer starts open towards the robot; the hand starts behind its handle. Rise,
+/// come round in front of the handle, go down to it and push towards +y.
+#[test]
+fn drawer_close_oracle() {
+    check(MetaWorldTask::DrawerClose, |env, obs, m| {
+        let tcp = env.tcp();
+        let v = View(obs);
+        let handle = v.obj();
+        let front = add(handle, [0.0, -0.06, 0.0]);
+        match m.phase {
+            0 => {
+                if tcp[2] > handle[2] + 0.15 {
+                    m.phase = 1;
+                }
+                toward(tcp, [tcp[0], tcp[1], handle[2] + 0.2], -1.0)
+            }
+            1 => {
+                let above = add(front, [0.0, 0.0, 0.2]);
+                if norm(sub(tcp, above)) < 0.02 {
+                    m.phase = 2;
+                }
+                toward(tcp, above, -1.0)
+            }
+            2 => {
+                if (tcp[2] - front[2]).abs() < 0.015 {
+                    m.phase = 3;
+                }
+                toward(tcp, front, -1.0)
+            }
+            _ => toward(tcp, [handle[0], v.goal()[1] + 0.05, handle[2]], -1.0),
+        }
+    });
+}
+
+/// The button faces the robot: line the closed fingers up with it in x and z, then push
+/// along +y past the goal.
+#[test]
+fn button_press_oracle() {
+    check(MetaWorldTask::ButtonPress, |env, obs, m| {
+        let tcp = env.tcp();
+        let v = View(obs);
+        let button = v.obj();
+        match m.phase {
+            0 => {
+                let front = [button[0], tcp[1].min(button[1] - 0.08), button[2]];
+                if (tcp[0] - button[0]).abs() < 0.01 && (tcp[2] - button[2]).abs() < 0.01 {
+                    m.phase = 1;
+                }
+                toward(tcp, front, 1.0)
+            }
+            _ => toward(tcp, [button[0], v.goal()[1] + 0.05, button[2]], 1.0),
+        }
+    });
+}
+
+/// The window slides towards +x: put the fingers against the handle's −x side and push
+/// towards +x past the goal.
+#[test]
+fn window_open_oracle() {
+    check(MetaWorldTask::WindowOpen, |env, obs, m| {
+        let tcp = env.tcp();
+        let v = View(obs);
+        let handle = v.obj();
+        let behind = add(handle, [-0.04, 0.0, -0.03]);
+        match m.phase {
+            0 => {
+                if xy_dist(tcp, behind) < 0.015 {
+                    m.phase = 1;
+                }
+                toward(tcp, add(behind, [0.0, 0.0, 0.15]), -1.0)
+            }
+            1 => {
+                if (tcp[2] - behind[2]).abs() < 0.015 {
+                    m.phase = 2;
+                }
+                toward(tcp, behind, -1.0)
+            }
+            _ => toward(tcp, [v.goal()[0] + 0.1, behind[1], behind[2]], -1.0),
+        }
+    });
+}
+
+/// Grasp the peg at its grasp site, lift it, line its head up with the hole in front of
+/// the box (the goal), then push it in towards −x.
+#[test]
+fn peg_insert_side_oracle() {
+    check(MetaWorldTask::PegInsertSide, |env, obs, m| {
+        let tcp = env.tcp();
+        let v = View(obs);
+        let peg = v.obj();
+        let goal = v.goal();
+        let head = env
+            .sim()
+            .site_pos(env.sim().site_id("pegHead").expect("peg head site"));
+        match m.phase {
+            0 => {
+                if xy_dist(tcp, peg) < 0.008 {
+                    m.phase = 1;
+                }
+                toward(tcp, add(peg, [0.0, 0.0, 0.12]), -1.0)
+            }
+            1 => {
+                let low = add(peg, [0.0, 0.0, -0.015]);
+                if (tcp[2] - low[2]).abs() < 0.008 {
+                    m.phase = 2;
+                }
+                toward(tcp, low, -1.0)
+            }
+            2 => {
+                m.count += 1;
+                if m.count > 20 {
+                    m.phase = 3;
+                }
+                toward(tcp, add(peg, [0.0, 0.0, -0.015]), 1.0)
+            }
+            3 => {
+                if peg[2] > goal[2] {
+                    m.phase = 4;
+                    m.offset = sub(tcp, head);
+                }
+                toward(tcp, add(peg, [0.0, 0.0, 0.15]), 1.0)
+            }
+            4 => {
+                let start = add(add(goal, m.offset), [0.12, 0.0, 0.0]);
+                if norm(sub(tcp, start)) < 0.01 {
+                    m.phase = 5;
+                }
+                toward(tcp, start, 1.0)
+            }
+            _ => toward(tcp, add(add(goal, m.offset), [-0.03, 0.0, 0.0]), 1.0),
+        }
+    });
+}
