@@ -1,7 +1,8 @@
 //! End to end: the same entry point runs the tables whose tasks arrived after Table 2
-//! (4 hopper jump, 5 beer pong, 6 table tennis): a smoke reproduction of BBRL-TRPL per
-//! table finishes, writes the report with its row, the curves and the metrics, and every
-//! iteration of the run is in the table's `metrics.csv`.
+//! (3 Meta-World, 4 hopper jump, 5 beer pong, 6 table tennis): a smoke reproduction of
+//! BBRL-TRPL per table (Table 3: its reach task) finishes, writes the report with its row,
+//! the curves and the metrics, and every iteration of the run is in the table's
+//! `metrics.csv`.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -11,24 +12,33 @@ use bbrl_tests::workspace_root;
 const BBRL: &str = env!("CARGO_BIN_EXE_bbrl-e2e");
 
 #[test]
-fn tables_4_to_6_reproduce_through_the_same_entry_point() {
+fn tables_3_to_6_reproduce_through_the_same_entry_point() {
     let root = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("reproduce-tables");
     let _ = std::fs::remove_dir_all(&root);
-    for (table, label) in [(4u8, "jump"), (5, "beer pong"), (6, "4d")] {
+    for (table, label, tasks) in [
+        (3u8, "reach", Some("reach")),
+        (4, "jump", None),
+        (5, "beer pong", None),
+        (6, "4d", None),
+    ] {
         let results = root.join(format!("table{table}"));
-        let out = Command::new(BBRL)
-            .args([
-                "reproduce",
-                &format!("table{table}"),
-                "--budget",
-                "smoke",
-                "--seeds",
-                "1",
-                "--jobs",
-                "1",
-                "--methods",
-                "bbrl_trpl",
-            ])
+        let mut cmd = Command::new(BBRL);
+        cmd.args([
+            "reproduce",
+            &format!("table{table}"),
+            "--budget",
+            "smoke",
+            "--seeds",
+            "1",
+            "--jobs",
+            "1",
+            "--methods",
+            "bbrl_trpl",
+        ]);
+        if let Some(tasks) = tasks {
+            cmd.args(["--tasks", tasks]);
+        }
+        let out = cmd
             .arg("--configs")
             .arg(workspace_root().join("configs"))
             .arg("--results")
