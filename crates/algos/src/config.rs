@@ -187,6 +187,74 @@ impl PpoConfig {
     }
 }
 
+impl PpoConfig {
+    /// The learning-rate factor of iteration `i` (1-based): linear decay to 0 over
+    /// `lr_decay_iterations`, or 1 when that is 0.
+    pub fn lr_frac(&self, i: u64) -> f64 {
+        match self.lr_decay_iterations {
+            0 => 1.0,
+            n => (1.0 - (i - 1) as f64 / n as f64).max(0.0),
+        }
+    }
+}
+
+/// Neural Dynamic Policies (the tables' NDP column): PPO's settings plus the DMP's.
+///
+/// In TOML the PPO part is its own table, e.g. `[ndp]` with `weight_scale = 10.0` and
+/// `[ndp.ppo]` with `number_samples = 16000`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NdpConfig {
+    /// The PPO settings (sampling, GAE, clipping, normalisation, optimiser, networks).
+    pub ppo: PpoConfig,
+    /// Basis functions per degree of freedom, N (5).
+    pub num_basis: usize,
+    /// Factor on the network's goal and weight outputs (20 reacher, 10 box pushing, 100
+    /// Meta-World; the default is box pushing's 10).
+    pub weight_scale: f64,
+    /// Environment steps per DMP segment, T (5, as the original code).
+    pub segment_steps: usize,
+    /// Euler sub-steps per environment step, l (8, as the original code).
+    pub substeps: usize,
+    /// Spring constant α of the transformation system (25; β = α/4).
+    pub alpha: f64,
+    /// Decay a_x of the canonical system (1).
+    pub alpha_phase: f64,
+}
+
+impl Default for NdpConfig {
+    fn default() -> Self {
+        Self {
+            ppo: PpoConfig::default(),
+            num_basis: 5,
+            weight_scale: 10.0,
+            segment_steps: 5,
+            substeps: 8,
+            alpha: 25.0,
+            alpha_phase: 1.0,
+        }
+    }
+}
+
+impl NdpConfig {
+    /// Checks every field's domain (the PPO part included).
+    pub fn validate(&self) -> Result<()> {
+        self.ppo.validate()?;
+        if self.num_basis < 2 {
+            return Err(invalid(
+                "num_basis",
+                "needs at least 2 basis functions (the centres are spread over k/(N-1))",
+            ));
+        }
+        positive("weight_scale", self.weight_scale)?;
+        nonzero("segment_steps", self.segment_steps)?;
+        nonzero("substeps", self.substeps)?;
+        positive("alpha", self.alpha)?;
+        positive("alpha_phase", self.alpha_phase)?;
+        Ok(())
+    }
+}
+
 /// BBRL with the PPO clipped surrogate (the tables' BBRL-PPO column).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

@@ -1,6 +1,8 @@
-//! PPO, BBRL-PPO and BBRL-TRPL on burn's ndarray backend.
+//! PPO, NDP, BBRL-PPO and BBRL-TRPL on burn's ndarray backend.
 //!
 //! - [`ppo`]: step-based PPO (the baseline of every table).
+//! - [`ndp`]: Neural Dynamic Policies, PPO over DMP segments integrated in the network
+//!   (the NDP baseline of tables 1-3).
 //! - [`bbrl_ppo`], [`bbrl_trpl`]: episodic (black-box) learners over movement-primitive
 //!   parameters, sharing [`bbrl`]'s sampling and critic.
 //! - [`policy`]: Gaussian policies (MLP mean, state-independent diagonal or Cholesky
@@ -22,6 +24,7 @@ pub mod common;
 pub mod config;
 mod error;
 pub mod metrics;
+pub mod ndp;
 pub mod nn;
 pub mod normalize;
 pub mod optim;
@@ -32,7 +35,7 @@ pub mod tensor;
 pub mod testing;
 pub mod trainer;
 
-pub use config::{BbrlPpoConfig, BbrlTrplConfig, PpoConfig};
+pub use config::{BbrlPpoConfig, BbrlTrplConfig, NdpConfig, PpoConfig};
 pub use error::{AlgoError, Result};
 pub use metrics::{EvalResult, IterationRecord, MetricsSink, NullSink, VecSink};
 pub use trainer::{AlgoConfig, Task, Trainer, TrainerOptions};

@@ -142,26 +142,7 @@ impl Ppo {
     }
 
     fn check_env(&self, env: &dyn VecEnv) -> Result<()> {
-        let spec = env.spec();
-        let dims = [
-            ("observation size", self.obs_dim, spec.obs_dim),
-            ("action size", self.act_dim, spec.act_dim),
-            (
-                "number of environment copies",
-                self.cfg.num_envs,
-                env.num_envs(),
-            ),
-        ];
-        for (what, expected, got) in dims {
-            if expected != got {
-                return Err(AlgoError::DimensionMismatch {
-                    what,
-                    expected,
-                    got,
-                });
-            }
-        }
-        Ok(())
+        check_step_env(env, self.obs_dim, self.act_dim, self.cfg.num_envs)
     }
 
     /// Normalises (and clips) a batch of raw observations with the current statistics.
@@ -173,13 +154,6 @@ impl Ppo {
         x
     }
 
-    /// The learning-rate factor of iteration `i` (1-based): linear decay to 0.
-    fn lr_frac(&self, i: u64) -> f64 {
-        match self.cfg.lr_decay_iterations {
-            0 => 1.0,
-            n => (1.0 - (i - 1) as f64 / n as f64).max(0.0),
-        }
-    }
 
     /// Step 1: the rollout.
     fn rollout(&mut self, env: &mut dyn VecEnv, i: u64, device: &Device) -> Result<Rollout> {
@@ -321,7 +295,7 @@ impl Ppo {
         }
 
         // 4. Policy update.
-        let frac = self.lr_frac(i);
+        let frac = self.cfg.lr_frac(i);
         let lr = self.cfg.learning_rate * frac;
         let mb = batch / self.cfg.number_minibatches;
         let eps = self.cfg.ratio_clip;
@@ -362,29 +336,19 @@ impl Ppo {
         // 5. Critic update.
         let t_critic = Instant::now();
         let lr_critic = self.cfg.lr_critic * frac;
-        let clip = self.cfg.critic_clip;
-        let (mut critic_sum, mut critic_steps) = (0.0, 0usize);
-        for epoch in 0..self.cfg.epochs_critic {
-            let key = (self.cfg.epochs + epoch) as u64;
-            let perm = permutation(&mut stream_rng(self.seed, i, key, Stream::Minibatch), batch);
-            for chunk in perm.chunks(mb) {
-                let obs = tensor2(&gather_rows(&ro.obs, od, chunk), mb, od, &device);
-                let target = tensor2(&gather_rows(&returns, 1, chunk), mb, 1, &device);
-                let v = self.critic.values(obs);
-                let err = (v.clone() - target.clone()).square();
-                let loss = if clip > 0.0 {
-                    let v_old = tensor2(&gather_rows(&values, 1, chunk), mb, 1, &device);
-                    let v_clipped = v_old.clone() + (v - v_old).clamp(-clip, clip);
-                    err.max_pair((v_clipped - target).square()).mean()
-                } else {
-                    err.mean()
-                };
-                let grads = loss.backward();
-                self.critic_opt.step(&mut self.critic, &grads, lr_critic);
-                critic_sum += check_value(scalar(&loss), names::LOSS_CRITIC, i)?;
-                critic_steps += 1;
-            }
-        }
+        let (critic_sum, critic_steps) = fit_critic(
+            &mut self.critic,
+            &mut self.critic_opt,
+            &self.cfg,
+            self.seed,
+            i,
+            &ro.obs,
+            od,
+            &returns,
+            &values,
+            mb,
+            lr_critic,
+        )?;
         check_params(&self.critic, i)?;
         let time_critic = secs(t_critic);
 
@@ -447,54 +411,11 @@ impl Ppo {
         let (n, od) = (self.cfg.num_envs, self.obs_dim);
         let device = train_device().inner();
         let policy = inference_copy(&self.policy);
-        let mut stats = EpisodeStats::default();
-        let max_steps = env.spec().max_steps;
-        let mut round = 0u64;
-        while stats.count() < episodes {
-            let mut raw = vec![0.0; n * od];
-            env.reset_all(derive_seed(seed, round, 0, Stream::Eval), &mut raw)?;
-            let mut final_obs = vec![0.0; n * od];
-            let mut outcomes = vec![StepOutcome::default(); n];
-            let mut ret = vec![0.0; n];
-            let mut len = vec![0usize; n];
-            let mut unstable = vec![false; n];
-            let mut ended: Vec<Option<EpisodeEnd>> = vec![None; n];
-            for _ in 0..max_steps {
-                let obs = self.normalized(&raw);
-                let actions = to_f64_vec(&policy.mean(tensor2(&obs, n, od, &device)));
-                env.step_all(&actions, &mut raw, &mut final_obs, &mut outcomes)?;
-                for (k, o) in outcomes.iter().enumerate() {
-                    if ended[k].is_some() {
-                        continue;
-                    }
-                    ret[k] += o.reward;
-                    len[k] += 1;
-                    unstable[k] |= o.unstable;
-                    if o.terminated || o.truncated {
-                        ended[k] = Some((o.success, o.metrics.clone()));
-                    }
-                }
-                if ended.iter().all(Option::is_some) {
-                    break;
-                }
-            }
-            let before = stats.count();
-            for k in 0..n {
-                if stats.count() == episodes {
-                    break;
-                }
-                if let Some((success, metrics)) = &ended[k] {
-                    stats.add(ret[k], len[k], *success, false, unstable[k], metrics);
-                }
-            }
-            round += 1;
-            if stats.count() == before {
-                // No copy finished within the horizon (a task breaking the truncation
-                // contract): report what there is rather than loop forever.
-                break;
-            }
-        }
-        Ok(stats.into_eval())
+        eval_rounds(env, episodes, seed, &mut |_| Ok(()), &mut |_, raw, actions| {
+            let obs = self.normalized(raw);
+            actions.copy_from_slice(&to_f64_vec(&policy.mean(tensor2(&obs, n, od, &device))));
+            Ok(())
+        })
     }
 
     /// Everything needed to continue this run bit-identically.
@@ -504,12 +425,7 @@ impl Ppo {
         s.push_params(&self.critic);
         s.push_adam("adam.policy", &self.policy_opt, &self.policy);
         s.push_adam("adam.critic", &self.critic_opt, &self.critic);
-        s.push_f64("obs_norm.mean", self.obs_norm.mean.clone());
-        s.push_f64("obs_norm.var", self.obs_norm.var.clone());
-        s.push_f64("obs_norm.count", vec![self.obs_norm.count]);
-        s.push_f64("reward_norm.mean", self.reward_scaler.stats.mean.clone());
-        s.push_f64("reward_norm.var", self.reward_scaler.stats.var.clone());
-        s.push_f64("reward_norm.count", vec![self.reward_scaler.stats.count]);
+        push_normalizers(&mut s, &self.obs_norm, &self.reward_scaler);
         s.push_int("iteration", self.iteration);
         s.push_int("env_steps", self.env_steps);
         s.push_int("episodes", self.episodes);
@@ -522,17 +438,173 @@ impl Ppo {
         r.load_params(&mut self.critic)?;
         r.load_adam("adam.policy", &mut self.policy_opt, &self.policy)?;
         r.load_adam("adam.critic", &mut self.critic_opt, &self.critic)?;
-        self.obs_norm.mean = r.f64("obs_norm.mean", self.obs_dim)?;
-        self.obs_norm.var = r.f64("obs_norm.var", self.obs_dim)?;
-        self.obs_norm.count = r.f64("obs_norm.count", 1)?[0];
-        self.reward_scaler.stats.mean = r.f64("reward_norm.mean", 1)?;
-        self.reward_scaler.stats.var = r.f64("reward_norm.var", 1)?;
-        self.reward_scaler.stats.count = r.f64("reward_norm.count", 1)?[0];
+        load_normalizers(r, &mut self.obs_norm, &mut self.reward_scaler, self.obs_dim)?;
         self.iteration = r.int("iteration")?;
         self.env_steps = r.int("env_steps")?;
         self.episodes = r.int("episodes")?;
         Ok(())
     }
+}
+
+/// Checks a step-based environment batch against a learner's dimensions.
+pub(crate) fn check_step_env(
+    env: &dyn VecEnv,
+    obs_dim: usize,
+    act_dim: usize,
+    num_envs: usize,
+) -> Result<()> {
+    let spec = env.spec();
+    let dims = [
+        ("observation size", obs_dim, spec.obs_dim),
+        ("action size", act_dim, spec.act_dim),
+        ("number of environment copies", num_envs, env.num_envs()),
+    ];
+    for (what, expected, got) in dims {
+        if expected != got {
+            return Err(AlgoError::DimensionMismatch {
+                what,
+                expected,
+                got,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Step 5 of PPO (and NDP): `epochs_critic` passes over shuffled chunks of `chunk` rows
+/// (shuffle keyed by (s, i, epochs + epoch)) of the value loss against `returns`, with
+/// the value clip around `values` (the sampling-time values) when `critic_clip > 0`.
+/// Returns the summed loss and the number of gradient steps.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn fit_critic(
+    critic: &mut Critic,
+    opt: &mut Adam,
+    cfg: &PpoConfig,
+    seed: u64,
+    i: u64,
+    obs: &[f64],
+    od: usize,
+    returns: &[f64],
+    values: &[f64],
+    chunk: usize,
+    lr_critic: f64,
+) -> Result<(f64, usize)> {
+    let device = train_device();
+    let rows = returns.len();
+    let clip = cfg.critic_clip;
+    let (mut critic_sum, mut critic_steps) = (0.0, 0usize);
+    for epoch in 0..cfg.epochs_critic {
+        let key = (cfg.epochs + epoch) as u64;
+        let perm = permutation(&mut stream_rng(seed, i, key, Stream::Minibatch), rows);
+        for idx in perm.chunks(chunk) {
+            let mb = idx.len();
+            let obs = tensor2(&gather_rows(obs, od, idx), mb, od, &device);
+            let target = tensor2(&gather_rows(returns, 1, idx), mb, 1, &device);
+            let v = critic.values(obs);
+            let err = (v.clone() - target.clone()).square();
+            let loss = if clip > 0.0 {
+                let v_old = tensor2(&gather_rows(values, 1, idx), mb, 1, &device);
+                let v_clipped = v_old.clone() + (v - v_old).clamp(-clip, clip);
+                err.max_pair((v_clipped - target).square()).mean()
+            } else {
+                err.mean()
+            };
+            let grads = loss.backward();
+            opt.step(critic, &grads, lr_critic);
+            critic_sum += check_value(scalar(&loss), names::LOSS_CRITIC, i)?;
+            critic_steps += 1;
+        }
+    }
+    Ok((critic_sum, critic_steps))
+}
+
+/// Running observation statistics and reward scaler into a checkpoint state.
+pub(crate) fn push_normalizers(s: &mut State, obs: &RunningMeanStd, rewards: &RewardScaler) {
+    s.push_f64("obs_norm.mean", obs.mean.clone());
+    s.push_f64("obs_norm.var", obs.var.clone());
+    s.push_f64("obs_norm.count", vec![obs.count]);
+    s.push_f64("reward_norm.mean", rewards.stats.mean.clone());
+    s.push_f64("reward_norm.var", rewards.stats.var.clone());
+    s.push_f64("reward_norm.count", vec![rewards.stats.count]);
+}
+
+/// The inverse of [`push_normalizers`].
+pub(crate) fn load_normalizers(
+    r: &StateReader<'_>,
+    obs: &mut RunningMeanStd,
+    rewards: &mut RewardScaler,
+    obs_dim: usize,
+) -> Result<()> {
+    obs.mean = r.f64("obs_norm.mean", obs_dim)?;
+    obs.var = r.f64("obs_norm.var", obs_dim)?;
+    obs.count = r.f64("obs_norm.count", 1)?[0];
+    rewards.stats.mean = r.f64("reward_norm.mean", 1)?;
+    rewards.stats.var = r.f64("reward_norm.var", 1)?;
+    rewards.stats.count = r.f64("reward_norm.count", 1)?[0];
+    Ok(())
+}
+
+/// Evaluation rounds of a deterministic step-based policy: one episode per copy per
+/// round, the copies reset with seeds from (`seed`, round); within a round episodes are
+/// taken in copy order, until `episodes` have finished. `act(raw_obs, actions)` fills
+/// the actions of every copy; `act` is told of each round's reset through `reset`.
+pub(crate) fn eval_rounds(
+    env: &mut dyn VecEnv,
+    episodes: usize,
+    seed: u64,
+    reset: &mut dyn FnMut(&dyn VecEnv) -> Result<()>,
+    act: &mut dyn FnMut(&dyn VecEnv, &[f64], &mut [f64]) -> Result<()>,
+) -> Result<EvalResult> {
+    let (n, od, ad) = (env.num_envs(), env.spec().obs_dim, env.spec().act_dim);
+    let mut stats = EpisodeStats::default();
+    let max_steps = env.spec().max_steps;
+    let mut round = 0u64;
+    let mut actions = vec![0.0; n * ad];
+    while stats.count() < episodes {
+        let mut raw = vec![0.0; n * od];
+        env.reset_all(derive_seed(seed, round, 0, Stream::Eval), &mut raw)?;
+        reset(env)?;
+        let mut final_obs = vec![0.0; n * od];
+        let mut outcomes = vec![StepOutcome::default(); n];
+        let mut ret = vec![0.0; n];
+        let mut len = vec![0usize; n];
+        let mut unstable = vec![false; n];
+        let mut ended: Vec<Option<EpisodeEnd>> = vec![None; n];
+        for _ in 0..max_steps {
+            act(env, &raw, &mut actions)?;
+            env.step_all(&actions, &mut raw, &mut final_obs, &mut outcomes)?;
+            for (k, o) in outcomes.iter().enumerate() {
+                if ended[k].is_some() {
+                    continue;
+                }
+                ret[k] += o.reward;
+                len[k] += 1;
+                unstable[k] |= o.unstable;
+                if o.terminated || o.truncated {
+                    ended[k] = Some((o.success, o.metrics.clone()));
+                }
+            }
+            if ended.iter().all(Option::is_some) {
+                break;
+            }
+        }
+        let before = stats.count();
+        for k in 0..n {
+            if stats.count() == episodes {
+                break;
+            }
+            if let Some((success, metrics)) = &ended[k] {
+                stats.add(ret[k], len[k], *success, false, unstable[k], metrics);
+            }
+        }
+        round += 1;
+        if stats.count() == before {
+            // No copy finished within the horizon (a task breaking the truncation
+            // contract): report what there is rather than loop forever.
+            break;
+        }
+    }
+    Ok(stats.into_eval())
 }
 
 /// Generalised advantage estimation over time-major `[T, N]` buffers:

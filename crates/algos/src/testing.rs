@@ -9,7 +9,10 @@
 //! Both run their batch in parallel with rayon (in whatever pool the caller installs);
 //! every result depends only on its own seed, never on the thread count.
 
-use envs::{EnvError, EpisodeJob, EpisodeOutcome, EpisodicBatchEnv, StepOutcome, StepSpec, VecEnv};
+use envs::{
+    Controller, EnvError, EpisodeJob, EpisodeOutcome, EpisodicBatchEnv, PdGains, StepOutcome,
+    StepSpec, VecEnv,
+};
 use rand::RngExt;
 use rand_chacha::ChaCha12Rng;
 use rand_chacha::rand_core::SeedableRng;
@@ -147,10 +150,16 @@ pub const POINT_MASS_SUCCESS_RADIUS: f64 = 0.1;
 /// Observation `[x, y, g_x, g_y]`, action `[v_x, v_y]` clipped to ±1, position update
 /// `p ← p + 0.1 v`, reward `−‖p − g‖` after the step; episodes last 20 steps and end by
 /// truncation. Start and goal are uniform in `[−1, 1]²`.
+///
+/// Its tracking controller ([`VecEnv::controller`], for NDP) is proportional with gain
+/// `1 / 0.1` (an action that reaches the desired point in one step, within the clip),
+/// and its controlled state is the position with the velocity of the last step
+/// (zero after a reset).
 #[derive(Clone, Debug)]
 pub struct PointMass {
     spec: StepSpec,
     pos: Vec<[f64; 2]>,
+    vel: Vec<[f64; 2]>,
     goal: Vec<[f64; 2]>,
     t: Vec<usize>,
     rngs: Vec<ChaCha12Rng>,
@@ -168,6 +177,7 @@ impl PointMass {
                 dt: 0.05,
             },
             pos: vec![[0.0; 2]; num_envs],
+            vel: vec![[0.0; 2]; num_envs],
             goal: vec![[0.0; 2]; num_envs],
             t: vec![0; num_envs],
             rngs: (0..num_envs)
@@ -208,6 +218,7 @@ impl VecEnv for PointMass {
                 &mut self.goal[i],
                 &mut self.t[i],
             );
+            self.vel[i] = [0.0; 2];
             Self::write_obs(&self.pos[i], &self.goal[i], &mut obs[4 * i..4 * i + 4]);
         }
         Ok(())
@@ -221,8 +232,10 @@ impl VecEnv for PointMass {
     ) -> Result<(), EnvError> {
         let n = self.num_envs();
         let max_steps = self.spec.max_steps;
+        let dt = self.spec.dt;
         self.pos
             .par_iter_mut()
+            .zip(self.vel.par_iter_mut())
             .zip(self.goal.par_iter_mut())
             .zip(self.t.par_iter_mut())
             .zip(self.rngs.par_iter_mut())
@@ -230,9 +243,11 @@ impl VecEnv for PointMass {
             .zip(final_obs.par_chunks_mut(4))
             .zip(out.par_iter_mut())
             .zip(actions.par_chunks(2))
-            .for_each(|(((((((pos, goal), t), rng), obs), final_obs), out), a)| {
+            .for_each(|((((((((pos, vel), goal), t), rng), obs), final_obs), out), a)| {
                 for k in 0..2 {
-                    pos[k] += POINT_MASS_SPEED * a[k].clamp(-1.0, 1.0);
+                    let dx = POINT_MASS_SPEED * a[k].clamp(-1.0, 1.0);
+                    pos[k] += dx;
+                    vel[k] = dx / dt;
                 }
                 *t += 1;
                 let dist = ((pos[0] - goal[0]).powi(2) + (pos[1] - goal[1]).powi(2)).sqrt();
@@ -248,10 +263,23 @@ impl VecEnv for PointMass {
                 if truncated {
                     Self::write_obs(pos, goal, final_obs);
                     Self::reset_one(rng, pos, goal, t);
+                    *vel = [0.0; 2];
                 }
                 Self::write_obs(pos, goal, obs);
             });
         debug_assert_eq!(out.len(), n);
+        Ok(())
+    }
+    fn controller(&self) -> Option<Controller> {
+        Some(Controller::JointPd {
+            gains: PdGains::uniform(2, 1.0 / POINT_MASS_SPEED, 0.0),
+        })
+    }
+    fn controlled_state(&self, pos: &mut [f64], vel: &mut [f64]) -> Result<(), EnvError> {
+        for (k, (p, v)) in self.pos.iter().zip(&self.vel).enumerate() {
+            pos[2 * k..2 * k + 2].copy_from_slice(p);
+            vel[2 * k..2 * k + 2].copy_from_slice(v);
+        }
         Ok(())
     }
 }

@@ -9,9 +9,10 @@ use serde::{Deserialize, Serialize};
 use crate::bbrl_ppo::{self, BbrlPpo};
 use crate::bbrl_trpl::{self, BbrlTrpl};
 use crate::checkpoint::{self, Identity, State, StateReader};
-use crate::config::{BbrlPpoConfig, BbrlTrplConfig, PpoConfig};
+use crate::config::{BbrlPpoConfig, BbrlTrplConfig, NdpConfig, PpoConfig};
 use crate::error::{AlgoError, Result};
 use crate::metrics::{EvalResult, IterationRecord, MetricsSink};
+use crate::ndp::{self, Ndp};
 use crate::ppo::{self, Ppo};
 
 /// Which algorithm to run, with its hyper-parameters.
@@ -22,6 +23,8 @@ use crate::ppo::{self, Ppo};
 pub enum AlgoConfig {
     /// Step-based PPO.
     Ppo(PpoConfig),
+    /// Neural Dynamic Policies (step-based PPO over in-network DMP segments).
+    Ndp(NdpConfig),
     /// BBRL with the PPO clipped surrogate.
     BbrlPpo(BbrlPpoConfig),
     /// BBRL with the differentiable trust-region projection.
@@ -29,10 +32,11 @@ pub enum AlgoConfig {
 }
 
 impl AlgoConfig {
-    /// `ppo`, `bbrl_ppo` or `bbrl_trpl`.
+    /// `ppo`, `ndp`, `bbrl_ppo` or `bbrl_trpl`.
     pub fn name(&self) -> &'static str {
         match self {
             AlgoConfig::Ppo(_) => ppo::NAME,
+            AlgoConfig::Ndp(_) => ndp::NAME,
             AlgoConfig::BbrlPpo(_) => bbrl_ppo::NAME,
             AlgoConfig::BbrlTrpl(_) => bbrl_trpl::NAME,
         }
@@ -41,13 +45,14 @@ impl AlgoConfig {
     /// Whether the algorithm trains on a step-based task ([`Task::Step`]); otherwise on a
     /// black-box one ([`Task::Episodic`]).
     pub fn is_step_based(&self) -> bool {
-        matches!(self, AlgoConfig::Ppo(_))
+        matches!(self, AlgoConfig::Ppo(_) | AlgoConfig::Ndp(_))
     }
 
     /// Checks every field's domain.
     pub fn validate(&self) -> Result<()> {
         match self {
             AlgoConfig::Ppo(c) => c.validate(),
+            AlgoConfig::Ndp(c) => c.validate(),
             AlgoConfig::BbrlPpo(c) => c.validate(),
             AlgoConfig::BbrlTrpl(c) => c.validate(),
         }
@@ -60,7 +65,7 @@ impl AlgoConfig {
 
 /// The task an algorithm trains on.
 pub enum Task {
-    /// A batch of step-based environments (PPO).
+    /// A batch of step-based environments (PPO, NDP).
     Step(Box<dyn VecEnv>),
     /// A black-box episodic task (BBRL).
     Episodic(Box<dyn EpisodicBatchEnv>),
@@ -96,6 +101,7 @@ pub struct TrainerOptions {
 #[derive(Clone, Debug)]
 enum Learner {
     Ppo(Box<Ppo>),
+    Ndp(Box<Ndp>),
     BbrlPpo(Box<BbrlPpo>),
     BbrlTrpl(Box<BbrlTrpl>),
 }
@@ -104,6 +110,7 @@ impl Learner {
     fn iteration(&self) -> u64 {
         match self {
             Learner::Ppo(l) => l.iteration(),
+            Learner::Ndp(l) => l.iteration(),
             Learner::BbrlPpo(l) => l.iteration(),
             Learner::BbrlTrpl(l) => l.iteration(),
         }
@@ -111,6 +118,7 @@ impl Learner {
     fn env_steps(&self) -> u64 {
         match self {
             Learner::Ppo(l) => l.env_steps(),
+            Learner::Ndp(l) => l.env_steps(),
             Learner::BbrlPpo(l) => l.env_steps(),
             Learner::BbrlTrpl(l) => l.env_steps(),
         }
@@ -118,6 +126,7 @@ impl Learner {
     fn export_state(&self) -> State {
         match self {
             Learner::Ppo(l) => l.export_state(),
+            Learner::Ndp(l) => l.export_state(),
             Learner::BbrlPpo(l) => l.export_state(),
             Learner::BbrlTrpl(l) => l.export_state(),
         }
@@ -125,6 +134,7 @@ impl Learner {
     fn import_state(&mut self, r: &StateReader<'_>) -> Result<()> {
         match self {
             Learner::Ppo(l) => l.import_state(r),
+            Learner::Ndp(l) => l.import_state(r),
             Learner::BbrlPpo(l) => l.import_state(r),
             Learner::BbrlTrpl(l) => l.import_state(r),
         }
@@ -150,6 +160,20 @@ impl Trainer {
                 e.spec().act_dim,
                 seed,
             )?)),
+            (AlgoConfig::Ndp(c), Task::Step(e)) => {
+                let controller = e.controller().ok_or(AlgoError::WrongTaskKind {
+                    algorithm: ndp::NAME,
+                    needed: "step-based environment with a tracking controller",
+                })?;
+                Learner::Ndp(Box::new(Ndp::new(
+                    c.clone(),
+                    e.spec().obs_dim,
+                    e.spec().act_dim,
+                    controller,
+                    e.spec().dt,
+                    seed,
+                )?))
+            }
             (AlgoConfig::BbrlPpo(c), Task::Episodic(e)) => Learner::BbrlPpo(Box::new(
                 BbrlPpo::new(c.clone(), e.context_dim(), e.num_params(), seed)?,
             )),
@@ -251,6 +275,7 @@ impl Trainer {
         let last_good = self.learner.clone();
         let result = match (&mut self.learner, &mut self.task) {
             (Learner::Ppo(l), Task::Step(e)) => l.run_iteration(e.as_mut()),
+            (Learner::Ndp(l), Task::Step(e)) => l.run_iteration(e.as_mut()),
             (Learner::BbrlPpo(l), Task::Episodic(e)) => l.run_iteration(e.as_ref()),
             (Learner::BbrlTrpl(l), Task::Episodic(e)) => l.run_iteration(e.as_ref()),
             _ => unreachable!("the constructor pairs learners with their kind of task"),
@@ -305,6 +330,7 @@ impl Trainer {
     pub fn eval_mean_policy(&mut self, episodes: usize, seed: u64) -> Result<EvalResult> {
         match (&self.learner, &mut self.task) {
             (Learner::Ppo(l), Task::Step(e)) => l.eval_mean_policy(e.as_mut(), episodes, seed),
+            (Learner::Ndp(l), Task::Step(e)) => l.eval_mean_policy(e.as_mut(), episodes, seed),
             (Learner::BbrlPpo(l), Task::Episodic(e)) => {
                 l.eval_mean_policy(e.as_ref(), episodes, seed)
             }

@@ -1,0 +1,307 @@
+//! NDP: the in-network DMP against a step-by-step f64 integrator, its gradients against
+//! finite differences, learning on the point mass, and smoke runs on reacher and box
+//! pushing (determinism, checkpoint → resume).
+//!
+//! Why not movprim's DMP: `movprim` cannot be configured to the integrator of `ndp.md`.
+//! (1) It integrates semi-implicitly (velocity first, then the position with the new
+//! velocity), NDP explicitly (position with the old velocity, then the velocity);
+//! (2) its phase is the closed form `exp(−α_z s)`, NDP's the Euler-integrated canonical
+//! system `x ← x − a_x x dt`; (3) its forcing term is `x Σ φ_k w_k` with its own basis
+//! normalisation, without NDP's amplitude factor `(g − y₀)` and NDP's widths
+//! `h_k = N^1.5 / (c_k a_x)`. Each difference changes the trajectory at O(dt) or more,
+//! so the cross-check is against an independent f64 integrator written here from the
+//! specification's formulas, sub-step by sub-step.
+
+mod common;
+
+use std::path::Path;
+
+use algos::metrics::names;
+use algos::ndp::DmpIntegrator;
+use algos::tensor::{infer_device, leaf, tensor2, to_f64_vec, train_device};
+use algos::testing::PointMass;
+use algos::{AlgoConfig, IterationRecord, NdpConfig, PpoConfig, Task, Trainer, TrainerOptions, VecSink};
+use common::*;
+
+/// Relative agreement of the f32 closed-form integration with the f64 recursion.
+const F32_TOL: f64 = 2e-4;
+/// Relative agreement of autodiff gradients (f32) with central differences (f64).
+const GRAD_TOL: f64 = 2e-3;
+/// Central-difference step on the f64 reference.
+const FD_STEP: f64 = 1e-5;
+
+const N: usize = 5;
+const T: usize = 5;
+const L: usize = 8;
+const ALPHA: f64 = 25.0;
+const AX: f64 = 1.0;
+
+/// The specification's DMP, one sub-step at a time, in f64: positions and velocities at
+/// the end of each environment step.
+fn reference(y0: f64, z0: f64, g: f64, w: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let s = T * L;
+    let dt = 1.0 / s as f64;
+    let beta = ALPHA / 4.0;
+    let c: Vec<f64> = (0..N)
+        .map(|k| (-AX * k as f64 / (N as f64 - 1.0)).exp())
+        .collect();
+    let h: Vec<f64> = c.iter().map(|ck| (N as f64).powf(1.5) / (ck * AX)).collect();
+    let (mut x, mut y, mut z) = (1.0f64, y0, z0);
+    let (mut ys, mut zs) = (Vec::new(), Vec::new());
+    for j in 0..s {
+        let psi: Vec<f64> = (0..N).map(|k| (-h[k] * (x - c[k]).powi(2)).exp()).collect();
+        let f = psi.iter().zip(w).map(|(p, wk)| p * wk).sum::<f64>() / psi.iter().sum::<f64>()
+            * x
+            * (g - y0);
+        let zdot = ALPHA * (beta * (g - y) - z) + f;
+        y += z * dt;
+        z += zdot * dt;
+        x -= AX * x * dt;
+        if (j + 1) % L == 0 {
+            ys.push(y);
+            zs.push(z);
+        }
+    }
+    (ys, zs)
+}
+
+/// Rows of test inputs: (y0, z0, g, w).
+fn rows() -> Vec<(f64, f64, f64, Vec<f64>)> {
+    let f = |i: usize, s: f64| ((i * 7919 + 13) % 101) as f64 / 101.0 * 2.0 * s - s;
+    (0..6)
+        .map(|r| {
+            (
+                f(r, 1.5),
+                f(r + 17, 3.0),
+                f(r + 29, 2.0),
+                (0..N).map(|k| f(r * N + k + 41, 60.0)).collect(),
+            )
+        })
+        .collect()
+}
+
+fn inputs(device: &burn::tensor::Device) -> [burn::tensor::Tensor<2>; 4] {
+    let rs = rows();
+    let r = rs.len();
+    let col = |sel: &dyn Fn(&(f64, f64, f64, Vec<f64>)) -> f64| {
+        tensor2(&rs.iter().map(sel).collect::<Vec<_>>(), r, 1, device)
+    };
+    let w: Vec<f64> = rs.iter().flat_map(|x| x.3.clone()).collect();
+    [
+        col(&|x| x.0),
+        col(&|x| x.1),
+        col(&|x| x.2),
+        tensor2(&w, r, N, device),
+    ]
+}
+
+#[test]
+fn in_network_dmp_equals_the_step_by_step_integrator() {
+    let dev = infer_device();
+    let integ = DmpIntegrator::new(N, T, L, ALPHA, AX);
+    let [y0, z0, g, w] = inputs(&dev);
+    let (y, z) = integ.integrate(y0, z0, g, w);
+    let (y, z) = (to_f64_vec(&y), to_f64_vec(&z));
+    let mut worst = 0.0f64;
+    for (r, (y0, z0, g, w)) in rows().iter().enumerate() {
+        let (ys, zs) = reference(*y0, *z0, *g, w);
+        for t in 0..T {
+            worst = worst.max((y[r * T + t] - ys[t]).abs() / ys[t].abs().max(1.0));
+            worst = worst.max((z[r * T + t] - zs[t]).abs() / zs[t].abs().max(1.0));
+        }
+    }
+    assert!(worst < F32_TOL, "largest relative error {worst:e}");
+    // The forcing term matters in these rows: without it the result moves.
+    let (ys0, _) = reference(rows()[0].0, rows()[0].1, rows()[0].2, &[0.0; N]);
+    let (ys1, _) = reference(rows()[0].0, rows()[0].1, rows()[0].2, &rows()[0].3);
+    assert!((ys0[T - 1] - ys1[T - 1]).abs() > 100.0 * F32_TOL);
+}
+
+#[test]
+fn integration_gradients_match_finite_differences() {
+    let dev = train_device();
+    let integ = DmpIntegrator::new(N, T, L, ALPHA, AX);
+    let [y0, z0, g, w] = inputs(&dev).map(leaf);
+    let rs = rows();
+    let r = rs.len();
+    // loss = Σ a_rt y_rt + Σ b_rt z_rt with fixed coefficients.
+    let a: Vec<f64> = (0..r * T).map(|i| ((i * 31) % 7) as f64 / 7.0 - 0.4).collect();
+    let b: Vec<f64> = (0..r * T).map(|i| ((i * 17) % 5) as f64 / 50.0 - 0.03).collect();
+    let (y, z) = integ.integrate(y0.clone(), z0.clone(), g.clone(), w.clone());
+    let loss = (y * tensor2(&a, r, T, &dev)).sum() + (z * tensor2(&b, r, T, &dev)).sum();
+    let grads = loss.backward();
+    let grad = |t: &burn::tensor::Tensor<2>| to_f64_vec(&t.grad(&grads).expect("gradient"));
+    let (gy0, gz0, gg, gw) = (grad(&y0), grad(&z0), grad(&g), grad(&w));
+    let ref_loss = |r_idx: usize, p: &(f64, f64, f64, Vec<f64>)| {
+        let (ys, zs) = reference(p.0, p.1, p.2, &p.3);
+        (0..T)
+            .map(|t| a[r_idx * T + t] * ys[t] + b[r_idx * T + t] * zs[t])
+            .sum::<f64>()
+    };
+    let mut worst = 0.0f64;
+    let mut check = |analytic: f64, r_idx: usize, bump: &dyn Fn(&mut (f64, f64, f64, Vec<f64>), f64)| {
+        let (mut plus, mut minus) = (rs[r_idx].clone(), rs[r_idx].clone());
+        bump(&mut plus, FD_STEP);
+        bump(&mut minus, -FD_STEP);
+        let fd = (ref_loss(r_idx, &plus) - ref_loss(r_idx, &minus)) / (2.0 * FD_STEP);
+        worst = worst.max((analytic - fd).abs() / fd.abs().max(1.0));
+    };
+    for ri in 0..r {
+        check(gy0[ri], ri, &|p, h| p.0 += h);
+        check(gz0[ri], ri, &|p, h| p.1 += h);
+        check(gg[ri], ri, &|p, h| p.2 += h);
+        for k in 0..N {
+            check(gw[ri * N + k], ri, &|p, h| p.3[k] += h);
+        }
+    }
+    assert!(worst < GRAD_TOL, "largest relative gradient error {worst:e}");
+}
+
+fn point_mass_ndp() -> NdpConfig {
+    NdpConfig {
+        ppo: point_mass_ppo(),
+        weight_scale: 2.0,
+        ..NdpConfig::default()
+    }
+}
+
+const EVAL_EPISODES: usize = 64;
+const EVAL_SEED: u64 = 99;
+/// Iterations of the learning test (1280 steps each).
+const LEARN_ITERATIONS: u64 = 30;
+/// The mean policy's return (negative summed distance) must shrink to this fraction.
+const LEARN_RATIO: f64 = 0.5;
+
+#[test]
+fn ndp_learns_to_reach_the_goal() {
+    let cfg = point_mass_ndp();
+    let task = Task::Step(Box::new(PointMass::new(cfg.ppo.num_envs)));
+    let mut t = Trainer::new(AlgoConfig::Ndp(cfg), task, 1, TrainerOptions::default()).unwrap();
+    let before = t.eval_mean_policy(EVAL_EPISODES, EVAL_SEED).unwrap();
+    let mut sink = VecSink::default();
+    t.run_until(LEARN_ITERATIONS, &mut sink).unwrap();
+    let after = t.eval_mean_policy(EVAL_EPISODES, EVAL_SEED).unwrap();
+    let first = sink.records[0].get(names::MEAN_RETURN).unwrap();
+    let last = sink.records.last().unwrap().get(names::MEAN_RETURN).unwrap();
+    eprintln!(
+        "eval return {:.3} -> {:.3} (success {:.2} -> {:.2}), training return {first:.3} -> {last:.3}",
+        before.mean_return, after.mean_return, before.success_rate, after.success_rate
+    );
+    assert_eq!(before.episodes, EVAL_EPISODES);
+    assert!(
+        after.mean_return > LEARN_RATIO * before.mean_return,
+        "mean-policy return {} did not reach {LEARN_RATIO} × the initial {}",
+        after.mean_return,
+        before.mean_return
+    );
+}
+
+const SMOKE_ITERATIONS: u64 = 3;
+/// Environment copies of the MuJoCo smoke runs (one full episode each per iteration).
+const SMOKE_COPIES: usize = 2;
+
+fn smoke_config(horizon: usize, weight_scale: f64) -> AlgoConfig {
+    AlgoConfig::Ndp(NdpConfig {
+        ppo: PpoConfig {
+            number_samples: SMOKE_COPIES * horizon,
+            num_envs: SMOKE_COPIES,
+            number_minibatches: 4,
+            epochs: 2,
+            epochs_critic: 2,
+            hidden_layers_policy: vec![32, 32],
+            hidden_layers_critic: vec![32, 32],
+            ..PpoConfig::default()
+        },
+        weight_scale,
+        ..NdpConfig::default()
+    })
+}
+
+fn smoke_task(name: &str) -> Task {
+    Task::Step(envs::make_vec_env(name, SMOKE_COPIES).expect("MuJoCo step-based task"))
+}
+
+fn options(dir: Option<&Path>, every: u64) -> TrainerOptions {
+    TrainerOptions {
+        checkpoint_dir: dir.map(Path::to_path_buf),
+        checkpoint_every: every,
+    }
+}
+
+fn run(cfg: &AlgoConfig, task: &str, opts: TrainerOptions, until: u64) -> Vec<IterationRecord> {
+    let mut t = Trainer::new(cfg.clone(), smoke_task(task), 7, opts).unwrap();
+    let mut sink = VecSink::default();
+    t.run_until(until, &mut sink).unwrap();
+    sink.records
+}
+
+fn smoke(task: &str, horizon: usize, weight_scale: f64) {
+    let cfg = smoke_config(horizon, weight_scale);
+    let a = run(&cfg, task, options(None, 0), SMOKE_ITERATIONS);
+    assert_eq!(a.len(), SMOKE_ITERATIONS as usize);
+    for r in &a {
+        assert_eq!(r.algorithm, "ndp");
+        for (name, v) in &r.entries {
+            assert!(v.is_finite(), "{task} iteration {}: {name} = {v}", r.iteration);
+        }
+        assert_eq!(r.get(names::EPISODE_LENGTH).unwrap(), horizon as f64);
+    }
+    assert_eq!(
+        a.last().unwrap().get(names::ENV_STEPS).unwrap() as usize,
+        SMOKE_ITERATIONS as usize * SMOKE_COPIES * horizon
+    );
+    // Same seed → the same metrics, bit for bit.
+    let b = run(&cfg, task, options(None, 0), SMOKE_ITERATIONS);
+    assert_same_curve(&a, &b);
+    // Interrupted after iteration 2 and resumed in a new trainer → the same curve.
+    let dir = temp_dir(&format!("ndp-resume-{task}"));
+    let head = run(&cfg, task, options(Some(&dir), 2), 2);
+    let mut t = Trainer::resume(cfg.clone(), smoke_task(task), 7, options(Some(&dir), 2)).unwrap();
+    assert_eq!(t.iteration(), 2);
+    let mut sink = VecSink::default();
+    t.run_until(SMOKE_ITERATIONS, &mut sink).unwrap();
+    let resumed: Vec<IterationRecord> = head.into_iter().chain(sink.records).collect();
+    assert_same_curve(&a, &resumed);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn smoke_reacher5d_dense() {
+    smoke("reacher5d_dense", 200, 20.0);
+}
+
+#[test]
+fn smoke_box_pushing_dense() {
+    smoke("box_pushing_dense", 100, 10.0);
+}
+
+#[test]
+fn a_task_without_a_controller_is_refused() {
+    struct Plain(PointMass);
+    impl envs::VecEnv for Plain {
+        fn spec(&self) -> &envs::StepSpec {
+            self.0.spec()
+        }
+        fn num_envs(&self) -> usize {
+            self.0.num_envs()
+        }
+        fn reset_all(&mut self, seed: u64, obs: &mut [f64]) -> Result<(), envs::EnvError> {
+            self.0.reset_all(seed, obs)
+        }
+        fn step_all(
+            &mut self,
+            a: &[f64],
+            o: &mut [f64],
+            f: &mut [f64],
+            out: &mut [envs::StepOutcome],
+        ) -> Result<(), envs::EnvError> {
+            self.0.step_all(a, o, f, out)
+        }
+    }
+    let cfg = point_mass_ndp();
+    let task = Task::Step(Box::new(Plain(PointMass::new(cfg.ppo.num_envs))));
+    let err = Trainer::new(AlgoConfig::Ndp(cfg), task, 1, TrainerOptions::default())
+        .err()
+        .expect("refused");
+    assert!(matches!(err, algos::AlgoError::WrongTaskKind { .. }), "{err}");
+}
