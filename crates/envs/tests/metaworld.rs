@@ -3,11 +3,11 @@
 //! rewards cross-checked against the pure functions on the live state, and the
 //! black-box side (controller, start state, episodes).
 
+use envs::Env;
 use envs::tasks::metaworld::{
     self, ACT_DIM, FRAME_DIM, MAX_STEPS, MetaWorld, MetaWorldConfig, MetaWorldTask, MwState,
     OBS_DIM, WELD_EQ_DATA, tasks,
 };
-use envs::{Env, EpisodicBatchEnv};
 use envs::{EnvError, EpisodeJob, EpisodicTask, PdGains, StepInfo};
 
 /// Distance (m) within which the hand settles at its start after the 50-step reset.
