@@ -212,8 +212,8 @@ impl DmpIntegrator {
         let init = tensor2(&self.initial_response, 2, 2 * t, &device);
         // u_j = dt (αβ g + (w · Φ_j)(g − y₀)), [R, S].
         let amplitude = goal.clone() - y0.clone();
-        let u = (weights.matmul(phi) * amplitude + goal.mul_scalar(self.alpha * beta))
-            .mul_scalar(dt);
+        let u =
+            (weights.matmul(phi) * amplitude + goal.mul_scalar(self.alpha * beta)).mul_scalar(dt);
         let both = u.matmul(input) + Tensor::cat(vec![y0, z0], 1).matmul(init);
         let rows = both.dims()[0];
         (
@@ -361,9 +361,8 @@ impl NdpHead {
         let device = des_pos.device();
         let [rows, t] = des_pos.dims();
         let dof = self.controller.num_dof();
-        let (p, d): (Vec<f64>, Vec<f64>) = (0..rows)
-            .map(|r| self.controller.gains_of(r % dof))
-            .unzip();
+        let (p, d): (Vec<f64>, Vec<f64>) =
+            (0..rows).map(|r| self.controller.gains_of(r % dof)).unzip();
         let p = tensor2(&p, rows, 1, &device);
         let d = tensor2(&d, rows, 1, &device);
         let q = tensor2(pos, rows, t, &device);
@@ -564,7 +563,8 @@ impl Ndp {
     fn normalized(&self, raw: &[f64]) -> Vec<f64> {
         let mut x = raw.to_vec();
         if self.cfg.ppo.normalize_observations {
-            self.obs_norm.normalize(&mut x, self.cfg.ppo.clip_observations);
+            self.obs_norm
+                .normalize(&mut x, self.cfg.ppo.clip_observations);
         }
         x
     }
@@ -696,12 +696,8 @@ impl Ndp {
                 .map(|o| o.terminated || o.truncated)
                 .collect();
             if self.cfg.ppo.normalize_rewards {
-                self.reward_scaler.scale(
-                    &mut rewards,
-                    &dones,
-                    gamma,
-                    self.cfg.ppo.clip_rewards,
-                );
+                self.reward_scaler
+                    .scale(&mut rewards, &dones, gamma, self.cfg.ppo.clip_rewards);
             }
             for (k, o) in outcomes.iter().enumerate() {
                 let s = open[k];
@@ -820,12 +816,8 @@ impl Ndp {
                 .iter()
                 .flat_map(|(_, o)| o.iter().copied())
                 .collect();
-            let v_fin = to_f64_vec(&critic0.values(tensor2(
-                &fin,
-                seg.truncations.len(),
-                od,
-                &inner,
-            )));
+            let v_fin =
+                to_f64_vec(&critic0.values(tensor2(&fin, seg.truncations.len(), od, &inner)));
             for ((s, _), v) in seg.truncations.iter().zip(v_fin) {
                 seg.reward[*s] += gamma.powi(seg.len[*s] as i32) * v;
             }
@@ -944,9 +936,8 @@ impl Ndp {
                 kl_means.push(kl);
             }
         }
-        let entropy = |s: &[f64]| {
-            s.iter().map(|x| x.ln()).sum::<f64>() + 0.5 * dof as f64 * (1.0 + LN_2PI)
-        };
+        let entropy =
+            |s: &[f64]| s.iter().map(|x| x.ln()).sum::<f64>() + 0.5 * dof as f64 * (1.0 + LN_2PI);
         let kl_cov: f64 = old_std
             .iter()
             .zip(&new_std)

@@ -20,7 +20,9 @@ use algos::metrics::names;
 use algos::ndp::DmpIntegrator;
 use algos::tensor::{infer_device, leaf, tensor2, to_f64_vec, train_device};
 use algos::testing::PointMass;
-use algos::{AlgoConfig, IterationRecord, NdpConfig, PpoConfig, Task, Trainer, TrainerOptions, VecSink};
+use algos::{
+    AlgoConfig, IterationRecord, NdpConfig, PpoConfig, Task, Trainer, TrainerOptions, VecSink,
+};
 use common::*;
 
 /// Relative agreement of the f32 closed-form integration with the f64 recursion.
@@ -45,7 +47,10 @@ fn reference(y0: f64, z0: f64, g: f64, w: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let c: Vec<f64> = (0..N)
         .map(|k| (-AX * k as f64 / (N as f64 - 1.0)).exp())
         .collect();
-    let h: Vec<f64> = c.iter().map(|ck| (N as f64).powf(1.5) / (ck * AX)).collect();
+    let h: Vec<f64> = c
+        .iter()
+        .map(|ck| (N as f64).powf(1.5) / (ck * AX))
+        .collect();
     let (mut x, mut y, mut z) = (1.0f64, y0, z0);
     let (mut ys, mut zs) = (Vec::new(), Vec::new());
     for j in 0..s {
@@ -125,8 +130,12 @@ fn integration_gradients_match_finite_differences() {
     let rs = rows();
     let r = rs.len();
     // loss = Σ a_rt y_rt + Σ b_rt z_rt with fixed coefficients.
-    let a: Vec<f64> = (0..r * T).map(|i| ((i * 31) % 7) as f64 / 7.0 - 0.4).collect();
-    let b: Vec<f64> = (0..r * T).map(|i| ((i * 17) % 5) as f64 / 50.0 - 0.03).collect();
+    let a: Vec<f64> = (0..r * T)
+        .map(|i| ((i * 31) % 7) as f64 / 7.0 - 0.4)
+        .collect();
+    let b: Vec<f64> = (0..r * T)
+        .map(|i| ((i * 17) % 5) as f64 / 50.0 - 0.03)
+        .collect();
     let (y, z) = integ.integrate(y0.clone(), z0.clone(), g.clone(), w.clone());
     let loss = (y * tensor2(&a, r, T, &dev)).sum() + (z * tensor2(&b, r, T, &dev)).sum();
     let grads = loss.backward();
@@ -139,13 +148,14 @@ fn integration_gradients_match_finite_differences() {
             .sum::<f64>()
     };
     let mut worst = 0.0f64;
-    let mut check = |analytic: f64, r_idx: usize, bump: &dyn Fn(&mut (f64, f64, f64, Vec<f64>), f64)| {
-        let (mut plus, mut minus) = (rs[r_idx].clone(), rs[r_idx].clone());
-        bump(&mut plus, FD_STEP);
-        bump(&mut minus, -FD_STEP);
-        let fd = (ref_loss(r_idx, &plus) - ref_loss(r_idx, &minus)) / (2.0 * FD_STEP);
-        worst = worst.max((analytic - fd).abs() / fd.abs().max(1.0));
-    };
+    let mut check =
+        |analytic: f64, r_idx: usize, bump: &dyn Fn(&mut (f64, f64, f64, Vec<f64>), f64)| {
+            let (mut plus, mut minus) = (rs[r_idx].clone(), rs[r_idx].clone());
+            bump(&mut plus, FD_STEP);
+            bump(&mut minus, -FD_STEP);
+            let fd = (ref_loss(r_idx, &plus) - ref_loss(r_idx, &minus)) / (2.0 * FD_STEP);
+            worst = worst.max((analytic - fd).abs() / fd.abs().max(1.0));
+        };
     for ri in 0..r {
         check(gy0[ri], ri, &|p, h| p.0 += h);
         check(gz0[ri], ri, &|p, h| p.1 += h);
@@ -154,21 +164,27 @@ fn integration_gradients_match_finite_differences() {
             check(gw[ri * N + k], ri, &|p, h| p.3[k] += h);
         }
     }
-    assert!(worst < GRAD_TOL, "largest relative gradient error {worst:e}");
+    assert!(
+        worst < GRAD_TOL,
+        "largest relative gradient error {worst:e}"
+    );
 }
 
+/// The point-mass settings of the PPO test with a weight scale suited to its unit-sized
+/// workspace.
 fn point_mass_ndp() -> NdpConfig {
     NdpConfig {
         ppo: point_mass_ppo(),
-        weight_scale: 2.0,
+        weight_scale: 1.0,
         ..NdpConfig::default()
     }
 }
 
 const EVAL_EPISODES: usize = 64;
 const EVAL_SEED: u64 = 99;
-/// Iterations of the learning test (1280 steps each).
-const LEARN_ITERATIONS: u64 = 30;
+/// Iterations of the learning test (1280 steps each). NDP needs more than PPO's 30
+/// here: one advantage per 5-step segment carries the noise of all its actions.
+const LEARN_ITERATIONS: u64 = 130;
 /// The mean policy's return (negative summed distance) must shrink to this fraction.
 const LEARN_RATIO: f64 = 0.5;
 
@@ -182,7 +198,12 @@ fn ndp_learns_to_reach_the_goal() {
     t.run_until(LEARN_ITERATIONS, &mut sink).unwrap();
     let after = t.eval_mean_policy(EVAL_EPISODES, EVAL_SEED).unwrap();
     let first = sink.records[0].get(names::MEAN_RETURN).unwrap();
-    let last = sink.records.last().unwrap().get(names::MEAN_RETURN).unwrap();
+    let last = sink
+        .records
+        .last()
+        .unwrap()
+        .get(names::MEAN_RETURN)
+        .unwrap();
     eprintln!(
         "eval return {:.3} -> {:.3} (success {:.2} -> {:.2}), training return {first:.3} -> {last:.3}",
         before.mean_return, after.mean_return, before.success_rate, after.success_rate
@@ -242,7 +263,11 @@ fn smoke(task: &str, horizon: usize, weight_scale: f64) {
     for r in &a {
         assert_eq!(r.algorithm, "ndp");
         for (name, v) in &r.entries {
-            assert!(v.is_finite(), "{task} iteration {}: {name} = {v}", r.iteration);
+            assert!(
+                v.is_finite(),
+                "{task} iteration {}: {name} = {v}",
+                r.iteration
+            );
         }
         assert_eq!(r.get(names::EPISODE_LENGTH).unwrap(), horizon as f64);
     }
@@ -303,5 +328,8 @@ fn a_task_without_a_controller_is_refused() {
     let err = Trainer::new(AlgoConfig::Ndp(cfg), task, 1, TrainerOptions::default())
         .err()
         .expect("refused");
-    assert!(matches!(err, algos::AlgoError::WrongTaskKind { .. }), "{err}");
+    assert!(
+        matches!(err, algos::AlgoError::WrongTaskKind { .. }),
+        "{err}"
+    );
 }
