@@ -298,3 +298,23 @@ fn the_weight_scale_option_reaches_the_primitive() {
     };
     assert!(MetaWorld::new(&bad, 0).is_err());
 }
+
+#[test]
+fn the_step_based_form_names_the_end_effector_controller() {
+    let mut v = envs::make_vec_env("metaworld_push", 2).unwrap();
+    assert_eq!(
+        v.controller(),
+        Some(envs::api::Controller::EndEffectorDelta { dof: 4, gain: 1.0 })
+    );
+    let mut obs = vec![0.0; 2 * OBS_DIM];
+    v.reset_all(3, &mut obs).unwrap();
+    let (mut pos, mut vel) = (vec![0.0; 8], vec![1.0; 8]);
+    v.controlled_state(&mut pos, &mut vel).unwrap();
+    let start = MetaWorldTask::Push.spec().hand_init;
+    for i in 0..2 {
+        for k in 0..3 {
+            assert!((pos[4 * i + k] - 100.0 * start[k]).abs() < 1e-9, "{pos:?}");
+        }
+    }
+    assert!(vel.iter().all(|&x| x == 0.0));
+}

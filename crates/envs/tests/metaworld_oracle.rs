@@ -106,6 +106,9 @@ fn run(task: MetaWorldTask, controller: Controller) -> (usize, Vec<f64>) {
 
 fn check(task: MetaWorldTask, controller: Controller) {
     let (n, last) = run(task, controller);
+    if std::env::var_os("MW_DEBUG").is_some() {
+        eprintln!("{task:?}: {n} of {EPISODES} episodes succeeded");
+    }
     assert!(
         n >= MIN_SUCCESSES,
         "{task:?}: {n} of {EPISODES} episodes succeeded; last object-to-target distances \

@@ -787,6 +787,16 @@ impl EpisodicTask for MetaWorld {
         }
     }
 
+    /// The step-based form's controller (for NDP): the end-effector delta with gain 1 per
+    /// centimetre on all four entries. The shared controller type has no pass-through
+    /// entry, so the gripper command becomes `g_d − r_close` there instead of `g_d`.
+    fn step_controller(_config: &MetaWorldConfig) -> crate::api::Controller {
+        crate::api::Controller::EndEffectorDelta {
+            dof: ACT_DIM,
+            gain: 1.0,
+        }
+    }
+
     fn num_dof(&self) -> usize {
         ACT_DIM
     }
