@@ -154,7 +154,6 @@ impl Ppo {
         x
     }
 
-
     /// Step 1: the rollout.
     fn rollout(&mut self, env: &mut dyn VecEnv, i: u64, device: &Device) -> Result<Rollout> {
         let (n, od, ad) = (self.cfg.num_envs, self.obs_dim, self.act_dim);
@@ -411,11 +410,17 @@ impl Ppo {
         let (n, od) = (self.cfg.num_envs, self.obs_dim);
         let device = train_device().inner();
         let policy = inference_copy(&self.policy);
-        eval_rounds(env, episodes, seed, &mut |_| Ok(()), &mut |_, raw, actions| {
-            let obs = self.normalized(raw);
-            actions.copy_from_slice(&to_f64_vec(&policy.mean(tensor2(&obs, n, od, &device))));
-            Ok(())
-        })
+        eval_rounds(
+            env,
+            episodes,
+            seed,
+            &mut |_| Ok(()),
+            &mut |_, raw, actions| {
+                let obs = self.normalized(raw);
+                actions.copy_from_slice(&to_f64_vec(&policy.mean(tensor2(&obs, n, od, &device))));
+                Ok(())
+            },
+        )
     }
 
     /// Everything needed to continue this run bit-identically.
@@ -544,6 +549,9 @@ pub(crate) fn load_normalizers(
     Ok(())
 }
 
+/// A deterministic step-based policy for [`eval_rounds`]: `(env, raw_obs, actions)`.
+pub(crate) type StepActor<'a> = dyn FnMut(&dyn VecEnv, &[f64], &mut [f64]) -> Result<()> + 'a;
+
 /// Evaluation rounds of a deterministic step-based policy: one episode per copy per
 /// round, the copies reset with seeds from (`seed`, round); within a round episodes are
 /// taken in copy order, until `episodes` have finished. `act(raw_obs, actions)` fills
@@ -553,7 +561,7 @@ pub(crate) fn eval_rounds(
     episodes: usize,
     seed: u64,
     reset: &mut dyn FnMut(&dyn VecEnv) -> Result<()>,
-    act: &mut dyn FnMut(&dyn VecEnv, &[f64], &mut [f64]) -> Result<()>,
+    act: &mut StepActor<'_>,
 ) -> Result<EvalResult> {
     let (n, od, ad) = (env.num_envs(), env.spec().obs_dim, env.spec().act_dim);
     let mut stats = EpisodeStats::default();

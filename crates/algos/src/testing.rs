@@ -243,30 +243,32 @@ impl VecEnv for PointMass {
             .zip(final_obs.par_chunks_mut(4))
             .zip(out.par_iter_mut())
             .zip(actions.par_chunks(2))
-            .for_each(|((((((((pos, vel), goal), t), rng), obs), final_obs), out), a)| {
-                for k in 0..2 {
-                    let dx = POINT_MASS_SPEED * a[k].clamp(-1.0, 1.0);
-                    pos[k] += dx;
-                    vel[k] = dx / dt;
-                }
-                *t += 1;
-                let dist = ((pos[0] - goal[0]).powi(2) + (pos[1] - goal[1]).powi(2)).sqrt();
-                let truncated = *t >= max_steps;
-                *out = StepOutcome {
-                    reward: -dist,
-                    terminated: false,
-                    truncated,
-                    success: dist < POINT_MASS_SUCCESS_RADIUS,
-                    unstable: false,
-                    metrics: vec![("dist", dist)],
-                };
-                if truncated {
-                    Self::write_obs(pos, goal, final_obs);
-                    Self::reset_one(rng, pos, goal, t);
-                    *vel = [0.0; 2];
-                }
-                Self::write_obs(pos, goal, obs);
-            });
+            .for_each(
+                |((((((((pos, vel), goal), t), rng), obs), final_obs), out), a)| {
+                    for k in 0..2 {
+                        let dx = POINT_MASS_SPEED * a[k].clamp(-1.0, 1.0);
+                        pos[k] += dx;
+                        vel[k] = dx / dt;
+                    }
+                    *t += 1;
+                    let dist = ((pos[0] - goal[0]).powi(2) + (pos[1] - goal[1]).powi(2)).sqrt();
+                    let truncated = *t >= max_steps;
+                    *out = StepOutcome {
+                        reward: -dist,
+                        terminated: false,
+                        truncated,
+                        success: dist < POINT_MASS_SUCCESS_RADIUS,
+                        unstable: false,
+                        metrics: vec![("dist", dist)],
+                    };
+                    if truncated {
+                        Self::write_obs(pos, goal, final_obs);
+                        Self::reset_one(rng, pos, goal, t);
+                        *vel = [0.0; 2];
+                    }
+                    Self::write_obs(pos, goal, obs);
+                },
+            );
         debug_assert_eq!(out.len(), n);
         Ok(())
     }

@@ -70,8 +70,11 @@ fn reference(y0: f64, z0: f64, g: f64, w: &[f64]) -> (Vec<f64>, Vec<f64>) {
     (ys, zs)
 }
 
-/// Rows of test inputs: (y0, z0, g, w).
-fn rows() -> Vec<(f64, f64, f64, Vec<f64>)> {
+/// One test row: (y0, z0, g, w).
+type Row = (f64, f64, f64, Vec<f64>);
+
+/// Rows of test inputs.
+fn rows() -> Vec<Row> {
     let f = |i: usize, s: f64| ((i * 7919 + 13) % 101) as f64 / 101.0 * 2.0 * s - s;
     (0..6)
         .map(|r| {
@@ -88,9 +91,8 @@ fn rows() -> Vec<(f64, f64, f64, Vec<f64>)> {
 fn inputs(device: &burn::tensor::Device) -> [burn::tensor::Tensor<2>; 4] {
     let rs = rows();
     let r = rs.len();
-    let col = |sel: &dyn Fn(&(f64, f64, f64, Vec<f64>)) -> f64| {
-        tensor2(&rs.iter().map(sel).collect::<Vec<_>>(), r, 1, device)
-    };
+    let col =
+        |sel: &dyn Fn(&Row) -> f64| tensor2(&rs.iter().map(sel).collect::<Vec<_>>(), r, 1, device);
     let w: Vec<f64> = rs.iter().flat_map(|x| x.3.clone()).collect();
     [
         col(&|x| x.0),
@@ -141,21 +143,20 @@ fn integration_gradients_match_finite_differences() {
     let grads = loss.backward();
     let grad = |t: &burn::tensor::Tensor<2>| to_f64_vec(&t.grad(&grads).expect("gradient"));
     let (gy0, gz0, gg, gw) = (grad(&y0), grad(&z0), grad(&g), grad(&w));
-    let ref_loss = |r_idx: usize, p: &(f64, f64, f64, Vec<f64>)| {
+    let ref_loss = |r_idx: usize, p: &Row| {
         let (ys, zs) = reference(p.0, p.1, p.2, &p.3);
         (0..T)
             .map(|t| a[r_idx * T + t] * ys[t] + b[r_idx * T + t] * zs[t])
             .sum::<f64>()
     };
     let mut worst = 0.0f64;
-    let mut check =
-        |analytic: f64, r_idx: usize, bump: &dyn Fn(&mut (f64, f64, f64, Vec<f64>), f64)| {
-            let (mut plus, mut minus) = (rs[r_idx].clone(), rs[r_idx].clone());
-            bump(&mut plus, FD_STEP);
-            bump(&mut minus, -FD_STEP);
-            let fd = (ref_loss(r_idx, &plus) - ref_loss(r_idx, &minus)) / (2.0 * FD_STEP);
-            worst = worst.max((analytic - fd).abs() / fd.abs().max(1.0));
-        };
+    let mut check = |analytic: f64, r_idx: usize, bump: &dyn Fn(&mut Row, f64)| {
+        let (mut plus, mut minus) = (rs[r_idx].clone(), rs[r_idx].clone());
+        bump(&mut plus, FD_STEP);
+        bump(&mut minus, -FD_STEP);
+        let fd = (ref_loss(r_idx, &plus) - ref_loss(r_idx, &minus)) / (2.0 * FD_STEP);
+        worst = worst.max((analytic - fd).abs() / fd.abs().max(1.0));
+    };
     for ri in 0..r {
         check(gy0[ri], ri, &|p, h| p.0 += h);
         check(gz0[ri], ri, &|p, h| p.1 += h);

@@ -41,13 +41,25 @@ fn small_ppo() -> AlgoConfig {
     })
 }
 
+fn small_ndp() -> AlgoConfig {
+    let AlgoConfig::Ppo(ppo) = small_ppo() else {
+        unreachable!()
+    };
+    AlgoConfig::Ndp(algos::NdpConfig {
+        ppo,
+        weight_scale: 1.0,
+        ..algos::NdpConfig::default()
+    })
+}
+
 fn configs() -> Vec<AlgoConfig> {
-    vec![small_ppo(), small_bbrl_ppo(), small_trpl()]
+    vec![small_ppo(), small_ndp(), small_bbrl_ppo(), small_trpl()]
 }
 
 fn task_for(cfg: &AlgoConfig) -> Task {
     match cfg {
         AlgoConfig::Ppo(c) => Task::Step(Box::new(PointMass::new(c.num_envs))),
+        AlgoConfig::Ndp(c) => Task::Step(Box::new(PointMass::new(c.ppo.num_envs))),
         _ => Task::Episodic(Box::new(QuadraticBandit::new(2, 3, 17))),
     }
 }
