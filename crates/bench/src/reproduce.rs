@@ -407,8 +407,10 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
-        // A method whose config is unsupported leaves nothing to run: refused too.
+        // A method whose config is unsupported leaves nothing to run: refused too
+        // (table 3's NDP waits for the Meta-World tasks).
         let mut o = options();
+        o.table = 3;
         o.methods = vec![Method::Ndp];
         assert!(matches!(plan(&o), Err(BenchError::Unsupported(_))));
     }

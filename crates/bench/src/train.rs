@@ -124,39 +124,7 @@ pub fn algo_config(
 ) -> Result<AlgoConfig, BenchError> {
     let critic_layers = h.hidden_layers_critic.clone().unwrap_or_default();
     match method {
-        Method::Ppo => {
-            let clip = need(h.normalization_clip, "normalization_clip", method)?;
-            Ok(AlgoConfig::Ppo(PpoConfig {
-                number_samples: h.number_samples as usize,
-                num_envs: ppo_num_envs(h.number_samples, task.max_steps),
-                epochs: h.epochs as usize,
-                learning_rate: h.learning_rate,
-                epochs_critic: need(h.epochs_critic, "epochs_critic", method)? as usize,
-                lr_critic: need(h.lr_critic, "lr_critic", method)?,
-                number_minibatches: need(h.number_minibatches, "number_minibatches", method)?
-                    as usize,
-                hidden_layers_policy: h.hidden_layers_policy.clone(),
-                hidden_layers_critic: critic_layers,
-                hidden_activation: activation(h.hidden_activation),
-                initial_std: h.initial_std,
-                discount: need(h.discount, "discount", method)?,
-                gae_lambda: need(h.gae_lambda, "gae_lambda", method)?,
-                ratio_clip: need(h.ratio_clip, "ratio_clip", method)?,
-                critic_clip: need(h.critic_clip, "critic_clip", method)?,
-                entropy_loss_penalty: h.entropy_coefficient,
-                normalize_observations: need(
-                    h.normalize_observations,
-                    "normalize_observations",
-                    method,
-                )?,
-                normalize_rewards: need(h.normalize_rewards, "normalize_rewards", method)?,
-                clip_observations: clip,
-                clip_rewards: clip,
-                // The learning rate decays linearly to zero over the run.
-                lr_decay_iterations: iterations,
-                ..PpoConfig::default()
-            }))
-        }
+        Method::Ppo => Ok(AlgoConfig::Ppo(ppo_config(method, h, task, iterations)?)),
         Method::BbrlPpo => Ok(AlgoConfig::BbrlPpo(BbrlPpoConfig {
             number_samples: h.number_samples as usize,
             epochs: h.epochs as usize,
@@ -174,8 +142,49 @@ pub fn algo_config(
             ..BbrlPpoConfig::default()
         })),
         Method::BbrlTrpl => bbrl_trpl_config(h, critic_layers),
-        Method::Ndp => Err(BenchError::Unsupported("NDP is not implemented yet".into())),
+        Method::Ndp => Ok(AlgoConfig::Ndp(algos::NdpConfig {
+            ppo: ppo_config(method, h, task, iterations)?,
+            num_basis: need(h.basis_functions, "basis_functions", method)? as usize,
+            weight_scale: need(h.weight_scale, "weight_scale", method)?,
+            ..algos::NdpConfig::default()
+        })),
     }
+}
+
+/// The PPO part of a step-based column (PPO, and NDP's PPO settings).
+fn ppo_config(
+    method: Method,
+    h: &Hyper,
+    task: &envs::TaskInfo,
+    iterations: u64,
+) -> Result<PpoConfig, BenchError> {
+    let critic_layers = h.hidden_layers_critic.clone().unwrap_or_default();
+    let clip = need(h.normalization_clip, "normalization_clip", method)?;
+    Ok(PpoConfig {
+        number_samples: h.number_samples as usize,
+        num_envs: ppo_num_envs(h.number_samples, task.max_steps),
+        epochs: h.epochs as usize,
+        learning_rate: h.learning_rate,
+        epochs_critic: need(h.epochs_critic, "epochs_critic", method)? as usize,
+        lr_critic: need(h.lr_critic, "lr_critic", method)?,
+        number_minibatches: need(h.number_minibatches, "number_minibatches", method)? as usize,
+        hidden_layers_policy: h.hidden_layers_policy.clone(),
+        hidden_layers_critic: critic_layers,
+        hidden_activation: activation(h.hidden_activation),
+        initial_std: h.initial_std,
+        discount: need(h.discount, "discount", method)?,
+        gae_lambda: need(h.gae_lambda, "gae_lambda", method)?,
+        ratio_clip: need(h.ratio_clip, "ratio_clip", method)?,
+        critic_clip: need(h.critic_clip, "critic_clip", method)?,
+        entropy_loss_penalty: h.entropy_coefficient,
+        normalize_observations: need(h.normalize_observations, "normalize_observations", method)?,
+        normalize_rewards: need(h.normalize_rewards, "normalize_rewards", method)?,
+        clip_observations: clip,
+        clip_rewards: clip,
+        // The learning rate decays linearly to zero over the run.
+        lr_decay_iterations: iterations,
+        ..PpoConfig::default()
+    })
 }
 
 fn bbrl_trpl_config(h: &Hyper, critic_layers: Vec<usize>) -> Result<AlgoConfig, BenchError> {
@@ -230,6 +239,7 @@ fn check_task_rows(method: Method, h: &Hyper, task: &envs::TaskInfo) -> Result<(
 pub fn make_task(config: &AlgoConfig, task: &str, threads: usize) -> Result<Task, BenchError> {
     Ok(match config {
         AlgoConfig::Ppo(c) => Task::Step(envs::make_vec_env(task, c.num_envs)?),
+        AlgoConfig::Ndp(c) => Task::Step(envs::make_vec_env(task, c.ppo.num_envs)?),
         _ => Task::Episodic(envs::make_episodic(task, threads)?),
     })
 }
