@@ -54,8 +54,19 @@ pub mod model_files {
     /// Meta-World peg-insert-side (`peg-insert-side-v3`).
     pub const METAWORLD_PEG_INSERT_SIDE: &str =
         "metaworld/sawyer_xyz/sawyer_peg_insertion_side.xml";
-    /// Every Meta-World model file the project uses.
-    pub const METAWORLD_ALL: [&str; 8] = [
+    /// Meta-World reach-wall (`reach-wall-v3`): reach with a wall between hand and goal.
+    pub const METAWORLD_REACH_WALL: &str = "metaworld/sawyer_xyz/sawyer_reach_wall_v3.xml";
+    /// Meta-World push-wall (`push-wall-v3`).
+    pub const METAWORLD_PUSH_WALL: &str = "metaworld/sawyer_xyz/sawyer_push_wall_v3.xml";
+    /// Meta-World pick-place-wall (`pick-place-wall-v3`).
+    pub const METAWORLD_PICK_PLACE_WALL: &str =
+        "metaworld/sawyer_xyz/sawyer_pick_place_wall_v3.xml";
+    /// Every Meta-World model file the project uses (drawer-open and window-close share
+    /// the drawer and window models).
+    pub const METAWORLD_ALL: [&str; 11] = [
+        METAWORLD_REACH_WALL,
+        METAWORLD_PUSH_WALL,
+        METAWORLD_PICK_PLACE_WALL,
         METAWORLD_REACH,
         METAWORLD_PUSH,
         METAWORLD_PICK_PLACE,

@@ -2,9 +2,10 @@
 //!
 //! Step-based names: `box_pushing_dense`, `box_pushing_temporal_sparse`,
 //! `box_pushing_temporal_spatial_sparse`, `reacher5d_dense`, `reacher5d_sparse`,
-//! `hopper_jump`, `beer_pong`, `table_tennis_4d`, and the eight Meta-World ML1 tasks
-//! `metaworld_{reach, push, pick_place, door_open, drawer_close, button_press,
-//! window_open, peg_insert_side}`; the black-box forms carry the suffix `_bb`. Most families
+//! `hopper_jump`, `beer_pong`, `table_tennis_4d`, the eight Meta-World ML1 tasks of
+//! Table 3 `metaworld_{reach, push, pick_place, door_open, drawer_close, button_press,
+//! window_open, peg_insert_side}` and five more (`metaworld_{reach_wall, push_wall,
+//! pick_place_wall, drawer_open, window_close}`); the black-box forms carry the suffix `_bb`. Most families
 //! use the same configuration in both forms; hopper jump pays its step-based reward in
 //! `hopper_jump` and its episodic (non-Markovian) reward in `hopper_jump_bb`, and beer
 //! pong's step-based form releases the ball at a fixed step and simulates the rest of the
@@ -176,6 +177,16 @@ static ENTRIES: &[Entry] = entries! {
         metaworld(MetaWorldTask::WindowOpen);
     "metaworld_peg_insert_side", "metaworld_peg_insert_side_bb",
         assets::model_files::METAWORLD_PEG_INSERT_SIDE, metaworld(MetaWorldTask::PegInsertSide);
+    "metaworld_reach_wall", "metaworld_reach_wall_bb", assets::model_files::METAWORLD_REACH_WALL,
+        metaworld(MetaWorldTask::ReachWall);
+    "metaworld_push_wall", "metaworld_push_wall_bb", assets::model_files::METAWORLD_PUSH_WALL,
+        metaworld(MetaWorldTask::PushWall);
+    "metaworld_pick_place_wall", "metaworld_pick_place_wall_bb",
+        assets::model_files::METAWORLD_PICK_PLACE_WALL, metaworld(MetaWorldTask::PickPlaceWall);
+    "metaworld_drawer_open", "metaworld_drawer_open_bb", assets::model_files::METAWORLD_DRAWER,
+        metaworld(MetaWorldTask::DrawerOpen);
+    "metaworld_window_close", "metaworld_window_close_bb", assets::model_files::METAWORLD_WINDOW,
+        metaworld(MetaWorldTask::WindowClose);
 };
 
 fn entry(name: &str) -> Result<&'static Entry, EnvError> {

@@ -8,8 +8,8 @@ use envs::{EpisodeJob, StepOutcome, TaskKind};
 use rand::SeedableRng;
 
 /// Registered names per kind: box pushing (3), reacher (2), hopper jump (1), beer pong
-/// (1), table tennis (1), Meta-World (8).
-const NUM_FAMILIES_AND_VARIANTS: usize = 16;
+/// (1), table tennis (1), Meta-World (13).
+const NUM_FAMILIES_AND_VARIANTS: usize = 21;
 /// Black-box weights are drawn from ±this; learned times uniformly within their bounds.
 const WEIGHT_RANGE: f64 = 0.5;
 
@@ -162,9 +162,12 @@ fn every_black_box_task_keeps_the_contract() {
             assert!(!o.invalid);
             assert!(o.metrics.iter().all(|m| m.1.is_finite()));
         }
+        // Return or final metrics: a reward that stays 0 until a grasp (Meta-World's
+        // pick-place-wall) can give two random episodes the same return.
         assert_ne!(
-            a[0].ret, a[1].ret,
-            "{name}: different episodes, same return"
+            (a[0].ret, &a[0].metrics),
+            (a[1].ret, &a[1].metrics),
+            "{name}: different episodes, same outcome"
         );
     }
     assert!(envs::make_episodic("no_such_task_bb", 1).is_err());

@@ -315,7 +315,9 @@ impl MetaWorld {
             MetaWorldTask::DoorOpen
             | MetaWorldTask::DrawerClose
             | MetaWorldTask::ButtonPress
-            | MetaWorldTask::WindowOpen => self.sim.data().qpos()[self.ids.obj_qpos],
+            | MetaWorldTask::WindowOpen
+            | MetaWorldTask::DrawerOpen
+            | MetaWorldTask::WindowClose => self.sim.data().qpos()[self.ids.obj_qpos],
             _ => 0.0,
         }
     }
@@ -485,7 +487,11 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
     };
     use MetaWorldTask::*;
     let ((obj_qpos, obj_qvel), fixture, sites) = match task {
-        Reach | Push | PickPlace => (joint("objjoint")?, None, [0; 5]),
+        Reach | Push | PickPlace | ReachWall | PushWall | PickPlaceWall => {
+            (joint("objjoint")?, None, [0; 5])
+        }
+        DrawerOpen => (joint("goal_slidey")?, Some(sim.body_id("drawer")?), [0; 5]),
+        WindowClose => (joint("window_slide")?, Some(sim.body_id("window")?), [0; 5]),
         DoorOpen => (joint("doorjoint")?, Some(sim.body_id("door")?), [0; 5]),
         DrawerClose => (joint("goal_slidey")?, Some(sim.body_id("drawer")?), [0; 5]),
         ButtonPress => (
@@ -640,12 +646,12 @@ impl Env for MetaWorld {
         };
         use MetaWorldTask::*;
         match self.task {
-            Reach | PickPlace => {
+            Reach | PickPlace | ReachWall | PickPlaceWall => {
                 e.obj_init = c3(0);
                 e.target = c3(3);
                 self.place_free_object(e.obj_init);
             }
-            Push => {
+            Push | PushWall => {
                 // The puck keeps the height it has settled at; the goal takes it too.
                 let z = self.obj_pos()[2];
                 e.obj_init = [context[0], context[1], z];
@@ -671,6 +677,17 @@ impl Env for MetaWorld {
                 e.target = add3(c3(0), [0.2, 0.0, 0.0]);
                 e.aux_init = self.obj_pos();
                 self.set_object_joint(0.0, false);
+            }
+            DrawerOpen => {
+                e.obj_init = c3(0);
+                e.target = add3(c3(0), [0.0, -0.16 - tasks::DRAWER_OPEN_DIST, 0.09]);
+            }
+            WindowClose => {
+                e.obj_init = c3(0);
+                e.target = c3(0);
+                e.aux_init = add3(self.obj_pos(), [0.2, 0.0, 0.0]);
+                // Open by 0.2 m.
+                self.set_object_joint(0.2, false);
             }
             PegInsertSide => {
                 e.obj_init = c3(0);

@@ -32,6 +32,16 @@ pub enum MetaWorldTask {
     WindowOpen,
     /// `peg-insert-side-v3`: grasp a peg and insert it sideways into a hole.
     PegInsertSide,
+    /// `reach-wall-v3`: reach a goal behind a low wall.
+    ReachWall,
+    /// `push-wall-v3`: push a puck round a wall to a goal.
+    PushWall,
+    /// `pick-place-wall-v3`: carry a puck over a wall to a goal.
+    PickPlaceWall,
+    /// `drawer-open-v3`: pull a closed drawer open by its handle.
+    DrawerOpen,
+    /// `window-close-v3`: slide an open window shut (along −x).
+    WindowClose,
 }
 
 /// Where a task reads its object's position (the observation's object block).
@@ -104,10 +114,13 @@ const HAND_NEAR_F32: [f64; 3] = [0.0, 0.4_f32 as f64, 0.2_f32 as f64];
 /// Puck and goal of reach and pick-place.
 const PUCK_GOAL_AIR_LOW: [f64; 6] = [-0.1, 0.6, 0.02, -0.1, 0.8, 0.05];
 const PUCK_GOAL_AIR_HIGH: [f64; 6] = [0.1, 0.7, 0.02, 0.1, 0.9, 0.3];
+/// Puck and goal of reach-wall and pick-place-wall.
+const WALL_PUCK_GOAL_AIR_LOW: [f64; 6] = [-0.05, 0.6, 0.015, -0.05, 0.85, 0.05];
+const WALL_PUCK_GOAL_AIR_HIGH: [f64; 6] = [0.05, 0.65, 0.015, 0.05, 0.9, 0.3];
 
 impl MetaWorldTask {
-    /// Every task, in registry order.
-    pub const ALL: [MetaWorldTask; 8] = [
+    /// The eight tasks of Table 3.
+    pub const TABLE3: [MetaWorldTask; 8] = [
         MetaWorldTask::Reach,
         MetaWorldTask::Push,
         MetaWorldTask::PickPlace,
@@ -116,6 +129,23 @@ impl MetaWorldTask {
         MetaWorldTask::ButtonPress,
         MetaWorldTask::WindowOpen,
         MetaWorldTask::PegInsertSide,
+    ];
+
+    /// Every task, in registry order.
+    pub const ALL: [MetaWorldTask; 13] = [
+        MetaWorldTask::Reach,
+        MetaWorldTask::Push,
+        MetaWorldTask::PickPlace,
+        MetaWorldTask::DoorOpen,
+        MetaWorldTask::DrawerClose,
+        MetaWorldTask::ButtonPress,
+        MetaWorldTask::WindowOpen,
+        MetaWorldTask::PegInsertSide,
+        MetaWorldTask::ReachWall,
+        MetaWorldTask::PushWall,
+        MetaWorldTask::PickPlaceWall,
+        MetaWorldTask::DrawerOpen,
+        MetaWorldTask::WindowClose,
     ];
 
     /// The task's constant description.
@@ -219,6 +249,58 @@ impl MetaWorldTask {
                 obj_quat: QuatSource::SiteMat("pegGrasp"),
                 ..base
             },
+            ReachWall => TaskSpec {
+                name: "metaworld_reach_wall",
+                model_file: model_files::METAWORLD_REACH_WALL,
+                rand_low: &WALL_PUCK_GOAL_AIR_LOW,
+                rand_high: &WALL_PUCK_GOAL_AIR_HIGH,
+                goal_low: [-0.05, 0.85, 0.05],
+                goal_high: [0.05, 0.9, 0.3],
+                min_xy_separation: 0.15,
+                ..base
+            },
+            PushWall => TaskSpec {
+                name: "metaworld_push_wall",
+                model_file: model_files::METAWORLD_PUSH_WALL,
+                rand_low: &[-0.05, 0.6, 0.015, -0.05, 0.85, 0.01],
+                rand_high: &[0.05, 0.65, 0.015, 0.05, 0.9, 0.02],
+                goal_low: [-0.05, 0.85, 0.01],
+                goal_high: [0.05, 0.9, 0.02],
+                min_xy_separation: 0.15,
+                obj_pos: PosSource::Geom("objGeom"),
+                ..base
+            },
+            PickPlaceWall => TaskSpec {
+                name: "metaworld_pick_place_wall",
+                model_file: model_files::METAWORLD_PICK_PLACE_WALL,
+                rand_low: &WALL_PUCK_GOAL_AIR_LOW,
+                rand_high: &WALL_PUCK_GOAL_AIR_HIGH,
+                goal_low: [-0.05, 0.85, 0.05],
+                goal_high: [0.05, 0.9, 0.3],
+                min_xy_separation: 0.15,
+                obj_pos: PosSource::Geom("objGeom"),
+                ..base
+            },
+            DrawerOpen => TaskSpec {
+                name: "metaworld_drawer_open",
+                model_file: model_files::METAWORLD_DRAWER,
+                hand_init: HAND_MID_F32,
+                rand_low: &[-0.1, 0.9, 0.0],
+                rand_high: &[0.1, 0.9, 0.0],
+                obj_pos: PosSource::Body("drawer_link", [0.0, -0.16, 0.0]),
+                obj_quat: QuatSource::BodyQuat("drawer_link"),
+                ..base
+            },
+            WindowClose => TaskSpec {
+                name: "metaworld_window_close",
+                model_file: model_files::METAWORLD_WINDOW,
+                hand_init: HAND_NEAR_F32,
+                rand_low: &[0.0, 0.75, 0.2],
+                rand_high: &[0.0, 0.9, 0.2],
+                obj_pos: PosSource::Site("handleCloseStart"),
+                obj_quat: QuatSource::Zero,
+                ..base
+            },
         }
     }
 
@@ -320,6 +402,11 @@ pub fn evaluate(task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
         MetaWorldTask::ButtonPress => button_press(s, e),
         MetaWorldTask::WindowOpen => window_open(s, e),
         MetaWorldTask::PegInsertSide => peg_insert_side(s, e),
+        MetaWorldTask::ReachWall => reach(s, e),
+        MetaWorldTask::PushWall => push_wall(s, e),
+        MetaWorldTask::PickPlaceWall => pick_place_wall(s, e),
+        MetaWorldTask::DrawerOpen => drawer_open(s, e),
+        MetaWorldTask::WindowClose => window_close(s, e),
     }
 }
 
@@ -633,6 +720,182 @@ pub fn peg_insert_side(s: &MwState, e: &MwEpisode) -> MwEval {
     }
 }
 
+fn scaled_dist(a: [f64; 3], b: [f64; 3], scale: [f64; 3]) -> f64 {
+    (0..3)
+        .map(|k| ((a[k] - b[k]) * scale[k]).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// Push-wall: `2 · caging` (high density); near the puck with the gripper open `+1 + 4 ·
+/// in_place(midpoint)` (the midpoint (−0.05, 0.77, z) beside the wall, x scaled by 3),
+/// once the puck is past y = 0.75 `+1 + 4 + 3 · in_place(goal)`; 10 within 0.05 of the
+/// goal; success at ≤ 0.07.
+pub fn push_wall(s: &MwState, e: &MwEpisode) -> MwEval {
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let midpoint = [-0.05, 0.77, s.obj[2]];
+    let scale = [3.0, 1.0, 1.0];
+    let part1 = tolerance(
+        scaled_dist(s.obj, midpoint, scale),
+        (0.0, TARGET_RADIUS),
+        scaled_dist(e.obj_init, midpoint, scale),
+        Sigmoid::LongTail,
+    );
+    let obj_to_target = dist3(s.obj, e.target);
+    let part2 = tolerance(
+        obj_to_target,
+        (0.0, TARGET_RADIUS),
+        dist3(e.obj_init, e.target),
+        Sigmoid::LongTail,
+    );
+    let grasped = gripper_caging_reward(
+        &CagingParams {
+            obj_radius: 0.015,
+            pad_success_thresh: 0.05,
+            object_reach_radius: 0.01,
+            xz_thresh: 0.005,
+            desired_gripper_effort: 1.0,
+            density: CagingDensity::High,
+        },
+        &caging_state(s, e),
+    );
+    let mut reward = 2.0 * grasped;
+    if tcp_to_obj < 0.02 && s.gripper_opening > 0.0 {
+        reward = 2.0 * grasped + 1.0 + 4.0 * part1;
+        if s.obj[1] > 0.75 {
+            reward = 2.0 * grasped + 1.0 + 4.0 + 3.0 * part2;
+        }
+    }
+    if obj_to_target < TARGET_RADIUS {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: grasped,
+        in_place: part2,
+    }
+}
+
+/// Pick-place-wall: `H(caging (plain), in_place(midpoint))` with the midpoint (x_goal,
+/// 0.77, 0.25) above the wall (z scaled by 3); lifted (> 0.015 above the start) near the
+/// TCP with the gripper open `+1 + 4 · in_place(midpoint)`, past y = 0.75 `+1 + 4 + 3 ·
+/// in_place(goal)`; 10 within 0.05 of the goal; success at ≤ 0.07.
+pub fn pick_place_wall(s: &MwState, e: &MwEpisode) -> MwEval {
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let midpoint = [e.target[0], 0.77, 0.25];
+    let scale = [1.0, 1.0, 3.0];
+    let part1 = tolerance(
+        scaled_dist(s.obj, midpoint, scale),
+        (0.0, TARGET_RADIUS),
+        scaled_dist(e.obj_init, midpoint, scale),
+        Sigmoid::LongTail,
+    );
+    let obj_to_target = dist3(s.obj, e.target);
+    let part2 = tolerance(
+        obj_to_target,
+        (0.0, TARGET_RADIUS),
+        dist3(e.obj_init, e.target),
+        Sigmoid::LongTail,
+    );
+    let grasped = gripper_caging_reward(
+        &CagingParams {
+            obj_radius: 0.015,
+            pad_success_thresh: 0.05,
+            object_reach_radius: 0.01,
+            xz_thresh: 0.005,
+            desired_gripper_effort: 1.0,
+            density: CagingDensity::Plain,
+        },
+        &caging_state(s, e),
+    );
+    let both = hamacher_product(grasped, part1);
+    let mut reward = both;
+    if tcp_to_obj < 0.02 && s.gripper_opening > 0.0 && s.obj[2] - 0.015 > e.obj_init[2] {
+        reward = both + 1.0 + 4.0 * part1;
+        if s.obj[1] > 0.75 {
+            reward = both + 1.0 + 4.0 + 3.0 * part2;
+        }
+    }
+    if obj_to_target < TARGET_RADIUS {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: grasped,
+        in_place: part2,
+    }
+}
+
+/// How far drawer-open pulls the drawer (m).
+pub const DRAWER_OPEN_DIST: f64 = 0.2;
+
+/// Drawer-open: `5 · (caging + opening)`; opening = tolerance of the handle–goal distance
+/// in (0, 0.02), margin 0.2; caging = tolerance of the hand–handle offset scaled by (3, 3,
+/// 1) in (0, 0.01), margin its value for the closed drawer and the TCP at reset; success
+/// at a handle–goal distance ≤ 0.03.
+pub fn drawer_open(s: &MwState, e: &MwEpisode) -> MwEval {
+    let handle_error = dist3(s.obj, e.target);
+    let opening = tolerance(
+        handle_error,
+        (0.0, 0.02),
+        DRAWER_OPEN_DIST,
+        Sigmoid::LongTail,
+    );
+    let handle_init = add3(e.target, [0.0, DRAWER_OPEN_DIST, 0.0]);
+    let scale = [3.0, 3.0, 1.0];
+    let caging = tolerance(
+        scaled_dist(s.obj, s.hand, scale),
+        (0.0, 0.01),
+        scaled_dist(handle_init, e.init_tcp, scale),
+        Sigmoid::LongTail,
+    );
+    MwEval {
+        reward: 5.0 * (caging + opening),
+        success: handle_error <= 0.03,
+        obj_to_target: handle_error,
+        tcp_to_obj: dist3(s.obj, s.hand),
+        grasp_reward: caging,
+        in_place: opening,
+    }
+}
+
+/// Window-close: `10 · H(reach, in_place)` as window-open, with the handle's position at
+/// reset in both margins (`aux_init`) and a Gaussian reach; success at an x distance
+/// ≤ 0.05.
+pub fn window_close(s: &MwState, e: &MwEpisode) -> MwEval {
+    let target_to_obj = (s.obj[0] - e.target[0]).abs();
+    let init = (e.aux_init[0] - e.target[0]).abs();
+    let in_place = tolerance(
+        target_to_obj,
+        (0.0, TARGET_RADIUS),
+        (init - TARGET_RADIUS).abs(),
+        Sigmoid::LongTail,
+    );
+    const HANDLE_RADIUS: f64 = 0.02;
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let tcp_to_obj_init = dist3(e.aux_init, e.init_tcp);
+    let reach = tolerance(
+        tcp_to_obj,
+        (0.0, HANDLE_RADIUS),
+        (tcp_to_obj_init - HANDLE_RADIUS).abs(),
+        Sigmoid::Gaussian,
+    );
+    MwEval {
+        reward: 10.0 * hamacher_product(reach, in_place),
+        success: target_to_obj <= TARGET_RADIUS,
+        obj_to_target: target_to_obj,
+        tcp_to_obj,
+        grasp_reward: reach,
+        in_place,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -886,5 +1149,120 @@ mod tests {
         let r = peg_insert_side(&s, &e);
         assert!(!r.success, "{r:?}");
         assert!((r.obj_to_target - 0.08).abs() < TOL);
+    }
+
+    #[test]
+    fn push_wall_pays_the_midpoint_then_the_goal() {
+        let e = MwEpisode {
+            target: [0.0, 0.87, 0.015],
+            obj_init: [0.0, 0.62, 0.015],
+            ..episode()
+        };
+        // At the midpoint (−0.05, 0.77), grasped-near with an open gripper, y > 0.75:
+        // the goal branch 2 g + 5 + 3 · in_place(goal).
+        let s = MwState {
+            obj: [-0.05, 0.77, 0.015],
+            tcp: [-0.05, 0.77, 0.015],
+            gripper_opening: 0.5,
+            ..MwState::default()
+        };
+        let r = push_wall(&s, &e);
+        let d_goal: f64 = (0.05f64.powi(2) + 0.1f64.powi(2)).sqrt();
+        let part2 = lt((d_goal - 0.05) / 0.25);
+        let want = 2.0 * r.grasp_reward + 5.0 + 3.0 * part2;
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        assert!(!r.success);
+        let done = MwState {
+            obj: [0.0, 0.83, 0.015],
+            ..s
+        };
+        let r = push_wall(&done, &e);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
+    }
+
+    #[test]
+    fn pick_place_wall_needs_a_lift_and_pays_the_midpoint() {
+        let e = MwEpisode {
+            target: [0.02, 0.87, 0.2],
+            obj_init: [0.0, 0.62, 0.015],
+            ..episode()
+        };
+        // At the midpoint above the wall, lifted, near, open: y = 0.77 > 0.75, so the
+        // goal branch: H(g, 1) + 5 + 3 · in_place(goal).
+        let s = MwState {
+            obj: [0.02, 0.77, 0.25],
+            tcp: [0.02, 0.77, 0.25],
+            gripper_opening: 0.5,
+            ..MwState::default()
+        };
+        let r = pick_place_wall(&s, &e);
+        let init = dist3(e.obj_init, e.target);
+        let d = dist3(s.obj, e.target);
+        let want = hamacher_product(r.grasp_reward, 1.0) + 5.0 + 3.0 * lt((d - 0.05) / init);
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        // Not lifted (at the start height): only the product term.
+        let low = MwState {
+            obj: [0.0, 0.62, 0.015],
+            tcp: [0.0, 0.62, 0.015],
+            ..s
+        };
+        let r = pick_place_wall(&low, &e);
+        assert!(r.reward < 1.0, "{r:?}");
+    }
+
+    #[test]
+    fn drawer_open_reward_matches_hand_values() {
+        let e = MwEpisode {
+            target: [0.0, 0.54, 0.09],
+            init_tcp: [0.0, 0.6, 0.15],
+            ..episode()
+        };
+        // Handle fully out at the goal with the hand on it: 5 · (1 + 1).
+        let s = MwState {
+            obj: [0.0, 0.54, 0.09],
+            hand: [0.0, 0.54, 0.09],
+            ..MwState::default()
+        };
+        let r = drawer_open(&s, &e);
+        assert!(r.success && (r.reward - 10.0).abs() < TOL, "{r:?}");
+        // Drawer closed (handle 0.2 from the goal), hand on the handle: opening at
+        // d = (0.2 − 0.02)/0.2, caging 1.
+        let closed = MwState {
+            obj: [0.0, 0.74, 0.09],
+            hand: [0.0, 0.74, 0.09],
+            ..MwState::default()
+        };
+        let r = drawer_open(&closed, &e);
+        let want = 5.0 * (1.0 + lt(0.18 / 0.2));
+        assert!(
+            !r.success && (r.reward - want).abs() < 1e-9,
+            "{r:?} vs {want}"
+        );
+    }
+
+    #[test]
+    fn window_close_uses_the_initial_handle_for_its_margins() {
+        let e = MwEpisode {
+            target: [0.0, 0.8, 0.2],
+            aux_init: [0.21, 0.7, 0.2],
+            init_tcp: [0.0, 0.4, 0.2],
+            ..episode()
+        };
+        let s = MwState {
+            obj: [0.04, 0.7, 0.2],
+            tcp: [0.04, 0.7, 0.2],
+            ..MwState::default()
+        };
+        let r = window_close(&s, &e);
+        assert!(r.success && (r.reward - 10.0).abs() < TOL, "{r:?}");
+        // At the start: in place d = (0.21 − 0.05)/0.16 = 1 → 0.1; reach 1.
+        let start = MwState {
+            obj: [0.21, 0.7, 0.2],
+            tcp: [0.21, 0.7, 0.2],
+            ..MwState::default()
+        };
+        let r = window_close(&start, &e);
+        assert!((r.reward - 1.0).abs() < 1e-9, "{r:?}");
+        assert!(!r.success);
     }
 }
