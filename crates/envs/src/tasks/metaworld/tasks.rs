@@ -836,9 +836,9 @@ pub fn pick_place_wall(s: &MwState, e: &MwEpisode) -> MwEval {
 pub const DRAWER_OPEN_DIST: f64 = 0.2;
 
 /// Drawer-open: `5 · (caging + opening)`; opening = tolerance of the handle–goal distance
-/// in (0, 0.02), margin 0.2; caging = tolerance of the hand–handle offset scaled by (3, 3,
-/// 1) in (0, 0.01), margin its value for the closed drawer and the TCP at reset; success
-/// at a handle–goal distance ≤ 0.03.
+/// in (0, 0.02), margin 0.2; caging = tolerance of the hand–handle offset scaled by
+/// (3, 3, 1) in (0, 0.01), margin its value for the closed drawer and the TCP at reset;
+/// success at a handle–goal distance ≤ 0.03.
 pub fn drawer_open(s: &MwState, e: &MwEpisode) -> MwEval {
     let handle_error = dist3(s.obj, e.target);
     let opening = tolerance(
