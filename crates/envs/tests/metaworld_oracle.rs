@@ -341,3 +341,78 @@ fn peg_insert_side_oracle() {
         }
     });
 }
+
+/// Over the wall: rise first, then straight to the goal.
+#[test]
+fn reach_wall_oracle() {
+    check(MetaWorldTask::ReachWall, |env, obs, m| {
+        let tcp = env.tcp();
+        let goal = View(obs).goal();
+        if m.phase == 0 {
+            if tcp[2] > 0.28 {
+                m.phase = 1;
+            }
+            return toward(tcp, [tcp[0], tcp[1], 0.3], -1.0);
+        }
+        toward(tcp, goal, -1.0)
+    });
+}
+
+/// The drawer opens towards the robot (−y): grasp its handle bar from above (the fingers
+/// close along y, across the bar), then pull towards −y past the goal.
+#[test]
+fn drawer_open_oracle() {
+    check(MetaWorldTask::DrawerOpen, |env, obs, m| {
+        let tcp = env.tcp();
+        let v = View(obs);
+        let handle = v.obj();
+        match m.phase {
+            0 => {
+                if xy_dist(tcp, handle) < 0.008 {
+                    m.phase = 1;
+                }
+                toward(tcp, add(handle, [0.0, 0.0, 0.12]), -1.0)
+            }
+            1 => {
+                if (tcp[2] - handle[2]).abs() < 0.008 {
+                    m.phase = 2;
+                }
+                toward(tcp, handle, -1.0)
+            }
+            2 => {
+                m.count += 1;
+                if m.count > 12 {
+                    m.phase = 3;
+                }
+                toward(tcp, handle, 1.0)
+            }
+            _ => toward(tcp, [handle[0], v.goal()[1] - 0.05, handle[2]], 1.0),
+        }
+    });
+}
+
+/// The window starts open (+x): fingers against the handle's +x side, push towards −x.
+#[test]
+fn window_close_oracle() {
+    check(MetaWorldTask::WindowClose, |env, obs, m| {
+        let tcp = env.tcp();
+        let v = View(obs);
+        let handle = v.obj();
+        let behind = add(handle, [0.04, 0.0, -0.03]);
+        match m.phase {
+            0 => {
+                if xy_dist(tcp, behind) < 0.015 {
+                    m.phase = 1;
+                }
+                toward(tcp, add(behind, [0.0, 0.0, 0.15]), -1.0)
+            }
+            1 => {
+                if (tcp[2] - behind[2]).abs() < 0.015 {
+                    m.phase = 2;
+                }
+                toward(tcp, behind, -1.0)
+            }
+            _ => toward(tcp, [v.goal()[0] - 0.1, behind[1], behind[2]], -1.0),
+        }
+    });
+}
