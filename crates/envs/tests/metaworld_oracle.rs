@@ -416,3 +416,40 @@ fn window_close_oracle() {
         }
     });
 }
+
+/// Grasp the puck as in pick-place, lift it above the wall, carry it over, set it down at
+/// the goal (push-wall's success only asks for the puck at the goal).
+fn over_the_wall(env: &MetaWorld, obs: &[f64], m: &mut Memory) -> [f64; 4] {
+    let v = View(obs);
+    let tcp = env.tcp();
+    let goal = v.goal();
+    if m.phase < 3 {
+        return puck(env, obs, m, true);
+    }
+    match m.phase {
+        3 => {
+            if tcp[2] > 0.28 {
+                m.phase = 4;
+            }
+            toward(tcp, [tcp[0], tcp[1], 0.3], 1.0)
+        }
+        4 => {
+            let above = [goal[0], goal[1], 0.3];
+            if norm(sub(tcp, above)) < 0.02 {
+                m.phase = 5;
+            }
+            toward(tcp, above, 1.0)
+        }
+        _ => toward(tcp, goal, 1.0),
+    }
+}
+
+#[test]
+fn push_wall_oracle() {
+    check(MetaWorldTask::PushWall, over_the_wall);
+}
+
+#[test]
+fn pick_place_wall_oracle() {
+    check(MetaWorldTask::PickPlaceWall, over_the_wall);
+}
