@@ -88,18 +88,16 @@ fn table_values_match_the_appendix() {
 }
 
 #[test]
-fn ndp_runs_on_tables_1_and_2_and_waits_for_meta_world_on_table_3() {
-    for table in 1..=2 {
-        assert!(load(table, "ndp").unsupported.is_none(), "table {table}");
+fn ndp_is_present_and_supported_on_tables_1_to_3() {
+    for table in 1..=3 {
+        let ndp = load(table, "ndp");
+        assert!(
+            ndp.unsupported.is_none(),
+            "table {table}: {:?}",
+            ndp.unsupported
+        );
+        assert!(ndp.hyper.weight_scale.is_some() && ndp.hyper.basis_functions == Some(5));
     }
-    let t3 = load(3, "ndp");
-    assert!(
-        t3.unsupported
-            .as_deref()
-            .is_some_and(|m| m.contains("Meta-World") && !m.contains("NDP")),
-        "{:?}",
-        t3.unsupported
-    );
     assert!(load(2, "bbrl_trpl").unsupported.is_none());
 }
 

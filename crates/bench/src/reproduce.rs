@@ -407,12 +407,24 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
-        // A method whose config is unsupported leaves nothing to run: refused too
-        // (table 3's NDP waits for the Meta-World tasks).
+        // A method whose config is unsupported leaves nothing to run: refused too (a
+        // copy of table 2 whose NDP file is marked unsupported).
+        let dir = std::env::temp_dir().join(format!("bench-unsupported-{}", std::process::id()));
+        let table2 = dir.join("table2");
+        std::fs::create_dir_all(&table2).unwrap();
+        for e in std::fs::read_dir(options().configs.join("table2")).unwrap() {
+            let path = e.unwrap().path();
+            let mut text = std::fs::read_to_string(&path).unwrap();
+            if path.file_name().is_some_and(|n| n == "ndp.toml") {
+                text = text.replacen("\n[[tasks]]", "\nunsupported = \"not here\"\n[[tasks]]", 1);
+            }
+            std::fs::write(table2.join(path.file_name().unwrap()), text).unwrap();
+        }
         let mut o = options();
-        o.table = 3;
+        o.configs = dir.clone();
         o.methods = vec![Method::Ndp];
-        assert!(matches!(plan(&o), Err(BenchError::Unsupported(_))));
+        assert!(matches!(plan(&o), Err(BenchError::Unsupported(m)) if m.contains("not here")));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
 
