@@ -61,9 +61,21 @@ pub mod model_files {
     /// Meta-World pick-place-wall (`pick-place-wall-v3`).
     pub const METAWORLD_PICK_PLACE_WALL: &str =
         "metaworld/sawyer_xyz/sawyer_pick_place_wall_v3.xml";
-    /// Every Meta-World model file the project uses (drawer-open and window-close share
-    /// the drawer and window models).
-    pub const METAWORLD_ALL: [&str; 11] = [
+    /// Meta-World button-press-wall (`button-press-wall-v3`).
+    pub const METAWORLD_BUTTON_PRESS_WALL: &str =
+        "metaworld/sawyer_xyz/sawyer_button_press_wall.xml";
+    /// Meta-World button-press-topdown (`button-press-topdown-v3`).
+    pub const METAWORLD_BUTTON_PRESS_TOPDOWN: &str =
+        "metaworld/sawyer_xyz/sawyer_button_press_topdown.xml";
+    /// Meta-World button-press-topdown-wall (`button-press-topdown-wall-v3`).
+    pub const METAWORLD_BUTTON_PRESS_TOPDOWN_WALL: &str =
+        "metaworld/sawyer_xyz/sawyer_button_press_topdown_wall.xml";
+    /// Every Meta-World model file the project uses (drawer-open, window-close and
+    /// door-close share the drawer, window and door models).
+    pub const METAWORLD_ALL: [&str; 14] = [
+        METAWORLD_BUTTON_PRESS_WALL,
+        METAWORLD_BUTTON_PRESS_TOPDOWN,
+        METAWORLD_BUTTON_PRESS_TOPDOWN_WALL,
         METAWORLD_REACH_WALL,
         METAWORLD_PUSH_WALL,
         METAWORLD_PICK_PLACE_WALL,

@@ -4,8 +4,9 @@
 //! `box_pushing_temporal_spatial_sparse`, `reacher5d_dense`, `reacher5d_sparse`,
 //! `hopper_jump`, `beer_pong`, `table_tennis_4d`, the eight Meta-World ML1 tasks of
 //! Table 3 `metaworld_{reach, push, pick_place, door_open, drawer_close, button_press,
-//! window_open, peg_insert_side}` and five more (`metaworld_{reach_wall, push_wall,
-//! pick_place_wall, drawer_open, window_close}`); the black-box forms carry the suffix `_bb`. Most families
+//! window_open, peg_insert_side}` and nine more (`metaworld_{reach_wall, push_wall,
+//! pick_place_wall, drawer_open, window_close, button_press_wall, button_press_topdown,
+//! button_press_topdown_wall, door_close}`); the black-box forms carry the suffix `_bb`. Most families
 //! use the same configuration in both forms; hopper jump pays its step-based reward in
 //! `hopper_jump` and its episodic (non-Markovian) reward in `hopper_jump_bb`, and beer
 //! pong's step-based form releases the ball at a fixed step and simulates the rest of the
@@ -187,6 +188,16 @@ static ENTRIES: &[Entry] = entries! {
         metaworld(MetaWorldTask::DrawerOpen);
     "metaworld_window_close", "metaworld_window_close_bb", assets::model_files::METAWORLD_WINDOW,
         metaworld(MetaWorldTask::WindowClose);
+    "metaworld_button_press_wall", "metaworld_button_press_wall_bb",
+        assets::model_files::METAWORLD_BUTTON_PRESS_WALL, metaworld(MetaWorldTask::ButtonPressWall);
+    "metaworld_button_press_topdown", "metaworld_button_press_topdown_bb",
+        assets::model_files::METAWORLD_BUTTON_PRESS_TOPDOWN,
+        metaworld(MetaWorldTask::ButtonPressTopdown);
+    "metaworld_button_press_topdown_wall", "metaworld_button_press_topdown_wall_bb",
+        assets::model_files::METAWORLD_BUTTON_PRESS_TOPDOWN_WALL,
+        metaworld(MetaWorldTask::ButtonPressTopdownWall);
+    "metaworld_door_close", "metaworld_door_close_bb", assets::model_files::METAWORLD_DOOR,
+        metaworld(MetaWorldTask::DoorClose);
 };
 
 fn entry(name: &str) -> Result<&'static Entry, EnvError> {

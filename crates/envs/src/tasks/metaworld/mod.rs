@@ -317,7 +317,11 @@ impl MetaWorld {
             | MetaWorldTask::ButtonPress
             | MetaWorldTask::WindowOpen
             | MetaWorldTask::DrawerOpen
-            | MetaWorldTask::WindowClose => self.sim.data().qpos()[self.ids.obj_qpos],
+            | MetaWorldTask::WindowClose
+            | MetaWorldTask::ButtonPressWall
+            | MetaWorldTask::ButtonPressTopdown
+            | MetaWorldTask::ButtonPressTopdownWall
+            | MetaWorldTask::DoorClose => self.sim.data().qpos()[self.ids.obj_qpos],
             _ => 0.0,
         }
     }
@@ -492,9 +496,9 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
         }
         DrawerOpen => (joint("goal_slidey")?, Some(sim.body_id("drawer")?), [0; 5]),
         WindowClose => (joint("window_slide")?, Some(sim.body_id("window")?), [0; 5]),
-        DoorOpen => (joint("doorjoint")?, Some(sim.body_id("door")?), [0; 5]),
+        DoorOpen | DoorClose => (joint("doorjoint")?, Some(sim.body_id("door")?), [0; 5]),
         DrawerClose => (joint("goal_slidey")?, Some(sim.body_id("drawer")?), [0; 5]),
-        ButtonPress => (
+        ButtonPress | ButtonPressWall | ButtonPressTopdown | ButtonPressTopdownWall => (
             joint("btnbox_joint")?,
             Some(sim.body_id("box")?),
             [sim.site_id("hole")?, sim.site_id("buttonStart")?, 0, 0, 0],
@@ -668,9 +672,16 @@ impl Env for MetaWorld {
                 // Open by 0.15 m (the reference leaves the velocity as it is).
                 self.set_object_joint(-0.15, false);
             }
-            ButtonPress => {
+            ButtonPress | ButtonPressWall => {
                 e.obj_init = c3(0);
                 self.set_object_joint(0.0, true);
+            }
+            ButtonPressTopdown | ButtonPressTopdownWall => e.obj_init = c3(0),
+            DoorClose => {
+                e.obj_init = c3(0);
+                e.target = add3(c3(0), [0.2, -0.2, 0.0]);
+                // Open by 90°.
+                self.set_object_joint(-1.5708, true);
             }
             WindowOpen => {
                 e.obj_init = c3(0);
@@ -699,9 +710,16 @@ impl Env for MetaWorld {
         self.sim.forward();
         match self.task {
             DrawerClose => e.obj_init = self.obj_pos(),
-            ButtonPress => {
+            ButtonPress | ButtonPressWall | ButtonPressTopdown | ButtonPressTopdownWall => {
+                // Front buttons travel along y, the top-down ones along z.
+                let axis = if matches!(self.task, ButtonPressTopdown | ButtonPressTopdownWall) {
+                    2
+                } else {
+                    1
+                };
                 e.target = self.sim.site_pos(self.ids.sites[0]);
-                e.button_travel = (e.target[1] - self.sim.site_pos(self.ids.sites[1])[1]).abs();
+                e.button_travel =
+                    (e.target[axis] - self.sim.site_pos(self.ids.sites[1])[axis]).abs();
             }
             _ => {}
         }

@@ -42,6 +42,14 @@ pub enum MetaWorldTask {
     DrawerOpen,
     /// `window-close-v3`: slide an open window shut (along −x).
     WindowClose,
+    /// `button-press-wall-v3`: press a front button behind a low wall.
+    ButtonPressWall,
+    /// `button-press-topdown-v3`: press a button facing up (along −z).
+    ButtonPressTopdown,
+    /// `button-press-topdown-wall-v3`: press a button facing up, next to a wall.
+    ButtonPressTopdownWall,
+    /// `door-close-v3`: push an open door shut.
+    DoorClose,
 }
 
 /// Where a task reads its object's position (the observation's object block).
@@ -132,7 +140,7 @@ impl MetaWorldTask {
     ];
 
     /// Every task, in registry order.
-    pub const ALL: [MetaWorldTask; 13] = [
+    pub const ALL: [MetaWorldTask; 17] = [
         MetaWorldTask::Reach,
         MetaWorldTask::Push,
         MetaWorldTask::PickPlace,
@@ -146,6 +154,10 @@ impl MetaWorldTask {
         MetaWorldTask::PickPlaceWall,
         MetaWorldTask::DrawerOpen,
         MetaWorldTask::WindowClose,
+        MetaWorldTask::ButtonPressWall,
+        MetaWorldTask::ButtonPressTopdown,
+        MetaWorldTask::ButtonPressTopdownWall,
+        MetaWorldTask::DoorClose,
     ];
 
     /// The task's constant description.
@@ -301,6 +313,48 @@ impl MetaWorldTask {
                 obj_quat: QuatSource::Zero,
                 ..base
             },
+            ButtonPressWall => TaskSpec {
+                name: "metaworld_button_press_wall",
+                model_file: model_files::METAWORLD_BUTTON_PRESS_WALL,
+                hand_init: HAND_NEAR_F32,
+                rand_low: &[-0.05, 0.85, 0.1149],
+                rand_high: &[0.05, 0.9, 0.1151],
+                obj_pos: PosSource::Body("button", [0.0, -0.193, 0.0]),
+                obj_quat: QuatSource::BodyQuat("button"),
+                ..base
+            },
+            ButtonPressTopdown => TaskSpec {
+                name: "metaworld_button_press_topdown",
+                model_file: model_files::METAWORLD_BUTTON_PRESS_TOPDOWN,
+                hand_init: HAND_NEAR_F32,
+                rand_low: &[-0.1, 0.8, 0.115],
+                rand_high: &[0.1, 0.9, 0.115],
+                obj_pos: PosSource::Body("button", [0.0, 0.0, 0.193]),
+                obj_quat: QuatSource::BodyQuat("button"),
+                ..base
+            },
+            ButtonPressTopdownWall => TaskSpec {
+                name: "metaworld_button_press_topdown_wall",
+                model_file: model_files::METAWORLD_BUTTON_PRESS_TOPDOWN_WALL,
+                hand_init: HAND_NEAR_F32,
+                rand_low: &[-0.1, 0.8, 0.115],
+                rand_high: &[0.1, 0.9, 0.115],
+                obj_pos: PosSource::Body("button", [0.0, 0.0, 0.193]),
+                obj_quat: QuatSource::BodyQuat("button"),
+                ..base
+            },
+            DoorClose => TaskSpec {
+                name: "metaworld_door_close",
+                model_file: model_files::METAWORLD_DOOR,
+                hand_init: [-0.5, 0.6_f32 as f64, 0.2_f32 as f64],
+                rand_low: &[0.0, 0.85, 0.15],
+                rand_high: &[0.1, 0.95, 0.15],
+                goal_low: [0.2, 0.65, 0.1499],
+                goal_high: [0.3, 0.75, 0.1501],
+                obj_pos: PosSource::Geom("handle"),
+                obj_quat: QuatSource::GeomMat("handle"),
+                ..base
+            },
         }
     }
 
@@ -407,6 +461,12 @@ pub fn evaluate(task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
         MetaWorldTask::PickPlaceWall => pick_place_wall(s, e),
         MetaWorldTask::DrawerOpen => drawer_open(s, e),
         MetaWorldTask::WindowClose => window_close(s, e),
+        MetaWorldTask::ButtonPressWall => button_press_wall(s, e),
+        MetaWorldTask::ButtonPressTopdown => button_press_topdown(s, e, 1.0 - s.gripper_opening),
+        MetaWorldTask::ButtonPressTopdownWall => {
+            button_press_topdown(s, e, s.gripper_opening.max(0.0))
+        }
+        MetaWorldTask::DoorClose => door_close(s, e),
     }
 }
 
@@ -896,6 +956,103 @@ pub fn window_close(s: &MwState, e: &MwEpisode) -> MwEval {
     }
 }
 
+/// Button-press-wall: away from the button (TCP > 0.07) `2 · H((1 − opening)/2, near)`;
+/// at it `2 + 2 (1 + opening) + 4 · pressed²`; near has bounds (0, 0.01); success when the
+/// button is within 0.03 of the goal in y.
+pub fn button_press_wall(s: &MwState, e: &MwEpisode) -> MwEval {
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let obj_to_target = (e.target[1] - s.obj[1]).abs();
+    let near = tolerance(
+        tcp_to_obj,
+        (0.0, 0.01),
+        dist3(s.obj, e.init_tcp),
+        Sigmoid::LongTail,
+    );
+    let pressed = tolerance(
+        obj_to_target,
+        (0.0, 0.005),
+        e.button_travel,
+        Sigmoid::LongTail,
+    );
+    let reward = if tcp_to_obj > 0.07 {
+        2.0 * hamacher_product((1.0 - s.gripper_opening) / 2.0, near)
+    } else {
+        2.0 + 2.0 * (1.0 + s.gripper_opening) + 4.0 * pressed * pressed
+    };
+    MwEval {
+        reward,
+        success: obj_to_target <= 0.03,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: near,
+        in_place: pressed,
+    }
+}
+
+/// Button-press-topdown (and -wall, which differ in `closed`: `1 − opening` and
+/// `max(opening, 0)`): `5 · H(closed, near) + 5 · pressed` once the TCP is within 0.03 of
+/// the button; the press is measured in z; success within 0.024 of the goal.
+pub fn button_press_topdown(s: &MwState, e: &MwEpisode, closed: f64) -> MwEval {
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let obj_to_target = (e.target[2] - s.obj[2]).abs();
+    let near = tolerance(
+        tcp_to_obj,
+        (0.0, 0.01),
+        dist3(s.obj, e.init_tcp),
+        Sigmoid::LongTail,
+    );
+    let pressed = tolerance(
+        obj_to_target,
+        (0.0, 0.005),
+        e.button_travel,
+        Sigmoid::LongTail,
+    );
+    let mut reward = 5.0 * hamacher_product(closed, near);
+    if tcp_to_obj <= 0.03 {
+        reward += 5.0 * pressed;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= 0.024,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: near,
+        in_place: pressed,
+    }
+}
+
+/// Door-close: `3 · hand_in_place + 6 · in_place` (both Gaussian: the handle to the goal
+/// with margin ‖door − goal‖, the TCP to the goal in (0, 0.0125) with margin ‖hand start −
+/// handle‖ + 0.1), 10 within 0.05; success at a handle–goal distance ≤ 0.08.
+pub fn door_close(s: &MwState, e: &MwEpisode) -> MwEval {
+    let obj_to_target = dist3(s.obj, e.target);
+    let in_place = tolerance(
+        obj_to_target,
+        (0.0, TARGET_RADIUS),
+        dist3(e.obj_init, e.target),
+        Sigmoid::Gaussian,
+    );
+    let hand_margin = dist3(e.hand_init, s.obj) + 0.1;
+    let hand_in_place = tolerance(
+        dist3(s.tcp, e.target),
+        (0.0, 0.25 * TARGET_RADIUS),
+        hand_margin,
+        Sigmoid::Gaussian,
+    );
+    let mut reward = 3.0 * hand_in_place + 6.0 * in_place;
+    if obj_to_target < TARGET_RADIUS {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= 0.08,
+        obj_to_target,
+        tcp_to_obj: dist3(s.obj, s.tcp),
+        grasp_reward: hand_in_place,
+        in_place,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1264,5 +1421,90 @@ mod tests {
         let r = window_close(&start, &e);
         assert!((r.reward - 1.0).abs() < 1e-9, "{r:?}");
         assert!(!r.success);
+    }
+
+    /// Gaussian sigmoid at normalised distance d.
+    fn gauss(d: f64) -> f64 {
+        (-0.5 * d * d * (-2.0 * 0.1f64.ln())).exp()
+    }
+
+    #[test]
+    fn button_press_wall_switches_at_seven_cm() {
+        let e = MwEpisode {
+            target: [0.0, 0.78, 0.115],
+            button_travel: 0.09,
+            init_tcp: [0.0, 0.4, 0.15],
+            ..episode()
+        };
+        // At the button, opening 0.5, pressed fully: 2 + 2·1.5 + 4 = 9.
+        let s = MwState {
+            obj: [0.0, 0.78, 0.115],
+            tcp: [0.0, 0.75, 0.115],
+            gripper_opening: 0.5,
+            ..MwState::default()
+        };
+        let r = button_press_wall(&s, &e);
+        assert!((r.reward - 9.0).abs() < TOL && r.success, "{r:?}");
+        // Far: 2 · H(0.25, near) with near a long tail of (0.2 − 0.01)/‖obj − init_tcp‖.
+        let far = MwState {
+            tcp: [0.0, 0.58, 0.115],
+            ..s
+        };
+        let r = button_press_wall(&far, &e);
+        let margin = dist3(s.obj, e.init_tcp);
+        let near = lt(0.19 / margin);
+        assert!(
+            (r.reward - 2.0 * hamacher_product(0.25, near)).abs() < 1e-9,
+            "{r:?}"
+        );
+    }
+
+    #[test]
+    fn topdown_buttons_differ_in_the_gripper_term_only() {
+        let e = MwEpisode {
+            target: [0.0, 0.8, 0.1],
+            button_travel: 0.09,
+            init_tcp: [0.0, 0.4, 0.15],
+            ..episode()
+        };
+        // On the button, pressed to 0.02 above the goal: pressed = lt(0.015/0.09).
+        let s = MwState {
+            obj: [0.0, 0.8, 0.12],
+            tcp: [0.0, 0.8, 0.125],
+            gripper_opening: 0.2,
+            ..MwState::default()
+        };
+        let r = evaluate(MetaWorldTask::ButtonPressTopdown, &s, &e);
+        let pressed = lt(0.015 / 0.09);
+        assert!((r.reward - 5.0 * 0.8 - 5.0 * pressed).abs() < 1e-9, "{r:?}");
+        assert!(r.success, "0.02 ≤ 0.024");
+        let r = evaluate(MetaWorldTask::ButtonPressTopdownWall, &s, &e);
+        assert!((r.reward - 5.0 * 0.2 - 5.0 * pressed).abs() < 1e-9, "{r:?}");
+    }
+
+    #[test]
+    fn door_close_reward_matches_hand_values() {
+        let e = MwEpisode {
+            target: [0.25, 0.7, 0.15],
+            obj_init: [0.05, 0.9, 0.15],
+            hand_init: [-0.5, 0.6, 0.2],
+            ..episode()
+        };
+        // Handle 0.07 from the goal, TCP on the goal: 3 · 1 + 6 · gauss((0.07 − 0.05)/m).
+        let s = MwState {
+            obj: [0.25, 0.77, 0.15],
+            tcp: [0.25, 0.7, 0.15],
+            ..MwState::default()
+        };
+        let r = door_close(&s, &e);
+        let m = dist3(e.obj_init, e.target);
+        let want = 3.0 + 6.0 * gauss(0.02 / m);
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        assert!(r.success, "0.07 ≤ 0.08");
+        let shut = MwState {
+            obj: [0.25, 0.72, 0.15],
+            ..s
+        };
+        assert_eq!(door_close(&shut, &e).reward, 10.0);
     }
 }
