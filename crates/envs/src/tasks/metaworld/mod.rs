@@ -78,6 +78,9 @@ pub const HAND_OBS_LOW: [f64; 3] = [-0.525, 0.348, -0.0525];
 pub const HAND_OBS_HIGH: [f64; 3] = [0.525, 1.025, 0.7];
 /// The gripper opening is the claw distance divided by this (m).
 pub const GRIPPER_NORM: f64 = 0.1;
+/// Door-close's initial hinge angle (rad): open by 90°, the reference's rounded value.
+#[allow(clippy::approx_constant)]
+pub const DOOR_CLOSE_START_ANGLE: f64 = -1.5708;
 /// Longest random vector (context) of the tasks here.
 pub const MAX_CONTEXT_DIM: usize = 6;
 
@@ -680,8 +683,7 @@ impl Env for MetaWorld {
             DoorClose => {
                 e.obj_init = c3(0);
                 e.target = add3(c3(0), [0.2, -0.2, 0.0]);
-                // Open by 90°.
-                self.set_object_joint(-1.5708, true);
+                self.set_object_joint(DOOR_CLOSE_START_ANGLE, true);
             }
             WindowOpen => {
                 e.obj_init = c3(0);
