@@ -453,3 +453,100 @@ fn push_wall_oracle() {
 fn pick_place_wall_oracle() {
     check(MetaWorldTask::PickPlaceWall, over_the_wall);
 }
+
+/// As button-press: line up in x and z in front of the button, then push along +y.
+#[test]
+fn button_press_wall_oracle() {
+    check(MetaWorldTask::ButtonPressWall, |env, obs, m| {
+        let tcp = env.tcp();
+        let v = View(obs);
+        let button = v.obj();
+        match m.phase {
+            0 => {
+                // Over the wall first.
+                if tcp[2] > 0.25 {
+                    m.phase = 1;
+                }
+                toward(tcp, [tcp[0], tcp[1], 0.3], 1.0)
+            }
+            1 => {
+                let front = [button[0], button[1] - 0.06, button[2]];
+                if norm(sub(tcp, front)) < 0.01 {
+                    m.phase = 2;
+                }
+                let via = if tcp[1] < button[1] - 0.15 {
+                    [button[0], tcp[1] + 0.05, 0.3]
+                } else {
+                    front
+                };
+                toward(tcp, via, 1.0)
+            }
+            _ => toward(tcp, [button[0], v.goal()[1] + 0.05, button[2]], 1.0),
+        }
+    });
+}
+
+/// The button faces up: above it, then press down past the goal.
+fn topdown(env: &MetaWorld, obs: &[f64], m: &mut Memory) -> [f64; 4] {
+    let tcp = env.tcp();
+    let v = View(obs);
+    let button = v.obj();
+    match m.phase {
+        0 => {
+            let above = add(button, [0.0, 0.0, 0.08]);
+            if norm(sub(tcp, above)) < 0.01 {
+                m.phase = 1;
+            }
+            let via = if tcp[2] < 0.25 && xy_dist(tcp, button) > 0.05 {
+                [tcp[0], tcp[1], 0.3]
+            } else {
+                above
+            };
+            toward(tcp, via, 1.0)
+        }
+        _ => toward(tcp, [button[0], button[1], v.goal()[2] - 0.05], 1.0),
+    }
+}
+
+#[test]
+fn button_press_topdown_oracle() {
+    check(MetaWorldTask::ButtonPressTopdown, topdown);
+}
+
+#[test]
+fn button_press_topdown_wall_oracle() {
+    check(MetaWorldTask::ButtonPressTopdownWall, topdown);
+}
+
+/// The door starts open by 90° (its handle towards the robot, in −y of the hinge): push
+/// the handle along its arc back towards the frame (+x, +y).
+#[test]
+fn door_close_oracle() {
+    check(MetaWorldTask::DoorClose, |env, obs, m| {
+        let tcp = env.tcp();
+        let handle = View(obs).obj();
+        let door = env.context();
+        let hinge = [door[0] - 0.185, door[1] - 0.1, handle[2]];
+        let r = sub(handle, hinge);
+        let len = norm(r);
+        // Direction of the handle's motion as the door closes (counter-clockwise).
+        let t = [-r[1] / len, r[0] / len, 0.0];
+        let scaled = |k: f64| [t[0] * k, t[1] * k, 0.0];
+        let behind = add(handle, scaled(-0.05));
+        match m.phase {
+            0 => {
+                if xy_dist(tcp, behind) < 0.015 {
+                    m.phase = 1;
+                }
+                toward(tcp, add(behind, [0.0, 0.0, 0.12]), -1.0)
+            }
+            1 => {
+                if (tcp[2] - behind[2]).abs() < 0.015 {
+                    m.phase = 2;
+                }
+                toward(tcp, behind, -1.0)
+            }
+            _ => toward(tcp, add(handle, scaled(0.06)), -1.0),
+        }
+    });
+}
