@@ -10,7 +10,10 @@
 //! normalisation, without NDP's amplitude factor `(g − y₀)` and NDP's widths
 //! `h_k = N^1.5 / (c_k a_x)`. Each difference changes the trajectory at O(dt) or more,
 //! so the cross-check is against an independent f64 integrator written here from the
-//! specification's formulas, sub-step by sub-step.
+//! specification's formulas, sub-step by sub-step. What the two can share is the
+//! transformation system itself: with zero weights both integrate
+//! `ÿ = α(β(g − y) − ẏ)` from the same (y₀, ẏ₀), so in the fine-step limit they must meet
+//! (`unforced_dmp_meets_movprims_dmp_in_the_fine_step_limit`).
 
 mod common;
 
@@ -41,7 +44,12 @@ const AX: f64 = 1.0;
 /// The specification's DMP, one sub-step at a time, in f64: positions and velocities at
 /// the end of each environment step.
 fn reference(y0: f64, z0: f64, g: f64, w: &[f64]) -> (Vec<f64>, Vec<f64>) {
-    let s = T * L;
+    reference_with(L, y0, z0, g, w)
+}
+
+/// [`reference`] with `l` sub-steps per environment step.
+fn reference_with(l: usize, y0: f64, z0: f64, g: f64, w: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let s = T * l;
     let dt = 1.0 / s as f64;
     let beta = ALPHA / 4.0;
     let c: Vec<f64> = (0..N)
@@ -62,7 +70,7 @@ fn reference(y0: f64, z0: f64, g: f64, w: &[f64]) -> (Vec<f64>, Vec<f64>) {
         y += z * dt;
         z += zdot * dt;
         x -= AX * x * dt;
-        if (j + 1) % L == 0 {
+        if (j + 1) % l == 0 {
             ys.push(y);
             zs.push(z);
         }
@@ -122,6 +130,47 @@ fn in_network_dmp_equals_the_step_by_step_integrator() {
     let (ys0, _) = reference(rows()[0].0, rows()[0].1, rows()[0].2, &[0.0; N]);
     let (ys1, _) = reference(rows()[0].0, rows()[0].1, rows()[0].2, &rows()[0].3);
     assert!((ys0[T - 1] - ys1[T - 1]).abs() > 100.0 * F32_TOL);
+}
+
+/// Sub-steps per environment step of the fine-step comparison (dt = 1e-5).
+const FINE_L: usize = 20_000;
+/// Agreement of the two first-order integrators at dt = 1e-5, relative to the motion's
+/// scale (measured 1.3e-5; both errors are O(dt)).
+const FINE_TOL: f64 = 1e-4;
+
+#[test]
+fn unforced_dmp_meets_movprims_dmp_in_the_fine_step_limit() {
+    use movprim::{DmpConfig, MpConfig};
+    let steps = T * FINE_L;
+    let dt = 1.0 / steps as f64;
+    let mp = MpConfig::Dmp(DmpConfig {
+        num_dof: 1,
+        num_basis: N,
+        alpha: ALPHA,
+        tau: Some(1.0),
+        duration: 1.0,
+        dt,
+        ..DmpConfig::default()
+    })
+    .build()
+    .unwrap();
+    let times: Vec<f64> = (1..=steps).map(|i| i as f64 * dt).collect();
+    let mut worst = 0.0f64;
+    for (y0, z0, g) in [(0.3, -1.2, 1.7), (-0.5, 2.0, -1.0), (1.0, 0.0, 1.5)] {
+        let mut params = vec![0.0; mp.num_params()];
+        *params.last_mut().unwrap() = g;
+        let (mut pos, mut vel) = (vec![0.0; steps], vec![0.0; steps]);
+        mp.trajectory_into(&params, 0.0, &[y0], &[z0], &times, &mut pos, &mut vel)
+            .unwrap();
+        let (ys, zs) = reference_with(FINE_L, y0, z0, g, &[0.0; N]);
+        let scale = (g - y0).abs().max(z0.abs()).max(1.0);
+        for t in 0..T {
+            let i = (t + 1) * FINE_L - 1;
+            worst = worst.max((pos[i] - ys[t]).abs() / scale);
+            worst = worst.max((vel[i] - zs[t]).abs() / (ALPHA * scale));
+        }
+    }
+    assert!(worst < FINE_TOL, "largest relative difference {worst:e}");
 }
 
 #[test]
