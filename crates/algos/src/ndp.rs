@@ -1088,6 +1088,68 @@ pub fn segment_gae(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::PpoConfig;
+    use crate::testing::PointMass;
+
+    /// Scoring is consistent with sampling: re-running the network and the integration
+    /// from each segment's start and taking the mean at each step's own index gives back
+    /// the mean the action was sampled around, i.e. `action − mean = σ ε` with the noise
+    /// of the copy's exploration stream, for every stored step.
+    #[test]
+    fn scored_means_are_the_sampling_means() {
+        /// f32 network arithmetic against the host-side PD on f32 desired states.
+        const TOL: f64 = 1e-4;
+        let cfg = NdpConfig {
+            ppo: PpoConfig {
+                number_samples: 4 * 23,
+                num_envs: 4,
+                number_minibatches: 2,
+                hidden_layers_policy: vec![8],
+                hidden_layers_critic: vec![8],
+                initial_std: 0.3,
+                ..PpoConfig::default()
+            },
+            weight_scale: 3.0,
+            ..NdpConfig::default()
+        };
+        let mut env = PointMass::new(4);
+        let controller = env.controller().unwrap();
+        let mut ndp = Ndp::new(cfg, 4, 2, controller, env.spec().dt, 3).unwrap();
+        // Move the network off its near-zero initial output so the DMP does something.
+        ndp.policy.net.visit_prefixed_mut("p", &mut |_, t| {
+            *t = leaf(t.clone().inner().mul_scalar(30.0));
+        });
+        let device = train_device().inner();
+        let (seg, _, _) = ndp.rollout(&mut env, 1, &device).unwrap();
+        // 23 steps per copy with 20-step episodes: segments of 5, 5, 5, 5, then 3.
+        assert_eq!(seg.count(), 4 * 5);
+        assert!(seg.len.iter().all(|&l| l == 5 || l == 3));
+        let all: Vec<usize> = (0..seg.count()).collect();
+        let policy = inference_copy(&ndp.policy);
+        let (_, mean) = ndp.score(&policy, &seg, &all, &device);
+        let mean = to_f64_vec(&mean);
+        let std = to_f64_vec(&policy.std());
+        let t = ndp.cfg.segment_steps;
+        let mut worst = 0.0f64;
+        let mut spread = 0.0f64;
+        for k in 0..4 {
+            let mut rng = stream_rng(ndp.seed, 1, k as u64, Stream::Exploration);
+            let mut eps = vec![0.0; 2];
+            for s in (0..seg.count()).filter(|&s| seg.copy[s] == k) {
+                for j in 0..seg.len[s] {
+                    fill_standard_normal(&mut rng, &mut eps);
+                    for d in 0..2 {
+                        let at = (s * 2 + d) * t + j;
+                        let noise = seg.actions[at] - mean[at];
+                        worst = worst.max((noise - std[d] * eps[d]).abs());
+                        spread = spread.max(mean[at].abs());
+                    }
+                }
+            }
+        }
+        assert!(worst < TOL, "largest difference {worst:e}");
+        assert!(spread > 0.1, "the means should not all be near zero: {spread}");
+    }
 
     /// With segments of one step, segment GAE is PPO's per-step GAE.
     #[test]
