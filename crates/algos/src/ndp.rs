@@ -1148,7 +1148,10 @@ mod tests {
             }
         }
         assert!(worst < TOL, "largest difference {worst:e}");
-        assert!(spread > 0.1, "the means should not all be near zero: {spread}");
+        assert!(
+            spread > 0.1,
+            "the means should not all be near zero: {spread}"
+        );
     }
 
     /// With segments of one step, segment GAE is PPO's per-step GAE.
