@@ -70,9 +70,15 @@ pub mod model_files {
     /// Meta-World button-press-topdown-wall (`button-press-topdown-wall-v3`).
     pub const METAWORLD_BUTTON_PRESS_TOPDOWN_WALL: &str =
         "metaworld/sawyer_xyz/sawyer_button_press_topdown_wall.xml";
+    /// Meta-World plate-slide (`plate-slide-v3`): a puck on two slides, a goal in a slot.
+    pub const METAWORLD_PLATE_SLIDE: &str = "metaworld/sawyer_xyz/sawyer_plate_slide.xml";
+    /// Meta-World handle-press (`handle-press-v3`).
+    pub const METAWORLD_HANDLE_PRESS: &str = "metaworld/sawyer_xyz/sawyer_handle_press.xml";
     /// Every Meta-World model file the project uses (drawer-open, window-close and
     /// door-close share the drawer, window and door models).
-    pub const METAWORLD_ALL: [&str; 14] = [
+    pub const METAWORLD_ALL: [&str; 16] = [
+        METAWORLD_PLATE_SLIDE,
+        METAWORLD_HANDLE_PRESS,
         METAWORLD_BUTTON_PRESS_WALL,
         METAWORLD_BUTTON_PRESS_TOPDOWN,
         METAWORLD_BUTTON_PRESS_TOPDOWN_WALL,

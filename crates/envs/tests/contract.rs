@@ -8,8 +8,8 @@ use envs::{EpisodeJob, StepOutcome, TaskKind};
 use rand::SeedableRng;
 
 /// Registered names per kind: box pushing (3), reacher (2), hopper jump (1), beer pong
-/// (1), table tennis (1), Meta-World (17).
-const NUM_FAMILIES_AND_VARIANTS: usize = 25;
+/// (1), table tennis (1), Meta-World (19).
+const NUM_FAMILIES_AND_VARIANTS: usize = 27;
 /// Black-box weights are drawn from ±this; learned times uniformly within their bounds.
 const WEIGHT_RANGE: f64 = 0.5;
 

@@ -550,3 +550,55 @@ fn door_close_oracle() {
         }
     });
 }
+
+/// The plate starts under the hand: go round to its −y side, down to the table, push it
+/// along +y (its x following the goal's) until its centre sits on the goal.
+#[test]
+fn plate_slide_oracle() {
+    check(MetaWorldTask::PlateSlide, |env, obs, m| {
+        let tcp = env.tcp();
+        let v = View(obs);
+        let plate = v.obj();
+        let goal = v.goal();
+        let behind = [plate[0], plate[1] - 0.08, plate[2]];
+        match m.phase {
+            0 => {
+                let above = add(behind, [0.0, 0.0, 0.1]);
+                if norm(sub(tcp, above)) < 0.015 {
+                    m.phase = 1;
+                }
+                toward(tcp, above, 1.0)
+            }
+            1 => {
+                if (tcp[2] - behind[2]).abs() < 0.01 {
+                    m.phase = 2;
+                }
+                toward(tcp, behind, 1.0)
+            }
+            _ => {
+                let push = [goal[0] + (goal[0] - plate[0]), goal[1] - 0.06, plate[2]];
+                toward(tcp, push, 1.0)
+            }
+        }
+    });
+}
+
+/// Above the handle's grip, then press it down past the goal.
+#[test]
+fn handle_press_oracle() {
+    check(MetaWorldTask::HandlePress, |env, obs, m| {
+        let tcp = env.tcp();
+        let v = View(obs);
+        let handle = v.obj();
+        match m.phase {
+            0 => {
+                let above = add(handle, [0.0, 0.0, 0.04]);
+                if norm(sub(tcp, above)) < 0.01 {
+                    m.phase = 1;
+                }
+                toward(tcp, above, 1.0)
+            }
+            _ => toward(tcp, [handle[0], handle[1], v.goal()[2] - 0.05], 1.0),
+        }
+    });
+}

@@ -310,9 +310,8 @@ impl MetaWorld {
         ]
     }
 
-    /// The door hinge angle (door-open), the drawer slide (drawer-close), the button
-    /// travel (button-press) or the window slide (window-open) now; 0 for tasks whose
-    /// object is free.
+    /// The object's joint now: door hinge angle, drawer slide, button travel, window
+    /// slide, handle travel; 0 for tasks whose object is free or on two slides.
     pub fn object_joint(&self) -> f64 {
         match self.task {
             MetaWorldTask::DoorOpen
@@ -324,7 +323,8 @@ impl MetaWorld {
             | MetaWorldTask::ButtonPressWall
             | MetaWorldTask::ButtonPressTopdown
             | MetaWorldTask::ButtonPressTopdownWall
-            | MetaWorldTask::DoorClose => self.sim.data().qpos()[self.ids.obj_qpos],
+            | MetaWorldTask::DoorClose
+            | MetaWorldTask::HandlePress => self.sim.data().qpos()[self.ids.obj_qpos],
             _ => 0.0,
         }
     }
@@ -499,6 +499,24 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
         }
         DrawerOpen => (joint("goal_slidey")?, Some(sim.body_id("drawer")?), [0; 5]),
         WindowClose => (joint("window_slide")?, Some(sim.body_id("window")?), [0; 5]),
+        PlateSlide => {
+            let (x, vx) = joint("goal_slidex")?;
+            let (y, vy) = joint("goal_slidey")?;
+            if (y, vy) != (x + 1, vx + 1) {
+                return Err(EnvError::ModelMismatch {
+                    model: tspec.model_file.to_string(),
+                    what: "qpos address of goal_slidey",
+                    expected: x + 1,
+                    got: y,
+                });
+            }
+            ((x, vx), Some(sim.body_id("puck_goal")?), [0; 5])
+        }
+        HandlePress => (
+            joint_of_body("handle_link")?,
+            Some(sim.body_id("box")?),
+            [sim.site_id("goalPress")?, 0, 0, 0, 0],
+        ),
         DoorOpen | DoorClose => (joint("doorjoint")?, Some(sim.body_id("door")?), [0; 5]),
         DrawerClose => (joint("goal_slidey")?, Some(sim.body_id("drawer")?), [0; 5]),
         ButtonPress | ButtonPressWall | ButtonPressTopdown | ButtonPressTopdownWall => (
@@ -636,7 +654,7 @@ impl Env for MetaWorld {
         // Fixtures first, so the hand reset already sees them where they belong.
         if let Some(body) = self.ids.fixture {
             let pos = match self.task {
-                MetaWorldTask::PegInsertSide => c3(3),
+                MetaWorldTask::PegInsertSide | MetaWorldTask::PlateSlide => c3(3),
                 _ => c3(0),
             };
             self.sim.set_body_pos(body, pos)?;
@@ -680,6 +698,17 @@ impl Env for MetaWorld {
                 self.set_object_joint(0.0, true);
             }
             ButtonPressTopdown | ButtonPressTopdownWall => e.obj_init = c3(0),
+            PlateSlide => {
+                e.obj_init = c3(0);
+                e.target = c3(3);
+                // Both slides at 0 (velocities as they are).
+                let qa = self.ids.obj_qpos;
+                self.sim.data_mut().qpos_mut()[qa..qa + 2].fill(0.0);
+            }
+            HandlePress => {
+                e.obj_init = c3(0);
+                self.set_object_joint(-0.001, true);
+            }
             DoorClose => {
                 e.obj_init = c3(0);
                 e.target = add3(c3(0), [0.2, -0.2, 0.0]);
@@ -712,6 +741,10 @@ impl Env for MetaWorld {
         self.sim.forward();
         match self.task {
             DrawerClose => e.obj_init = self.obj_pos(),
+            HandlePress => {
+                e.target = self.sim.site_pos(self.ids.sites[0]);
+                e.aux_init = self.obj_pos();
+            }
             ButtonPress | ButtonPressWall | ButtonPressTopdown | ButtonPressTopdownWall => {
                 // Front buttons travel along y, the top-down ones along z.
                 let axis = if matches!(self.task, ButtonPressTopdown | ButtonPressTopdownWall) {

@@ -50,6 +50,10 @@ pub enum MetaWorldTask {
     ButtonPressTopdownWall,
     /// `door-close-v3`: push an open door shut.
     DoorClose,
+    /// `plate-slide-v3`: slide a plate (a puck on x/y slides) into a goal slot.
+    PlateSlide,
+    /// `handle-press-v3`: press a lever handle down.
+    HandlePress,
 }
 
 /// Where a task reads its object's position (the observation's object block).
@@ -140,7 +144,7 @@ impl MetaWorldTask {
     ];
 
     /// Every task, in registry order.
-    pub const ALL: [MetaWorldTask; 17] = [
+    pub const ALL: [MetaWorldTask; 19] = [
         MetaWorldTask::Reach,
         MetaWorldTask::Push,
         MetaWorldTask::PickPlace,
@@ -158,6 +162,8 @@ impl MetaWorldTask {
         MetaWorldTask::ButtonPressTopdown,
         MetaWorldTask::ButtonPressTopdownWall,
         MetaWorldTask::DoorClose,
+        MetaWorldTask::PlateSlide,
+        MetaWorldTask::HandlePress,
     ];
 
     /// The task's constant description.
@@ -355,6 +361,29 @@ impl MetaWorldTask {
                 obj_quat: QuatSource::GeomMat("handle"),
                 ..base
             },
+            PlateSlide => TaskSpec {
+                name: "metaworld_plate_slide",
+                model_file: model_files::METAWORLD_PLATE_SLIDE,
+                hand_init: HAND_MID_F32,
+                rand_low: &[0.0, 0.6, 0.0, -0.1, 0.85, 0.0],
+                rand_high: &[0.0, 0.6, 0.0, 0.1, 0.9, 0.0],
+                goal_low: [-0.1, 0.85, 0.0],
+                goal_high: [0.1, 0.9, 0.0],
+                obj_pos: PosSource::Geom("puck"),
+                obj_quat: QuatSource::GeomMat("puck"),
+                ..base
+            },
+            HandlePress => TaskSpec {
+                name: "metaworld_handle_press",
+                model_file: model_files::METAWORLD_HANDLE_PRESS,
+                rand_low: &[-0.1, 0.8, -0.001],
+                rand_high: &[0.1, 0.9, 0.001],
+                goal_low: [-0.1, 0.55, 0.04],
+                goal_high: [0.1, 0.7, 0.08],
+                obj_pos: PosSource::Site("handleStart"),
+                obj_quat: QuatSource::Zero,
+                ..base
+            },
         }
     }
 
@@ -467,6 +496,8 @@ pub fn evaluate(task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
             button_press_topdown(s, e, s.gripper_opening.max(0.0))
         }
         MetaWorldTask::DoorClose => door_close(s, e),
+        MetaWorldTask::PlateSlide => plate_slide(s, e),
+        MetaWorldTask::HandlePress => handle_press(s, e),
     }
 }
 
@@ -1053,6 +1084,76 @@ pub fn door_close(s: &MwState, e: &MwEpisode) -> MwEval {
     }
 }
 
+/// Plate-slide: `8 · H(near, in_place)` (both long tails with bounds (0, 0.05): the TCP to
+/// the plate, margin ‖init TCP − plate start‖; the plate to the goal, margin ‖plate start −
+/// goal‖), 10 within 0.05; success at ≤ 0.07.
+pub fn plate_slide(s: &MwState, e: &MwEpisode) -> MwEval {
+    let obj_to_target = dist3(s.obj, e.target);
+    let in_place = tolerance(
+        obj_to_target,
+        (0.0, TARGET_RADIUS),
+        dist3(e.obj_init, e.target),
+        Sigmoid::LongTail,
+    );
+    let tcp_to_obj = dist3(s.tcp, s.obj);
+    let near = tolerance(
+        tcp_to_obj,
+        (0.0, TARGET_RADIUS),
+        dist3(e.init_tcp, e.obj_init),
+        Sigmoid::LongTail,
+    );
+    let mut reward = 8.0 * hamacher_product(near, in_place);
+    if obj_to_target < TARGET_RADIUS {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: near,
+        in_place,
+    }
+}
+
+/// Handle-press's success and in-place radius (m, in z).
+pub const HANDLE_RADIUS: f64 = 0.02;
+
+/// Handle-press: `10 · H(reach, in_place)`, 10 once the handle is within 0.02 of the goal
+/// in z (the success); in-place on the z distance with margin from the handle at reset
+/// (`aux_init`), reach on the TCP–handle distance.
+pub fn handle_press(s: &MwState, e: &MwEpisode) -> MwEval {
+    let target_to_obj = (s.obj[2] - e.target[2]).abs();
+    let init = (e.aux_init[2] - e.target[2]).abs();
+    let in_place = tolerance(
+        target_to_obj,
+        (0.0, HANDLE_RADIUS),
+        (init - HANDLE_RADIUS).abs(),
+        Sigmoid::LongTail,
+    );
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let reach = tolerance(
+        tcp_to_obj,
+        (0.0, HANDLE_RADIUS),
+        (dist3(e.aux_init, e.init_tcp) - HANDLE_RADIUS).abs(),
+        Sigmoid::LongTail,
+    );
+    let success = target_to_obj <= HANDLE_RADIUS;
+    let reward = if success {
+        10.0
+    } else {
+        10.0 * hamacher_product(reach, in_place)
+    };
+    MwEval {
+        reward,
+        success,
+        obj_to_target: target_to_obj,
+        tcp_to_obj,
+        grasp_reward: reach,
+        in_place,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1506,5 +1607,59 @@ mod tests {
             ..s
         };
         assert_eq!(door_close(&shut, &e).reward, 10.0);
+    }
+
+    #[test]
+    fn plate_slide_reward_matches_hand_values() {
+        let e = MwEpisode {
+            target: [0.05, 0.85, 0.0],
+            obj_init: [0.0, 0.6, 0.0],
+            init_tcp: [0.0, 0.6, 0.15],
+            ..episode()
+        };
+        // TCP on the plate (near 1), plate 0.15 from the goal: 8 · in_place.
+        let s = MwState {
+            obj: [0.05, 0.7, 0.0],
+            tcp: [0.05, 0.7, 0.0],
+            ..MwState::default()
+        };
+        let r = plate_slide(&s, &e);
+        let m = dist3(e.obj_init, e.target);
+        let want = 8.0 * lt(0.1 / m);
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        let s = MwState {
+            obj: [0.05, 0.79, 0.0],
+            ..s
+        };
+        let r = plate_slide(&s, &e);
+        assert!(
+            r.success && r.reward < 10.0,
+            "0.06: success, not yet 10: {r:?}"
+        );
+    }
+
+    #[test]
+    fn handle_press_reward_matches_hand_values() {
+        let e = MwEpisode {
+            target: [0.0, 0.66, 0.075],
+            aux_init: [0.0, 0.66, 0.172],
+            init_tcp: [0.0, 0.6, 0.15],
+            ..episode()
+        };
+        // TCP on the handle, halfway down: in place d = (0.05 − 0.02)/(0.097 − 0.02).
+        let s = MwState {
+            obj: [0.0, 0.66, 0.125],
+            tcp: [0.0, 0.66, 0.125],
+            ..MwState::default()
+        };
+        let r = handle_press(&s, &e);
+        let want = 10.0 * lt(0.03 / 0.077);
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        let down = MwState {
+            obj: [0.0, 0.66, 0.09],
+            ..s
+        };
+        let r = handle_press(&down, &e);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
     }
 }
