@@ -763,17 +763,14 @@ impl Ndp {
         );
         let act = tensor2(&gather_rows(&seg.actions, dof * t, idx), rows, t, device);
         let std = policy.std(); // [1, dof]
-        // One-hot maps: σ per row (row r is DoF r mod dof) and the sum over DoFs.
-        let mut spread = vec![0.0; rows * dof];
-        let mut sum = vec![0.0; b * rows];
-        for r in 0..rows {
-            spread[r * dof + r % dof] = 1.0;
-            sum[(r / dof) * rows + r] = 1.0;
-        }
-        let std_rows = tensor2(&spread, rows, dof, device).matmul(std.clone().transpose());
+        // σ per row (row r is DoF r mod dof), then the sum of the squares over the DoFs.
+        let std_rows = std.clone().repeat_dim(0, b).reshape([rows, 1]);
         let zsq = ((act - mean.clone()) / std_rows).square();
-        let logp = tensor2(&sum, b, rows, device)
-            .matmul(zsq.mul_scalar(-0.5))
+        let logp = zsq
+            .reshape([b, dof, t])
+            .sum_dim(1)
+            .reshape([b, t])
+            .mul_scalar(-0.5)
             .sub(std.log().sum().reshape([1, 1]))
             .sub_scalar(0.5 * dof as f64 * LN_2PI);
         (logp, mean)
@@ -1126,10 +1123,25 @@ mod tests {
         assert!(seg.len.iter().all(|&l| l == 5 || l == 3));
         let all: Vec<usize> = (0..seg.count()).collect();
         let policy = inference_copy(&ndp.policy);
-        let (_, mean) = ndp.score(&policy, &seg, &all, &device);
-        let mean = to_f64_vec(&mean);
+        let (logp, mean) = ndp.score(&policy, &seg, &all, &device);
+        let (logp, mean) = (to_f64_vec(&logp), to_f64_vec(&mean));
         let std = to_f64_vec(&policy.std());
         let t = ndp.cfg.segment_steps;
+        // The log-density of each step against its closed form.
+        let mut worst_logp = 0.0f64;
+        for s in 0..seg.count() {
+            for j in 0..seg.len[s] {
+                let expect: f64 = (0..2)
+                    .map(|d| {
+                        let at = (s * 2 + d) * t + j;
+                        let z = (seg.actions[at] - mean[at]) / std[d];
+                        -0.5 * z * z - std[d].ln() - 0.5 * LN_2PI
+                    })
+                    .sum();
+                worst_logp = worst_logp.max((logp[s * t + j] - expect).abs());
+            }
+        }
+        assert!(worst_logp < TOL, "largest log-density error {worst_logp:e}");
         let mut worst = 0.0f64;
         let mut spread = 0.0f64;
         for k in 0..4 {
