@@ -553,4 +553,33 @@ mod tests {
         assert_eq!(ppo_num_envs(16000, 350), 40);
         assert_eq!(ppo_num_envs(7, 100), 1);
     }
+
+    /// Each table's NDP column becomes an NDP configuration with the table's weight
+    /// scale and basis count, PPO's settings from the same rows, and one episode per
+    /// environment copy per iteration; the task it trains on exposes a controller of
+    /// one DoF per action.
+    #[test]
+    fn ndp_columns_become_ndp_configs_on_controlled_step_tasks() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+        for (table, scale, minibatches) in [(1u8, 20.0, 32), (2, 10.0, 40), (3, 100.0, 32)] {
+            let exp = ExperimentConfig::load(&root.join(format!("table{table}/ndp.toml"))).unwrap();
+            let task = exp.tasks[0].task_for(exp.method);
+            let info = envs::task_info(&task).unwrap();
+            let cfg = algo_config(exp.method, &exp.hyper, &info, 7).unwrap();
+            let AlgoConfig::Ndp(c) = &cfg else {
+                panic!("table {table}: {cfg:?}")
+            };
+            assert_eq!(c.weight_scale, scale, "table {table}");
+            assert_eq!(c.num_basis, 5);
+            assert_eq!(c.ppo.number_minibatches, minibatches);
+            assert_eq!(c.ppo.lr_decay_iterations, 7);
+            assert_eq!(c.ppo.num_envs * info.max_steps, c.ppo.number_samples);
+            cfg.validate().unwrap();
+            let Task::Step(env) = make_task(&cfg, &task, 1).unwrap() else {
+                panic!("table {table}: NDP trains on the step-based task")
+            };
+            let controller = env.controller().expect("a tracking controller");
+            assert_eq!(controller.num_dof(), env.spec().act_dim, "table {table}");
+        }
+    }
 }
