@@ -9,7 +9,8 @@
 //! - `metaworld_black_box/<task>/threads_<n>`: batches of 16 black-box episodes (ProMP,
 //!   end-effector delta controller, simulation) on n threads.
 //!
-//! Run with `cargo bench -p envs --bench metaworld -- --warm-up-time 1 --measurement-time 3`.
+//! Run with `cargo bench -p envs --bench metaworld -- --warm-up-time 1 --measurement-time 3`
+//! (every registered Meta-World task; about 6 minutes).
 
 use std::hint::black_box;
 

@@ -226,7 +226,8 @@ struct Ids {
     obj_qvel: usize,
     /// A body the reset moves (door, drawer, button box, window, hole box).
     fixture: Option<usize>,
-    /// Extra sites: peg head, hole box corners ×4 / button start, hole.
+    /// Extra sites: peg head and the hole box corners ×4 (peg-insert-side); hole and
+    /// button start (buttons); the goal (handle-press).
     sites: [usize; 5],
 }
 
