@@ -12,6 +12,8 @@ use serde::{Deserialize, Serialize};
 use crate::rng::standard_normal;
 use crate::tensor::{leaf, tensor2};
 
+mod fast_tanh;
+
 /// Hidden-layer non-linearity (the tables' "hidden activation").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -25,7 +27,7 @@ pub enum Activation {
 impl Activation {
     fn apply(self, x: Tensor<2>) -> Tensor<2> {
         match self {
-            Activation::Tanh => activation::tanh(x),
+            Activation::Tanh => fast_tanh::tanh(x),
             Activation::Relu => activation::relu(x),
         }
     }
