@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use crate::BenchError;
 use crate::config::{BudgetLevel, Method};
-use crate::plot::{Curve, plot_curves};
+use crate::plot::{Curve, CurveRow, plot_curves};
 use crate::provenance::Provenance;
 use crate::rundir::{
     self, DONE_JSON, MetricRecord, PROVENANCE_JSON, RunSpec, RunSummary, read_json, read_metrics,
@@ -91,14 +91,25 @@ pub fn write_report(out: &Path, input: &ReportInput<'_>) -> Result<String, Bench
         &out.join("metrics.csv"),
         combined_csv(input.runs).as_bytes(),
     )?;
-    let curves = curves(input.runs);
     let labels = labels_in_order(input.runs);
+    let rows = [
+        CurveRow {
+            y_desc: "success rate",
+            y_range: Some((0.0, 1.0)),
+            curves: curves_of(input.runs, SUCCESS_KEY),
+        },
+        CurveRow {
+            y_desc: "mean return",
+            y_range: None,
+            curves: curves_of(input.runs, RETURN_KEY),
+        },
+    ];
     plot_curves(
         &out.join("curves.png"),
         &out.join("curves.svg"),
         input.title,
         &labels,
-        &curves,
+        &rows,
     )?;
     Ok(text)
 }
@@ -195,7 +206,7 @@ pub fn report_markdown(input: &ReportInput<'_>) -> String {
     let _ = writeln!(md, "\n![learning curves](curves.png)\n");
     let _ = writeln!(
         md,
-        "Learning curves: success rate of each iteration's sampled episodes against environment interactions (mean over seeds, band = min to max). Raw per-iteration metrics of every run: `metrics.csv`.\n"
+        "Learning curves: success rate (top) and mean return (bottom) of each iteration's sampled episodes against environment interactions (mean over seeds, band = min to max). Raw per-iteration metrics of every run: `metrics.csv`.\n"
     );
 
     let _ = writeln!(md, "## Compared with the paper\n");
@@ -204,25 +215,35 @@ pub fn report_markdown(input: &ReportInput<'_>) -> String {
     }
     let _ = writeln!(
         md,
-        "\nAt this budget, best method per task variant (final success rate):\n"
+        "\nAt this budget, best method per task variant (final success rate; where no method \
+         succeeds, e.g. on a task without a success criterion such as the reacher, the highest \
+         final return):\n"
     );
     for label in labels_in_order(runs) {
-        let mut best: Option<(Method, f64)> = None;
-        for method in methods_in_order(runs) {
-            let success: Vec<f64> = runs
-                .iter()
-                .filter(|r| r.spec.label == label && r.spec.method == method)
-                .filter_map(|r| r.summary.as_ref().map(|s| s.final_success_rate))
-                .collect();
-            if let Some(ci) = mean_ci(&success)
-                && best.is_none_or(|(_, b)| ci.mean > b)
-            {
-                best = Some((method, ci.mean));
+        let best_of = |pick: fn(&RunSummary) -> f64| {
+            let mut best: Option<(Method, f64)> = None;
+            for method in methods_in_order(runs) {
+                let values: Vec<f64> = runs
+                    .iter()
+                    .filter(|r| r.spec.label == label && r.spec.method == method)
+                    .filter_map(|r| r.summary.as_ref().map(pick))
+                    .collect();
+                if let Some(ci) = mean_ci(&values)
+                    && best.is_none_or(|(_, b)| ci.mean > b)
+                {
+                    best = Some((method, ci.mean));
+                }
             }
-        }
-        match best {
-            Some((_, v)) if v <= 0.0 => {
-                let _ = writeln!(md, "- {label}: no method succeeds yet");
+            best
+        };
+        match best_of(|s| s.final_success_rate) {
+            Some((m, v)) if v <= 0.0 => {
+                let (m, r) = best_of(|s| s.final_return).unwrap_or((m, f64::NAN));
+                let _ = writeln!(
+                    md,
+                    "- {label}: no method succeeds yet; highest final return: {} ({r:.3})",
+                    m.display_name()
+                );
             }
             Some((m, v)) => {
                 let _ = writeln!(md, "- {label}: {} ({v:.3})", m.display_name());
@@ -342,6 +363,13 @@ pub fn combined_csv(runs: &[RunState]) -> String {
 /// Success-rate curves per (label, method): mean over seeds at each iteration that every
 /// seed has reached, with the min–max band.
 pub fn curves(runs: &[RunState]) -> Vec<Curve> {
+    curves_of(runs, SUCCESS_KEY)
+}
+
+/// Curves of the per-iteration metric `key` (e.g. [`SUCCESS_KEY`], [`RETURN_KEY`]) per
+/// (label, method): mean over seeds at each iteration that every seed has reached, with
+/// the min–max band.
+pub fn curves_of(runs: &[RunState], key: &str) -> Vec<Curve> {
     let mut out = Vec::new();
     for label in labels_in_order(runs) {
         for method in methods_in_order(runs) {
@@ -363,7 +391,7 @@ pub fn curves(runs: &[RunState]) -> Vec<Curve> {
                     .collect();
                 let ys: Vec<f64> = cell
                     .iter()
-                    .filter_map(|r| r.metrics[i].values.get(SUCCESS_KEY).copied())
+                    .filter_map(|r| r.metrics[i].values.get(key).copied())
                     .collect();
                 if xs.len() != cell.len() || ys.len() != cell.len() {
                     continue;
@@ -412,6 +440,7 @@ mod tests {
                 values: [
                     (INTERACTIONS_KEY.to_string(), 1000.0 * i as f64),
                     (SUCCESS_KEY.to_string(), success * i as f64 / 3.0),
+                    (RETURN_KEY.to_string(), -10.0 * (1.0 - success) * i as f64),
                 ]
                 .into_iter()
                 .collect(),
@@ -500,6 +529,56 @@ mod tests {
                 && (last.2 - 0.5).abs() < 1e-12
                 && (last.3 - 0.6).abs() < 1e-12
         );
+        std::fs::remove_dir_all(&results).unwrap();
+    }
+
+    #[test]
+    fn without_success_the_report_names_the_best_return_and_plots_returns() {
+        let results = std::env::temp_dir().join(format!("bench-report-ret-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&results);
+        // No success anywhere (a task without a success criterion, like the reacher):
+        // the methods differ only in their final returns, set below.
+        let specs = [
+            spec("sparse", Method::Ppo, 0),
+            spec("sparse", Method::BbrlTrpl, 0),
+        ];
+        for s in &specs {
+            fake_run(&results, s, 0.0, true);
+        }
+        // BBRL-TRPL's final return −1.5 beats PPO's −10.
+        let dir = rundir::run_dir(&results, &specs[1]);
+        let summary = RunSummary {
+            iterations: 3,
+            interactions: 3000,
+            final_success_rate: 0.0,
+            final_return: -1.5,
+            eval_episodes: 10,
+            wall_time_s: 2.0,
+        };
+        write_json(&dir.join(DONE_JSON), &summary).unwrap();
+        let states: Vec<RunState> = specs
+            .iter()
+            .map(|s| RunState::read(&results, s).unwrap())
+            .collect();
+        let input = ReportInput {
+            table: 1,
+            title: "reacher",
+            budget: BudgetLevel::Smoke,
+            runs: &states,
+            paper_claims: &[],
+        };
+        let text = write_report(&results.join("table1"), &input).unwrap();
+        assert!(
+            text.contains(
+                "- sparse: no method succeeds yet; highest final return: BBRL-TRPL (-1.500)"
+            ),
+            "{text}"
+        );
+        // The return curves carry the per-iteration returns: −10 i at iteration i.
+        let ret = curves_of(&states, RETURN_KEY);
+        let ppo = ret.iter().find(|c| c.method == "PPO").unwrap();
+        let ys: Vec<f64> = ppo.points.iter().map(|p| p.1).collect();
+        assert_eq!(ys, vec![-10.0, -20.0, -30.0]);
         std::fs::remove_dir_all(&results).unwrap();
     }
 }
