@@ -74,9 +74,17 @@ pub mod model_files {
     pub const METAWORLD_PLATE_SLIDE: &str = "metaworld/sawyer_xyz/sawyer_plate_slide.xml";
     /// Meta-World handle-press (`handle-press-v3`).
     pub const METAWORLD_HANDLE_PRESS: &str = "metaworld/sawyer_xyz/sawyer_handle_press.xml";
-    /// Every Meta-World model file the project uses (drawer-open, window-close and
-    /// door-close share the drawer, window and door models).
-    pub const METAWORLD_ALL: [&str; 16] = [
+    /// Meta-World handle-press-side (`handle-press-side-v3`): the handle box turned by 90°.
+    pub const METAWORLD_HANDLE_PRESS_SIDE: &str =
+        "metaworld/sawyer_xyz/sawyer_handle_press_sideways.xml";
+    /// Meta-World plate-slide-side and plate-slide-back-side: the goal slot beside the plate.
+    pub const METAWORLD_PLATE_SLIDE_SIDE: &str =
+        "metaworld/sawyer_xyz/sawyer_plate_slide_sideway.xml";
+    /// Every Meta-World model file the project uses (drawer-open, window-close,
+    /// door-close and plate-slide-back share the drawer, window, door and plate models).
+    pub const METAWORLD_ALL: [&str; 18] = [
+        METAWORLD_HANDLE_PRESS_SIDE,
+        METAWORLD_PLATE_SLIDE_SIDE,
         METAWORLD_PLATE_SLIDE,
         METAWORLD_HANDLE_PRESS,
         METAWORLD_BUTTON_PRESS_WALL,

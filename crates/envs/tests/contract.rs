@@ -8,8 +8,49 @@ use envs::{EpisodeJob, StepOutcome, TaskKind};
 use rand::SeedableRng;
 
 /// Registered names per kind: box pushing (3), reacher (2), hopper jump (1), beer pong
-/// (1), table tennis (1), Meta-World (19).
-const NUM_FAMILIES_AND_VARIANTS: usize = 27;
+/// (1), table tennis (1), Meta-World (23).
+const NUM_FAMILIES_AND_VARIANTS: usize = 31;
+/// The Meta-World names are checked in this many groups, one `#[test]` each, so the
+/// harness runs them in parallel.
+const METAWORLD_GROUPS: usize = 4;
+/// The step-based names of the other families likewise.
+const OTHER_GROUPS: usize = 3;
+
+/// Which registered names a test checks: the `g`-th of the interleaved groups of the
+/// other families' names ([`OTHER_GROUPS`]) or of the Meta-World names
+/// ([`METAWORLD_GROUPS`]).
+#[derive(Clone, Copy)]
+enum Part {
+    Other(usize),
+    MetaWorld(usize),
+}
+
+/// The registered names of `kind` in `part`.
+fn names_of(kind: TaskKind, part: Part) -> Vec<&'static str> {
+    let names = envs::task_names_of(kind);
+    assert_eq!(names.len(), NUM_FAMILIES_AND_VARIANTS);
+    let (mw, other): (Vec<_>, Vec<_>) =
+        names.into_iter().partition(|n| n.starts_with("metaworld_"));
+    let (names, groups, g) = match part {
+        Part::Other(g) => (other, OTHER_GROUPS, g),
+        Part::MetaWorld(g) => (mw, METAWORLD_GROUPS, g),
+    };
+    names
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| i % groups == g)
+        .map(|(_, n)| n)
+        .collect()
+}
+
+/// Every name of `kind`, all groups of both parts.
+fn all_of(kind: TaskKind) -> Vec<&'static str> {
+    (0..OTHER_GROUPS)
+        .map(Part::Other)
+        .chain((0..METAWORLD_GROUPS).map(Part::MetaWorld))
+        .flat_map(|p| names_of(kind, p))
+        .collect()
+}
 /// Black-box weights are drawn from ±this; learned times uniformly within their bounds.
 const WEIGHT_RANGE: f64 = 0.5;
 
@@ -82,11 +123,10 @@ fn step_rollout(name: &str, seed: u64) -> (Vec<f64>, Vec<f64>) {
     (trace, rewards)
 }
 
-#[test]
-fn every_step_based_task_keeps_the_contract() {
-    let names = envs::task_names_of(TaskKind::StepBased);
-    assert_eq!(names.len(), NUM_FAMILIES_AND_VARIANTS);
-    for name in names {
+/// The step-based contract for each of `names`.
+fn step_based_contract(names: &[&str]) {
+    assert!(!names.is_empty());
+    for &name in names {
         let (obs_a, rew_a) = step_rollout(name, 1);
         let (obs_b, rew_b) = step_rollout(name, 1);
         let (obs_c, _) = step_rollout(name, 2);
@@ -108,11 +148,10 @@ fn every_step_based_task_keeps_the_contract() {
     }
 }
 
-#[test]
-fn every_black_box_task_keeps_the_contract() {
-    let names = envs::task_names_of(TaskKind::BlackBox);
-    assert_eq!(names.len(), NUM_FAMILIES_AND_VARIANTS);
-    for name in names {
+/// The black-box contract for each of `names`.
+fn black_box_contract(names: &[&str]) {
+    assert!(!names.is_empty());
+    for &name in names {
         let env = envs::make_episodic(name, 2).expect(name);
         let seeds = [10, 11, 12];
         let contexts = env.sample_contexts(&seeds).unwrap();
@@ -170,5 +209,80 @@ fn every_black_box_task_keeps_the_contract() {
             "{name}: different episodes, same outcome"
         );
     }
+}
+
+#[test]
+fn every_step_based_task_keeps_the_contract_other_0() {
+    step_based_contract(&names_of(TaskKind::StepBased, Part::Other(0)));
+}
+
+#[test]
+fn every_step_based_task_keeps_the_contract_other_1() {
+    step_based_contract(&names_of(TaskKind::StepBased, Part::Other(1)));
+}
+
+#[test]
+fn every_step_based_task_keeps_the_contract_other_2() {
+    step_based_contract(&names_of(TaskKind::StepBased, Part::Other(2)));
+}
+
+#[test]
+fn every_black_box_task_keeps_the_contract() {
+    let names: Vec<_> = (0..OTHER_GROUPS)
+        .flat_map(|g| names_of(TaskKind::BlackBox, Part::Other(g)))
+        .collect();
+    black_box_contract(&names);
     assert!(envs::make_episodic("no_such_task_bb", 1).is_err());
+}
+
+#[test]
+fn every_step_based_metaworld_task_keeps_the_contract_group_0() {
+    step_based_contract(&names_of(TaskKind::StepBased, Part::MetaWorld(0)));
+}
+
+#[test]
+fn every_step_based_metaworld_task_keeps_the_contract_group_1() {
+    step_based_contract(&names_of(TaskKind::StepBased, Part::MetaWorld(1)));
+}
+
+#[test]
+fn every_step_based_metaworld_task_keeps_the_contract_group_2() {
+    step_based_contract(&names_of(TaskKind::StepBased, Part::MetaWorld(2)));
+}
+
+#[test]
+fn every_step_based_metaworld_task_keeps_the_contract_group_3() {
+    step_based_contract(&names_of(TaskKind::StepBased, Part::MetaWorld(3)));
+}
+
+#[test]
+fn every_black_box_metaworld_task_keeps_the_contract_group_0() {
+    black_box_contract(&names_of(TaskKind::BlackBox, Part::MetaWorld(0)));
+}
+
+#[test]
+fn every_black_box_metaworld_task_keeps_the_contract_group_1() {
+    black_box_contract(&names_of(TaskKind::BlackBox, Part::MetaWorld(1)));
+}
+
+#[test]
+fn every_black_box_metaworld_task_keeps_the_contract_group_2() {
+    black_box_contract(&names_of(TaskKind::BlackBox, Part::MetaWorld(2)));
+}
+
+#[test]
+fn every_black_box_metaworld_task_keeps_the_contract_group_3() {
+    black_box_contract(&names_of(TaskKind::BlackBox, Part::MetaWorld(3)));
+}
+
+/// The groups cover every registered name exactly once.
+#[test]
+fn the_groups_cover_every_name() {
+    for kind in [TaskKind::StepBased, TaskKind::BlackBox] {
+        let mut all = all_of(kind);
+        all.sort_unstable();
+        let mut want = envs::task_names_of(kind);
+        want.sort_unstable();
+        assert_eq!(all, want);
+    }
 }

@@ -584,21 +584,122 @@ fn plate_slide_oracle() {
 }
 
 /// Above the handle's grip, then press it down past the goal.
+fn handle_down(env: &MetaWorld, obs: &[f64], m: &mut Memory) -> [f64; 4] {
+    let tcp = env.tcp();
+    let v = View(obs);
+    let handle = v.obj();
+    match m.phase {
+        0 => {
+            let above = add(handle, [0.0, 0.0, 0.04]);
+            if norm(sub(tcp, above)) < 0.01 {
+                m.phase = 1;
+            }
+            toward(tcp, above, 1.0)
+        }
+        _ => toward(tcp, [handle[0], handle[1], v.goal()[2] - 0.05], 1.0),
+    }
+}
+
 #[test]
 fn handle_press_oracle() {
-    check(MetaWorldTask::HandlePress, |env, obs, m| {
-        let tcp = env.tcp();
-        let v = View(obs);
-        let handle = v.obj();
-        match m.phase {
-            0 => {
-                let above = add(handle, [0.0, 0.0, 0.04]);
-                if norm(sub(tcp, above)) < 0.01 {
-                    m.phase = 1;
-                }
-                toward(tcp, above, 1.0)
+    check(MetaWorldTask::HandlePress, handle_down);
+}
+
+/// The side handle points along +x; its grip end is pressed the same way.
+#[test]
+fn handle_press_side_oracle() {
+    check(MetaWorldTask::HandlePressSide, handle_down);
+}
+
+/// Push a plate along −x from behind (plate-slide-side): above the point 0.08 m behind
+/// it, down to the table, then towards 0.03 m short of the goal. The plate's y slide
+/// starts at y = 0.6, so the goal's y is clamped to that before the sideways error (doubled
+/// to steer the plate onto the goal's line) is added.
+fn push_plate_side(env: &MetaWorld, obs: &[f64], m: &mut Memory) -> [f64; 4] {
+    let tcp = env.tcp();
+    let v = View(obs);
+    let plate = v.obj();
+    let goal = v.goal();
+    let behind = [plate[0] + 0.08, plate[1], plate[2]];
+    match m.phase {
+        0 => {
+            let above = add(behind, [0.0, 0.0, 0.1]);
+            if norm(sub(tcp, above)) < 0.015 {
+                m.phase = 1;
             }
-            _ => toward(tcp, [handle[0], handle[1], v.goal()[2] - 0.05], 1.0),
+            toward(tcp, above, 1.0)
         }
+        1 => {
+            if (tcp[2] - behind[2]).abs() < 0.01 {
+                m.phase = 2;
+            }
+            toward(tcp, behind, 1.0)
+        }
+        _ => {
+            let gy = goal[1].max(PLATE_Y_MIN);
+            toward(tcp, [goal[0] + 0.03, gy + (gy - plate[1]), plate[2]], 1.0)
+        }
+    }
+}
+
+/// The lowest y the plate's slide allows (m): the slide's lower limit 0 at the channel's
+/// y of 0.6.
+const PLATE_Y_MIN: f64 = 0.6;
+
+#[test]
+fn plate_slide_side_oracle() {
+    check(MetaWorldTask::PlateSlideSide, push_plate_side);
+}
+
+/// Drag a plate that sits inside its goal slot out along the horizontal unit direction
+/// `dir` (the slot blocks the side behind it): the closed fingers are pressed onto the
+/// plate's leading half and moved to the goal; friction carries the plate.
+fn drag_plate(env: &MetaWorld, obs: &[f64], m: &mut Memory, dir: [f64; 2]) -> [f64; 4] {
+    let tcp = env.tcp();
+    let v = View(obs);
+    let plate = v.obj();
+    let goal = v.goal();
+    let on = [
+        plate[0] + 0.03 * dir[0],
+        plate[1] + 0.03 * dir[1],
+        plate[2] - 0.03,
+    ];
+    match m.phase {
+        0 => {
+            let above = [on[0], on[1], plate[2] + 0.1];
+            if xy_dist(tcp, above) < 0.01 {
+                m.phase = 1;
+            }
+            toward(tcp, above, 1.0)
+        }
+        1 => {
+            m.count += 1;
+            if m.count > 40 {
+                m.phase = 2;
+            }
+            toward(tcp, on, 1.0)
+        }
+        _ => {
+            let to = [
+                goal[0] + 0.03 * dir[0] + (goal[0] - plate[0]) * dir[1].abs(),
+                goal[1] + 0.03 * dir[1] + (goal[1] - plate[1]) * dir[0].abs(),
+                on[2],
+            ];
+            toward(tcp, to, 1.0)
+        }
+    }
+}
+
+#[test]
+fn plate_slide_back_oracle() {
+    check(MetaWorldTask::PlateSlideBack, |env, obs, m| {
+        drag_plate(env, obs, m, [0.0, -1.0])
+    });
+}
+
+#[test]
+fn plate_slide_back_side_oracle() {
+    check(MetaWorldTask::PlateSlideBackSide, |env, obs, m| {
+        drag_plate(env, obs, m, [1.0, 0.0])
     });
 }

@@ -325,7 +325,8 @@ impl MetaWorld {
             | MetaWorldTask::ButtonPressTopdown
             | MetaWorldTask::ButtonPressTopdownWall
             | MetaWorldTask::DoorClose
-            | MetaWorldTask::HandlePress => self.sim.data().qpos()[self.ids.obj_qpos],
+            | MetaWorldTask::HandlePress
+            | MetaWorldTask::HandlePressSide => self.sim.data().qpos()[self.ids.obj_qpos],
             _ => 0.0,
         }
     }
@@ -500,7 +501,7 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
         }
         DrawerOpen => (joint("goal_slidey")?, Some(sim.body_id("drawer")?), [0; 5]),
         WindowClose => (joint("window_slide")?, Some(sim.body_id("window")?), [0; 5]),
-        PlateSlide => {
+        PlateSlide | PlateSlideSide | PlateSlideBack | PlateSlideBackSide => {
             let (x, vx) = joint("goal_slidex")?;
             let (y, vy) = joint("goal_slidey")?;
             if (y, vy) != (x + 1, vx + 1) {
@@ -511,9 +512,16 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
                     got: y,
                 });
             }
-            ((x, vx), Some(sim.body_id("puck_goal")?), [0; 5])
+            // The goal slot moves with the goal (plate-slide) or the plate's start
+            // (back-side); the other two leave it where the model has it (the reference
+            // writes its computed position only, which the next kinematics overwrite).
+            let fixture = match task {
+                PlateSlide | PlateSlideBackSide => Some(sim.body_id("puck_goal")?),
+                _ => None,
+            };
+            ((x, vx), fixture, [0; 5])
         }
-        HandlePress => (
+        HandlePress | HandlePressSide => (
             joint_of_body("handle_link")?,
             Some(sim.body_id("box")?),
             [sim.site_id("goalPress")?, 0, 0, 0, 0],
@@ -699,14 +707,20 @@ impl Env for MetaWorld {
                 self.set_object_joint(0.0, true);
             }
             ButtonPressTopdown | ButtonPressTopdownWall => e.obj_init = c3(0),
-            PlateSlide => {
+            PlateSlide | PlateSlideSide | PlateSlideBack | PlateSlideBackSide => {
                 e.obj_init = c3(0);
                 e.target = c3(3);
-                // Both slides at 0 (velocities as they are).
+                // The two slides (velocities as they are): at 0, or the plate moved
+                // back by 0.15 m (back), or sideways by −0.15 m (back-side).
+                let slides = match self.task {
+                    PlateSlideBack => [0.0, 0.15],
+                    PlateSlideBackSide => [-0.15, 0.0],
+                    _ => [0.0, 0.0],
+                };
                 let qa = self.ids.obj_qpos;
-                self.sim.data_mut().qpos_mut()[qa..qa + 2].fill(0.0);
+                self.sim.data_mut().qpos_mut()[qa..qa + 2].copy_from_slice(&slides);
             }
-            HandlePress => {
+            HandlePress | HandlePressSide => {
                 e.obj_init = c3(0);
                 self.set_object_joint(-0.001, true);
             }
@@ -742,7 +756,7 @@ impl Env for MetaWorld {
         self.sim.forward();
         match self.task {
             DrawerClose => e.obj_init = self.obj_pos(),
-            HandlePress => {
+            HandlePress | HandlePressSide => {
                 e.target = self.sim.site_pos(self.ids.sites[0]);
                 e.aux_init = self.obj_pos();
             }

@@ -54,6 +54,14 @@ pub enum MetaWorldTask {
     PlateSlide,
     /// `handle-press-v3`: press a lever handle down.
     HandlePress,
+    /// `handle-press-side-v3`: press down a handle that points along +x.
+    HandlePressSide,
+    /// `plate-slide-side-v3`: slide the plate sideways (along −x) into a slot.
+    PlateSlideSide,
+    /// `plate-slide-back-v3`: slide the plate back (along −y, towards the robot).
+    PlateSlideBack,
+    /// `plate-slide-back-side-v3`: slide the plate from the side slot back along +x.
+    PlateSlideBackSide,
 }
 
 /// Where a task reads its object's position (the observation's object block).
@@ -144,7 +152,7 @@ impl MetaWorldTask {
     ];
 
     /// Every task, in registry order.
-    pub const ALL: [MetaWorldTask; 19] = [
+    pub const ALL: [MetaWorldTask; 23] = [
         MetaWorldTask::Reach,
         MetaWorldTask::Push,
         MetaWorldTask::PickPlace,
@@ -164,6 +172,10 @@ impl MetaWorldTask {
         MetaWorldTask::DoorClose,
         MetaWorldTask::PlateSlide,
         MetaWorldTask::HandlePress,
+        MetaWorldTask::HandlePressSide,
+        MetaWorldTask::PlateSlideSide,
+        MetaWorldTask::PlateSlideBack,
+        MetaWorldTask::PlateSlideBackSide,
     ];
 
     /// The task's constant description.
@@ -384,6 +396,51 @@ impl MetaWorldTask {
                 obj_quat: QuatSource::Zero,
                 ..base
             },
+            HandlePressSide => TaskSpec {
+                name: "metaworld_handle_press_side",
+                model_file: model_files::METAWORLD_HANDLE_PRESS_SIDE,
+                rand_low: &[-0.35, 0.65, -0.001],
+                rand_high: &[-0.25, 0.75, 0.001],
+                obj_pos: PosSource::Site("handleStart"),
+                obj_quat: QuatSource::Zero,
+                ..base
+            },
+            PlateSlideSide => TaskSpec {
+                name: "metaworld_plate_slide_side",
+                model_file: model_files::METAWORLD_PLATE_SLIDE_SIDE,
+                hand_init: HAND_MID_F32,
+                rand_low: &[0.0, 0.6, 0.0, -0.3, 0.54, 0.0],
+                rand_high: &[0.0, 0.6, 0.0, -0.25, 0.66, 0.0],
+                goal_low: [-0.3, 0.54, 0.0],
+                goal_high: [-0.25, 0.66, 0.0],
+                obj_pos: PosSource::Geom("puck"),
+                obj_quat: QuatSource::GeomMat("puck"),
+                ..base
+            },
+            PlateSlideBack => TaskSpec {
+                name: "metaworld_plate_slide_back",
+                model_file: model_files::METAWORLD_PLATE_SLIDE,
+                hand_init: HAND_MID_F32,
+                rand_low: &[0.0, 0.85, 0.0, -0.1, 0.6, 0.015],
+                rand_high: &[0.0, 0.85, 0.0, 0.1, 0.6, 0.015],
+                goal_low: [-0.1, 0.6, 0.015],
+                goal_high: [0.1, 0.6, 0.015],
+                obj_pos: PosSource::Geom("puck"),
+                obj_quat: QuatSource::GeomMat("puck"),
+                ..base
+            },
+            PlateSlideBackSide => TaskSpec {
+                name: "metaworld_plate_slide_back_side",
+                model_file: model_files::METAWORLD_PLATE_SLIDE_SIDE,
+                hand_init: HAND_MID_F32,
+                rand_low: &[-0.25, 0.6, 0.0, -0.05, 0.6, 0.015],
+                rand_high: &[-0.25, 0.6, 0.0, 0.15, 0.6, 0.015],
+                goal_low: [-0.05, 0.6, 0.015],
+                goal_high: [0.15, 0.6, 0.015],
+                obj_pos: PosSource::Geom("puck"),
+                obj_quat: QuatSource::GeomMat("puck"),
+                ..base
+            },
         }
     }
 
@@ -497,7 +554,10 @@ pub fn evaluate(task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
         }
         MetaWorldTask::DoorClose => door_close(s, e),
         MetaWorldTask::PlateSlide => plate_slide(s, e),
-        MetaWorldTask::HandlePress => handle_press(s, e),
+        MetaWorldTask::HandlePress | MetaWorldTask::HandlePressSide => handle_press(s, e),
+        MetaWorldTask::PlateSlideSide
+        | MetaWorldTask::PlateSlideBack
+        | MetaWorldTask::PlateSlideBackSide => plate_slide_other(s, e),
     }
 }
 
@@ -1116,6 +1176,42 @@ pub fn plate_slide(s: &MwState, e: &MwEpisode) -> MwEval {
     }
 }
 
+/// Plate-slide-side, -back and -back-side: the same two long tails as plate-slide but with
+/// the target radius taken off both margins, `1.5 · near` away from the plate, `2 + 7 ·
+/// in_place` once the TCP is low (z ≤ 0.03) and within 0.07 of the plate, 10 within 0.05
+/// of the goal; success at ≤ 0.07.
+pub fn plate_slide_other(s: &MwState, e: &MwEpisode) -> MwEval {
+    let obj_to_target = dist3(s.obj, e.target);
+    let in_place = tolerance(
+        obj_to_target,
+        (0.0, TARGET_RADIUS),
+        dist3(e.obj_init, e.target) - TARGET_RADIUS,
+        Sigmoid::LongTail,
+    );
+    let tcp_to_obj = dist3(s.tcp, s.obj);
+    let near = tolerance(
+        tcp_to_obj,
+        (0.0, TARGET_RADIUS),
+        dist3(e.init_tcp, e.obj_init) - TARGET_RADIUS,
+        Sigmoid::LongTail,
+    );
+    let mut reward = 1.5 * near;
+    if s.tcp[2] <= 0.03 && tcp_to_obj < 0.07 {
+        reward = 2.0 + 7.0 * in_place;
+    }
+    if obj_to_target < TARGET_RADIUS {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: near,
+        in_place,
+    }
+}
+
 /// Handle-press's success and in-place radius (m, in z).
 pub const HANDLE_RADIUS: f64 = 0.02;
 
@@ -1661,5 +1757,80 @@ mod tests {
         };
         let r = handle_press(&down, &e);
         assert!(r.success && r.reward == 10.0, "{r:?}");
+    }
+    #[test]
+    fn plate_slide_variants_pay_the_low_push_and_take_the_radius_off_the_margins() {
+        let e = MwEpisode {
+            target: [-0.25, 0.6, 0.0],
+            obj_init: [0.0, 0.6, 0.0],
+            init_tcp: [0.0, 0.6, 0.15],
+            ..episode()
+        };
+        // Margins: ‖obj_init − target‖ − 0.05 = 0.2, ‖init_tcp − obj_init‖ − 0.05 = 0.1.
+        // TCP above the plate (z 0.1 > 0.03), 0.085 away: 1.5 · lt((0.085 − 0.05)/0.1).
+        let high = MwState {
+            obj: [0.0, 0.6, 0.015],
+            tcp: [0.0, 0.6, 0.1],
+            ..MwState::default()
+        };
+        for task in [
+            MetaWorldTask::PlateSlideSide,
+            MetaWorldTask::PlateSlideBack,
+            MetaWorldTask::PlateSlideBackSide,
+        ] {
+            let r = evaluate(task, &high, &e);
+            let want = 1.5 * lt(0.35);
+            assert!((r.reward - want).abs() < 1e-9, "{task:?}: {r:?} vs {want}");
+            assert!(!r.success);
+        }
+        // Low TCP (z 0.02) 0.0539 from the plate, plate 0.15 from the goal:
+        // 2 + 7 · lt((0.15 − 0.05)/0.2).
+        let low = MwState {
+            obj: [-0.1, 0.6, 0.0],
+            tcp: [-0.05, 0.6, 0.02],
+            ..MwState::default()
+        };
+        let r = plate_slide_other(&low, &e);
+        let want = 2.0 + 7.0 * lt(0.5);
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        // 0.06 from the goal: success, not yet 10; 0.04: 10.
+        let near = MwState {
+            obj: [-0.19, 0.6, 0.0],
+            tcp: [-0.14, 0.6, 0.02],
+            ..low
+        };
+        let r = plate_slide_other(&near, &e);
+        assert!(
+            r.success && (r.reward - 2.0 - 7.0 * lt(0.05)).abs() < 1e-9,
+            "{r:?}"
+        );
+        let at = MwState {
+            obj: [-0.21, 0.6, 0.0],
+            ..low
+        };
+        let r = plate_slide_other(&at, &e);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
+    }
+
+    #[test]
+    fn handle_press_side_uses_the_handle_press_reward() {
+        let e = MwEpisode {
+            target: [-0.084, 0.7, 0.075],
+            aux_init: [-0.084, 0.7, 0.172],
+            init_tcp: [0.0, 0.6, 0.15],
+            ..episode()
+        };
+        // TCP 0.03 beside the handle, handle 0.05 above the goal:
+        // H(lt((0.03 − 0.02)/(‖aux − init_tcp‖ − 0.02)), lt((0.05 − 0.02)/0.077)).
+        let s = MwState {
+            obj: [-0.084, 0.7, 0.125],
+            tcp: [-0.054, 0.7, 0.125],
+            ..MwState::default()
+        };
+        let r = evaluate(MetaWorldTask::HandlePressSide, &s, &e);
+        let reach = lt(0.01 / (dist3(e.aux_init, e.init_tcp) - 0.02));
+        let want = 10.0 * hamacher_product(reach, lt(0.03 / 0.077));
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        assert!(!r.success);
     }
 }
