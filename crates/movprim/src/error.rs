@@ -23,6 +23,15 @@ pub enum MpError {
         /// [`crate::MAX_BASIS`].
         max: usize,
     },
+    /// Fewer basis functions than a formulation needs (the NDP DMP spaces its centres by
+    /// `k/(N − 1)`, so it needs at least two).
+    #[error("`num_basis` = {num_basis} is too small, at least {min} are needed")]
+    TooFewBasisFunctions {
+        /// The configured number of basis functions.
+        num_basis: usize,
+        /// The smallest supported number.
+        min: usize,
+    },
     /// A value that must be finite and strictly positive is not.
     #[error("`{name}` must be finite and positive, got {value}")]
     NonPositive {
@@ -157,7 +166,9 @@ impl MpError {
             | MpError::NotWholeRows { name, .. }
             | MpError::NonFiniteInput { name, .. }
             | MpError::NotPositiveDefinite { name } => Some(name),
-            MpError::TooManyBasisFunctions { .. } => Some("num_basis"),
+            MpError::TooManyBasisFunctions { .. } | MpError::TooFewBasisFunctions { .. } => {
+                Some("num_basis")
+            }
             MpError::NoTimeSteps { .. } => Some("dt"),
             MpError::GridTooLarge { .. } => Some("basis_dt"),
             MpError::AlphaTooLarge { .. } => Some("alpha"),

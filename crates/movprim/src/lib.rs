@@ -31,7 +31,9 @@
 //! Layers, bottom up: [`phase`] (linear and exponential phase), [`basis`] (normalised RBFs
 //! with zero-start/zero-goal padding), then the generators (ProMP, DMP, ProDMP; see
 //! [`primitive`] for the parameter layout and shapes), and [`distribution`] for the
-//! Gaussian trajectory distribution of ProMP/ProDMP.
+//! Gaussian trajectory distribution of ProMP/ProDMP. [`ndp_dmp`] holds the DMP in the
+//! formulation of Neural Dynamic Policies ([`NdpDmp`]), a separate type because its phase,
+//! forcing and integrator differ from the standard DMP's.
 
 pub mod basis;
 pub mod config;
@@ -39,6 +41,7 @@ pub mod distribution;
 mod dmp;
 mod error;
 mod kernel;
+pub mod ndp_dmp;
 pub mod phase;
 pub mod primitive;
 mod prodmp;
@@ -47,6 +50,7 @@ mod promp;
 pub use config::{DmpConfig, MpConfig, ProDmpConfig, ProMpConfig};
 pub use distribution::TrajectoryDistribution;
 pub use error::MpError;
+pub use ndp_dmp::{NdpDmp, NdpDmpConfig};
 pub use primitive::{MAX_BASIS, MovementPrimitive, Trajectory};
 
 #[cfg(test)]

@@ -104,7 +104,7 @@ pub struct MovementPrimitive {
     pub(crate) engine: Engine,
 }
 
-fn positive(name: &'static str, value: f64) -> Result<f64, MpError> {
+pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64, MpError> {
     if value.is_finite() && value > 0.0 {
         Ok(value)
     } else {
@@ -120,7 +120,7 @@ fn non_negative(name: &'static str, value: f64) -> Result<f64, MpError> {
     }
 }
 
-fn finite(name: &'static str, value: f64) -> Result<f64, MpError> {
+pub(crate) fn finite(name: &'static str, value: f64) -> Result<f64, MpError> {
     if value.is_finite() {
         Ok(value)
     } else {
@@ -128,7 +128,7 @@ fn finite(name: &'static str, value: f64) -> Result<f64, MpError> {
     }
 }
 
-fn check_finite(name: &'static str, values: &[f64]) -> Result<(), MpError> {
+pub(crate) fn check_finite(name: &'static str, values: &[f64]) -> Result<(), MpError> {
     if values.iter().all(|v| v.is_finite()) {
         return Ok(());
     }
@@ -140,7 +140,11 @@ fn check_finite(name: &'static str, values: &[f64]) -> Result<(), MpError> {
     Err(MpError::NonFiniteInput { name, index, value })
 }
 
-fn check_len(name: &'static str, values: &[f64], expected: usize) -> Result<(), MpError> {
+pub(crate) fn check_len(
+    name: &'static str,
+    values: &[f64],
+    expected: usize,
+) -> Result<(), MpError> {
     if values.len() == expected {
         Ok(())
     } else {
