@@ -703,3 +703,44 @@ fn plate_slide_back_side_oracle() {
         drag_plate(env, obs, m, [1.0, 0.0])
     });
 }
+
+/// Lift a pressed-down handle from below: the closed fingers come in low from the robot's
+/// side (0.07 m in −y, 0.05 m below the handle's reference site), move under the site and
+/// rise slowly (at most 3 mm per step: the handle's slide is strongly damped, and a fast
+/// rise pushes the fingers aside) to the goal's height; the handle rides on them.
+fn lift_from_below(env: &MetaWorld, obs: &[f64], m: &mut Memory) -> [f64; 4] {
+    let tcp = env.tcp();
+    let v = View(obs);
+    let handle = v.obj();
+    let under = add(handle, [0.0, 0.0, -0.05]);
+    let front = add(under, [0.0, -0.07, 0.0]);
+    match m.phase {
+        0 => {
+            if xy_dist(tcp, front) < 0.01 && tcp[2] < front[2] + 0.015 {
+                m.phase = 1;
+            }
+            toward(tcp, front, 1.0)
+        }
+        1 => {
+            if xy_dist(tcp, under) < 0.01 {
+                m.phase = 2;
+            }
+            toward(tcp, under, 1.0)
+        }
+        _ => {
+            let mut a = toward(tcp, [handle[0], handle[1], v.goal()[2] - 0.02], 1.0);
+            a[2] = a[2].min(0.3);
+            a
+        }
+    }
+}
+
+#[test]
+fn handle_pull_oracle() {
+    check(MetaWorldTask::HandlePull, lift_from_below);
+}
+
+#[test]
+fn handle_pull_side_oracle() {
+    check(MetaWorldTask::HandlePullSide, lift_from_below);
+}

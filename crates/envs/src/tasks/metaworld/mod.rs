@@ -326,7 +326,9 @@ impl MetaWorld {
             | MetaWorldTask::ButtonPressTopdownWall
             | MetaWorldTask::DoorClose
             | MetaWorldTask::HandlePress
-            | MetaWorldTask::HandlePressSide => self.sim.data().qpos()[self.ids.obj_qpos],
+            | MetaWorldTask::HandlePressSide
+            | MetaWorldTask::HandlePull
+            | MetaWorldTask::HandlePullSide => self.sim.data().qpos()[self.ids.obj_qpos],
             _ => 0.0,
         }
     }
@@ -526,6 +528,11 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
             Some(sim.body_id("box")?),
             [sim.site_id("goalPress")?, 0, 0, 0, 0],
         ),
+        HandlePull | HandlePullSide => (
+            joint_of_body("handle_link")?,
+            Some(sim.body_id("box")?),
+            [sim.site_id("goalPull")?, 0, 0, 0, 0],
+        ),
         DoorOpen | DoorClose => (joint("doorjoint")?, Some(sim.body_id("door")?), [0; 5]),
         DrawerClose => (joint("goal_slidey")?, Some(sim.body_id("drawer")?), [0; 5]),
         ButtonPress | ButtonPressWall | ButtonPressTopdown | ButtonPressTopdownWall => (
@@ -724,6 +731,11 @@ impl Env for MetaWorld {
                 e.obj_init = c3(0);
                 self.set_object_joint(-0.001, true);
             }
+            HandlePull | HandlePullSide => {
+                // Pressed down by 0.1 m (the handle's vertical slide at its lower limit).
+                e.obj_init = c3(0);
+                self.set_object_joint(-0.1, true);
+            }
             DoorClose => {
                 e.obj_init = c3(0);
                 e.target = add3(c3(0), [0.2, -0.2, 0.0]);
@@ -759,6 +771,12 @@ impl Env for MetaWorld {
             HandlePress | HandlePressSide => {
                 e.target = self.sim.site_pos(self.ids.sites[0]);
                 e.aux_init = self.obj_pos();
+            }
+            HandlePull => e.target = self.sim.site_pos(self.ids.sites[0]),
+            HandlePullSide => {
+                e.target = self.sim.site_pos(self.ids.sites[0]);
+                // The reference's initial object here is the handle after placement.
+                e.obj_init = self.obj_pos();
             }
             ButtonPress | ButtonPressWall | ButtonPressTopdown | ButtonPressTopdownWall => {
                 // Front buttons travel along y, the top-down ones along z.

@@ -62,6 +62,10 @@ pub enum MetaWorldTask {
     PlateSlideBack,
     /// `plate-slide-back-side-v3`: slide the plate from the side slot back along +x.
     PlateSlideBackSide,
+    /// `handle-pull-v3`: pull a pressed-down lever handle up.
+    HandlePull,
+    /// `handle-pull-side-v3`: pull up a pressed-down handle that points along +x.
+    HandlePullSide,
 }
 
 /// Where a task reads its object's position (the observation's object block).
@@ -152,7 +156,7 @@ impl MetaWorldTask {
     ];
 
     /// Every task, in registry order.
-    pub const ALL: [MetaWorldTask; 23] = [
+    pub const ALL: [MetaWorldTask; 25] = [
         MetaWorldTask::Reach,
         MetaWorldTask::Push,
         MetaWorldTask::PickPlace,
@@ -176,6 +180,8 @@ impl MetaWorldTask {
         MetaWorldTask::PlateSlideSide,
         MetaWorldTask::PlateSlideBack,
         MetaWorldTask::PlateSlideBackSide,
+        MetaWorldTask::HandlePull,
+        MetaWorldTask::HandlePullSide,
     ];
 
     /// The task's constant description.
@@ -405,6 +411,26 @@ impl MetaWorldTask {
                 obj_quat: QuatSource::Zero,
                 ..base
             },
+            HandlePull => TaskSpec {
+                name: "metaworld_handle_pull",
+                model_file: model_files::METAWORLD_HANDLE_PRESS,
+                rand_low: &[-0.1, 0.8, -0.001],
+                rand_high: &[0.1, 0.9, 0.001],
+                goal_low: [-0.1, 0.55, 0.04],
+                goal_high: [0.1, 0.7, 0.18],
+                obj_pos: PosSource::Site("handleRight"),
+                obj_quat: QuatSource::Zero,
+                ..base
+            },
+            HandlePullSide => TaskSpec {
+                name: "metaworld_handle_pull_side",
+                model_file: model_files::METAWORLD_HANDLE_PRESS_SIDE,
+                rand_low: &[-0.35, 0.65, 0.0],
+                rand_high: &[-0.25, 0.75, 0.0],
+                obj_pos: PosSource::Site("handleCenter"),
+                obj_quat: QuatSource::Zero,
+                ..base
+            },
             PlateSlideSide => TaskSpec {
                 name: "metaworld_plate_slide_side",
                 model_file: model_files::METAWORLD_PLATE_SLIDE_SIDE,
@@ -558,6 +584,8 @@ pub fn evaluate(task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
         MetaWorldTask::PlateSlideSide
         | MetaWorldTask::PlateSlideBack
         | MetaWorldTask::PlateSlideBackSide => plate_slide_other(s, e),
+        MetaWorldTask::HandlePull => handle_pull(s, e),
+        MetaWorldTask::HandlePullSide => handle_pull_side(s, e),
     }
 }
 
@@ -1212,6 +1240,91 @@ pub fn plate_slide_other(s: &MwState, e: &MwEpisode) -> MwEval {
     }
 }
 
+/// Handle-pull: `H(caging, in_place)` (caging high density, object radius 0.022, pad
+/// threshold 0.05, xz threshold 0.01; in place on the z distance to the goal, margin the
+/// goal's height above the box), `+1 + 5 · in_place` with the TCP within 0.035 of the
+/// handle, the gripper open and the handle's y − 0.01 above the box's z (the reference
+/// compares these two coordinates), 10 within 0.05 of the goal in z (the success).
+pub fn handle_pull(s: &MwState, e: &MwEpisode) -> MwEval {
+    let obj_to_target = (e.target[2] - s.obj[2]).abs();
+    let in_place = tolerance(
+        obj_to_target,
+        (0.0, TARGET_RADIUS),
+        (e.target[2] - e.obj_init[2]).abs(),
+        Sigmoid::LongTail,
+    );
+    let grasped = gripper_caging_reward(
+        &CagingParams {
+            obj_radius: 0.022,
+            pad_success_thresh: 0.05,
+            object_reach_radius: 0.01,
+            xz_thresh: 0.01,
+            desired_gripper_effort: 1.0,
+            density: CagingDensity::High,
+        },
+        &caging_state(s, e),
+    );
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let mut reward = hamacher_product(grasped, in_place);
+    if tcp_to_obj < 0.035 && s.gripper_opening > 0.0 && s.obj[1] - 0.01 > e.obj_init[2] {
+        reward += 1.0 + 5.0 * in_place;
+    }
+    if obj_to_target < TARGET_RADIUS {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= TARGET_RADIUS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: grasped,
+        in_place,
+    }
+}
+
+/// Handle-pull-side's success radius (m).
+pub const HANDLE_PULL_SIDE_SUCCESS: f64 = 0.08;
+
+/// Handle-pull-side: as handle-pull on the 3-d handle–goal distance (margin from the
+/// handle at reset), caging with object radius 0.032 and pad threshold 0.06, the bonus
+/// once the handle is 0.01 above its start; 10 within 0.05; success at ≤ 0.08.
+pub fn handle_pull_side(s: &MwState, e: &MwEpisode) -> MwEval {
+    let obj_to_target = dist3(s.obj, e.target);
+    let in_place = tolerance(
+        obj_to_target,
+        (0.0, TARGET_RADIUS),
+        dist3(e.obj_init, e.target),
+        Sigmoid::LongTail,
+    );
+    let grasped = gripper_caging_reward(
+        &CagingParams {
+            obj_radius: 0.032,
+            pad_success_thresh: 0.06,
+            object_reach_radius: 0.01,
+            xz_thresh: 0.01,
+            desired_gripper_effort: 1.0,
+            density: CagingDensity::High,
+        },
+        &caging_state(s, e),
+    );
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let mut reward = hamacher_product(grasped, in_place);
+    if tcp_to_obj < 0.035 && s.gripper_opening > 0.0 && s.obj[2] - 0.01 > e.obj_init[2] {
+        reward += 1.0 + 5.0 * in_place;
+    }
+    if obj_to_target < TARGET_RADIUS {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= HANDLE_PULL_SIDE_SUCCESS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: grasped,
+        in_place,
+    }
+}
+
 /// Handle-press's success and in-place radius (m, in z).
 pub const HANDLE_RADIUS: f64 = 0.02;
 
@@ -1832,5 +1945,82 @@ mod tests {
         let want = 10.0 * hamacher_product(reach, lt(0.03 / 0.077));
         assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
         assert!(!r.success);
+    }
+    #[test]
+    fn handle_pull_pays_the_lift_bonus_and_succeeds_within_five_cm_in_z() {
+        let e = MwEpisode {
+            target: [0.0, 0.6, 0.172],
+            obj_init: [0.0, 0.85, 0.0],
+            ..episode()
+        };
+        // Handle 0.07 below the goal, TCP on it: in place lt((0.07 − 0.05)/0.172); with
+        // the gripper open the bonus 1 + 5 · in_place (y − 0.01 = 0.624 > the box's z 0).
+        let closed = MwState {
+            obj: [0.05, 0.634, 0.102],
+            tcp: [0.05, 0.634, 0.102],
+            ..MwState::default()
+        };
+        let open = MwState {
+            gripper_opening: 0.5,
+            ..closed
+        };
+        let r0 = handle_pull(&closed, &e);
+        let r1 = handle_pull(&open, &e);
+        let in_place = lt(0.02 / 0.172);
+        assert!((r0.in_place - in_place).abs() < 1e-9, "{r0:?}");
+        assert!(
+            (r1.reward - r0.reward - 1.0 - 5.0 * in_place).abs() < 1e-9,
+            "{r0:?} {r1:?}"
+        );
+        assert!(!r1.success);
+        let up = MwState {
+            obj: [0.05, 0.634, 0.14],
+            ..open
+        };
+        let r = handle_pull(&up, &e);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
+    }
+
+    #[test]
+    fn handle_pull_side_measures_in_3d_and_succeeds_within_eight_cm() {
+        let e = MwEpisode {
+            target: [-0.084, 0.7, 0.172],
+            obj_init: [-0.13, 0.7, 0.05],
+            ..episode()
+        };
+        // d = ‖(0.046, 0, 0.052)‖ ≈ 0.0694: success (≤ 0.08), not yet 10.
+        let closed = MwState {
+            obj: [-0.13, 0.7, 0.12],
+            tcp: [-0.13, 0.7, 0.12],
+            ..MwState::default()
+        };
+        let open = MwState {
+            gripper_opening: 0.5,
+            ..closed
+        };
+        let d = (0.046f64.powi(2) + 0.052f64.powi(2)).sqrt();
+        let margin = (0.046f64.powi(2) + 0.122f64.powi(2)).sqrt();
+        let in_place = lt((d - 0.05) / margin);
+        let r0 = handle_pull_side(&closed, &e);
+        let r1 = handle_pull_side(&open, &e);
+        assert!((r0.obj_to_target - d).abs() < 1e-12 && (r0.in_place - in_place).abs() < 1e-9);
+        assert!(
+            (r1.reward - r0.reward - 1.0 - 5.0 * in_place).abs() < 1e-9,
+            "{r0:?} {r1:?}"
+        );
+        assert!(r1.success && r1.reward < 10.0, "{r1:?}");
+        // Not lifted (z − 0.01 ≤ the start's z): no bonus.
+        let low = MwState {
+            obj: [-0.13, 0.7, 0.055],
+            tcp: [-0.13, 0.7, 0.055],
+            gripper_opening: 0.5,
+            ..MwState::default()
+        };
+        let r = handle_pull_side(&low, &e);
+        let in_low = lt((dist3(low.obj, e.target) - 0.05) / margin);
+        assert!(
+            r.reward < 1.0 && (r.in_place - in_low).abs() < 1e-9,
+            "{r:?}"
+        );
     }
 }
