@@ -80,9 +80,12 @@ pub mod model_files {
     /// Meta-World plate-slide-side and plate-slide-back-side: the goal slot beside the plate.
     pub const METAWORLD_PLATE_SLIDE_SIDE: &str =
         "metaworld/sawyer_xyz/sawyer_plate_slide_sideway.xml";
+    /// Meta-World coffee machine with a mug (`coffee-button-v3`).
+    pub const METAWORLD_COFFEE: &str = "metaworld/sawyer_xyz/sawyer_coffee.xml";
     /// Every Meta-World model file the project uses (drawer-open, window-close,
     /// door-close and plate-slide-back share the drawer, window, door and plate models).
-    pub const METAWORLD_ALL: [&str; 18] = [
+    pub const METAWORLD_ALL: [&str; 19] = [
+        METAWORLD_COFFEE,
         METAWORLD_HANDLE_PRESS_SIDE,
         METAWORLD_PLATE_SLIDE_SIDE,
         METAWORLD_PLATE_SLIDE,

@@ -744,3 +744,24 @@ fn handle_pull_oracle() {
 fn handle_pull_side_oracle() {
     check(MetaWorldTask::HandlePullSide, lift_from_below);
 }
+
+/// The coffee button faces the robot at 0.3 m: line the TCP up in front of it, then push
+/// along +y past the goal.
+#[test]
+fn coffee_button_oracle() {
+    check(MetaWorldTask::CoffeeButton, |env, obs, m| {
+        let tcp = env.tcp();
+        let v = View(obs);
+        let button = v.obj();
+        match m.phase {
+            0 => {
+                let front = [button[0], tcp[1].min(button[1] - 0.08), button[2]];
+                if (tcp[0] - button[0]).abs() < 0.01 && (tcp[2] - button[2]).abs() < 0.01 {
+                    m.phase = 1;
+                }
+                toward(tcp, front, 1.0)
+            }
+            _ => toward(tcp, [button[0], v.goal()[1] + 0.05, button[2]], 1.0),
+        }
+    });
+}

@@ -244,6 +244,7 @@ enum ResolvedQuat {
     SiteMat(usize),
     BodyQuat(usize),
     Zero,
+    Fixed([f64; 4]),
 }
 
 /// A Meta-World task (step-based and episodic side).
@@ -351,6 +352,7 @@ impl MetaWorld {
             ResolvedQuat::SiteMat(s) => mat_to_quat_xyzw(&d.site_xmat()[s]),
             ResolvedQuat::BodyQuat(b) => d.xquat()[b],
             ResolvedQuat::Zero => [0.0; 4],
+            ResolvedQuat::Fixed(q) => q,
         }
     }
 
@@ -472,6 +474,7 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
         QuatSource::SiteMat(s) => ResolvedQuat::SiteMat(sim.site_id(s)?),
         QuatSource::BodyQuat(b) => ResolvedQuat::BodyQuat(sim.body_id(b)?),
         QuatSource::Zero => ResolvedQuat::Zero,
+        QuatSource::Fixed(q) => ResolvedQuat::Fixed(q),
     };
     let joint_of_body = |body: &str| -> Result<(usize, usize), EnvError> {
         let b = sim.body_id(body)?;
@@ -527,6 +530,12 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
             joint_of_body("handle_link")?,
             Some(sim.body_id("box")?),
             [sim.site_id("goalPress")?, 0, 0, 0, 0],
+        ),
+        // The mug's free joint (the button's slide stays at its reset value 0).
+        CoffeeButton => (
+            joint_of_body("obj")?,
+            Some(sim.body_id("coffee_machine")?),
+            [0; 5],
         ),
         HandlePull | HandlePullSide => (
             joint_of_body("handle_link")?,
@@ -730,6 +739,17 @@ impl Env for MetaWorld {
             HandlePress | HandlePressSide => {
                 e.obj_init = c3(0);
                 self.set_object_joint(-0.001, true);
+            }
+            CoffeeButton => {
+                e.obj_init = c3(0);
+                e.target = add3(c3(0), [0.0, -0.22 + tasks::COFFEE_BUTTON_TRAVEL, 0.3]);
+                e.button_travel = tasks::COFFEE_BUTTON_TRAVEL;
+                // The mug in front of the machine, position only; the reference then zeroes
+                // velocity entries 9..15 (arm joints 4–7 and the fingers), as here.
+                let qa = self.ids.obj_qpos;
+                let d = self.sim.data_mut();
+                d.qpos_mut()[qa..qa + 3].copy_from_slice(&add3(c3(0), [0.0, -0.22, 0.0]));
+                d.qvel_mut()[9..15].fill(0.0);
             }
             HandlePull | HandlePullSide => {
                 // Pressed down by 0.1 m (the handle's vertical slide at its lower limit).

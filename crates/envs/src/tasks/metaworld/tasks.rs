@@ -66,6 +66,8 @@ pub enum MetaWorldTask {
     HandlePull,
     /// `handle-pull-side-v3`: pull up a pressed-down handle that points along +x.
     HandlePullSide,
+    /// `coffee-button-v3`: press the coffee machine's button (along +y).
+    CoffeeButton,
 }
 
 /// Where a task reads its object's position (the observation's object block).
@@ -92,6 +94,8 @@ pub enum QuatSource {
     BodyQuat(&'static str),
     /// Zeros (the reference reports none).
     Zero,
+    /// A constant the reference reports (x y z w order in the observation).
+    Fixed([f64; 4]),
 }
 
 /// The constant description of one task.
@@ -156,7 +160,7 @@ impl MetaWorldTask {
     ];
 
     /// Every task, in registry order.
-    pub const ALL: [MetaWorldTask; 25] = [
+    pub const ALL: [MetaWorldTask; 26] = [
         MetaWorldTask::Reach,
         MetaWorldTask::Push,
         MetaWorldTask::PickPlace,
@@ -182,6 +186,7 @@ impl MetaWorldTask {
         MetaWorldTask::PlateSlideBackSide,
         MetaWorldTask::HandlePull,
         MetaWorldTask::HandlePullSide,
+        MetaWorldTask::CoffeeButton,
     ];
 
     /// The task's constant description.
@@ -431,6 +436,19 @@ impl MetaWorldTask {
                 obj_quat: QuatSource::Zero,
                 ..base
             },
+            CoffeeButton => TaskSpec {
+                name: "metaworld_coffee_button",
+                model_file: model_files::METAWORLD_COFFEE,
+                hand_init: [0.0, 0.4, 0.2],
+                rand_low: &[-0.1, 0.8, -0.001],
+                rand_high: &[0.1, 0.9, 0.001],
+                // The machine's box, moved to the button's goal: + (∓0.001, −0.19, 0.3 ∓ 0.001).
+                goal_low: [-0.101, 0.61, 0.298],
+                goal_high: [0.101, 0.71, 0.302],
+                obj_pos: PosSource::Site("buttonStart"),
+                obj_quat: QuatSource::Fixed([1.0, 0.0, 0.0, 0.0]),
+                ..base
+            },
             PlateSlideSide => TaskSpec {
                 name: "metaworld_plate_slide_side",
                 model_file: model_files::METAWORLD_PLATE_SLIDE_SIDE,
@@ -556,6 +574,8 @@ pub const DOOR_SUCCESS_X: f64 = 0.08;
 pub const DRAWER_RADIUS: f64 = 0.04;
 /// Button-press succeeds when the button is within this of the goal in y (m).
 pub const BUTTON_SUCCESS: f64 = 0.02;
+/// The coffee button's travel from its start to the goal in y (m): the press margin.
+pub const COFFEE_BUTTON_TRAVEL: f64 = 0.03;
 
 /// The reward and success of `task` at state `s` of episode `e`.
 pub fn evaluate(task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
@@ -586,6 +606,8 @@ pub fn evaluate(task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
         | MetaWorldTask::PlateSlideBackSide => plate_slide_other(s, e),
         MetaWorldTask::HandlePull => handle_pull(s, e),
         MetaWorldTask::HandlePullSide => handle_pull_side(s, e),
+        // The button-press reward with the button's full travel 0.03 as the press margin.
+        MetaWorldTask::CoffeeButton => button_press(s, e),
     }
 }
 
@@ -2020,6 +2042,38 @@ mod tests {
         let in_low = lt((dist3(low.obj, e.target) - 0.05) / margin);
         assert!(
             r.reward < 1.0 && (r.in_place - in_low).abs() < 1e-9,
+            "{r:?}"
+        );
+    }
+    #[test]
+    fn coffee_button_presses_against_its_three_cm_travel() {
+        let e = MwEpisode {
+            target: [0.0, 0.69, 0.3],
+            button_travel: COFFEE_BUTTON_TRAVEL,
+            init_tcp: [0.0, 0.4, 0.2],
+            ..episode()
+        };
+        // TCP 0.015 behind the button (near = 1), gripper open 1: 2 + 8 · pressed with
+        // pressed = lt((0.015 − 0.005)/0.03).
+        let s = MwState {
+            obj: [0.0, 0.675, 0.3],
+            tcp: [0.0, 0.66, 0.3],
+            gripper_opening: 1.0,
+            ..MwState::default()
+        };
+        let r = evaluate(MetaWorldTask::CoffeeButton, &s, &e);
+        let want = 2.0 + 8.0 * lt(0.01 / 0.03);
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        assert!(r.success, "0.015 ≤ 0.02");
+        let less = MwState {
+            obj: [0.0, 0.665, 0.3],
+            tcp: [0.0, 0.65, 0.3],
+            ..s
+        };
+        let r = evaluate(MetaWorldTask::CoffeeButton, &less, &e);
+        assert!(!r.success, "0.025 > 0.02: {r:?}");
+        assert!(
+            (r.reward - 2.0 - 8.0 * lt(0.02 / 0.03)).abs() < 1e-9,
             "{r:?}"
         );
     }
