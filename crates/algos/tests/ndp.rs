@@ -1,37 +1,43 @@
-//! NDP: the in-network DMP against a step-by-step f64 integrator, its gradients against
-//! finite differences, learning on the point mass, and smoke runs on reacher and box
-//! pushing (determinism, checkpoint → resume).
+//! NDP: the in-network DMP against movprim's NDP-formulation DMP and a step-by-step f64
+//! integrator, its gradients against finite differences, learning on the point mass, and
+//! smoke runs on reacher and box pushing (determinism, checkpoint → resume).
 //!
-//! Why not movprim's DMP: `movprim` cannot be configured to the integrator of `ndp.md`.
-//! (1) It integrates semi-implicitly (velocity first, then the position with the new
-//! velocity), NDP explicitly (position with the old velocity, then the velocity);
-//! (2) its phase is the closed form `exp(−α_z s)`, NDP's the Euler-integrated canonical
-//! system `x ← x − a_x x dt`; (3) its forcing term is `x Σ φ_k w_k` with its own basis
-//! normalisation, without NDP's amplitude factor `(g − y₀)` and NDP's widths
-//! `h_k = N^1.5 / (c_k a_x)`. Each difference changes the trajectory at O(dt) or more,
-//! so the cross-check is against an independent f64 integrator written here from the
-//! specification's formulas, sub-step by sub-step. What the two can share is the
-//! transformation system itself: with zero weights both integrate
-//! `ÿ = α(β(g − y) − ẏ)` from the same (y₀, ẏ₀), so in the fine-step limit they must meet
-//! (`unforced_dmp_meets_movprims_dmp_in_the_fine_step_limit`).
+//! The DMP inside the policy ([`DmpIntegrator`], f32, the Euler recursion in closed form)
+//! is checked against `movprim::NdpDmp` (f64, the recursion sub-step by sub-step) for the
+//! same goal, weights and initial state, over random parameters and several integrator
+//! settings (`in_network_dmp_equals_movprims_ndp_dmp`). movprim's standard DMP
+//! (`movprim::DmpConfig`) is a different formulation — semi-implicit Euler, closed-form
+//! phase `exp(−α_z s)`, no `(g − y₀)` amplitude factor, its own basis widths — so it can
+//! only meet NDP's where those differences vanish: with zero weights both integrate
+//! `ÿ = α(β(g − y) − ẏ)` from the same (y₀, ẏ₀), and in the fine-step limit they agree
+//! (`unforced_dmp_meets_movprims_dmp_in_the_fine_step_limit`). The f64 `reference` below
+//! is a third, independent transcription of `ndp.md`'s formulas, used for the
+//! finite-difference gradients and compared against movprim's exactly.
 
 mod common;
 
 use std::path::Path;
 
 use algos::metrics::names;
-use algos::ndp::DmpIntegrator;
+use algos::ndp::{DmpIntegrator, NdpHead, NdpPolicy};
+use algos::nn::Activation;
 use algos::tensor::{infer_device, leaf, tensor2, to_f64_vec, train_device};
 use algos::testing::PointMass;
 use algos::{
     AlgoConfig, IterationRecord, NdpConfig, PpoConfig, Task, Trainer, TrainerOptions, VecSink,
 };
 use common::*;
+use envs::Controller;
+use movprim::{NdpDmp, NdpDmpConfig};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 /// Relative agreement of the f32 closed-form integration with the f64 recursion.
 const F32_TOL: f64 = 2e-4;
 /// Relative agreement of autodiff gradients (f32) with central differences (f64).
 const GRAD_TOL: f64 = 2e-3;
+/// Agreement of two f64 transcriptions of the same recursion (rounding only).
+const F64_TOL: f64 = 1e-11;
 /// Central-difference step on the f64 reference.
 const FD_STEP: f64 = 1e-5;
 
@@ -130,6 +136,171 @@ fn in_network_dmp_equals_the_step_by_step_integrator() {
     let (ys0, _) = reference(rows()[0].0, rows()[0].1, rows()[0].2, &[0.0; N]);
     let (ys1, _) = reference(rows()[0].0, rows()[0].1, rows()[0].2, &rows()[0].3);
     assert!((ys0[T - 1] - ys1[T - 1]).abs() > 100.0 * F32_TOL);
+}
+
+/// Random parameter sets per integrator setting in the movprim cross-check.
+const CROSS_ROWS: usize = 16;
+
+/// `DmpIntegrator` (f32, closed form) against `movprim::NdpDmp` (f64, step by step) for
+/// random goals, weights and initial states, under NDP's settings and three others.
+#[test]
+fn in_network_dmp_equals_movprims_ndp_dmp() {
+    let dev = infer_device();
+    let mut rng = ChaCha8Rng::seed_from_u64(10);
+    // (N, T, l, α, a_x): NDP's own, then other sizes, stiffness and phase decay.
+    let settings = [
+        (N, T, L, ALPHA, AX),
+        (3, 4, 3, 15.0, 2.0),
+        (7, 6, 10, 25.0, 0.5),
+        (5, 1, 40, 40.0, 1.0),
+    ];
+    let mut worst = 0.0f64;
+    let mut worst_setting = 0;
+    for (si, &(n, t_steps, l, alpha, ax)) in settings.iter().enumerate() {
+        let integ = DmpIntegrator::new(n, t_steps, l, alpha, ax);
+        let dmp = NdpDmp::new(NdpDmpConfig {
+            num_basis: n,
+            segment_steps: t_steps,
+            substeps: l,
+            alpha,
+            alpha_phase: ax,
+            segment_duration: 1.0,
+        })
+        .unwrap();
+        let mut draw = |len: usize, s: f64| -> Vec<f64> {
+            (0..len).map(|_| rng.random_range(-s..s)).collect()
+        };
+        let y0 = draw(CROSS_ROWS, 1.5);
+        let z0 = draw(CROSS_ROWS, 3.0);
+        let goal: Vec<f64> = y0
+            .iter()
+            .zip(draw(CROSS_ROWS, 2.0))
+            .map(|(y, dg)| y + dg)
+            .collect();
+        let w = draw(CROSS_ROWS * n, 100.0);
+        // movprim treats the rows as the DoFs of one call: [T, rows] time-major.
+        let (pos, vel) = dmp.integrate(&y0, &z0, &goal, &w).unwrap();
+        let col = |v: &[f64]| tensor2(v, CROSS_ROWS, 1, &dev);
+        let (y, z) = integ.integrate(
+            col(&y0),
+            col(&z0),
+            col(&goal),
+            tensor2(&w, CROSS_ROWS, n, &dev),
+        );
+        let (y, z) = (to_f64_vec(&y), to_f64_vec(&z));
+        for r in 0..CROSS_ROWS {
+            for t in 0..t_steps {
+                let (py, pz) = (pos[t * CROSS_ROWS + r], vel[t * CROSS_ROWS + r]);
+                let e = ((y[r * t_steps + t] - py).abs() / py.abs().max(1.0))
+                    .max((z[r * t_steps + t] - pz).abs() / pz.abs().max(1.0));
+                if e > worst {
+                    (worst, worst_setting) = (e, si);
+                }
+            }
+        }
+    }
+    assert!(
+        worst < F32_TOL,
+        "largest relative error {worst:e} (setting {:?})",
+        settings[worst_setting]
+    );
+}
+
+/// The policy's desired states (network goal offsets and weights, the goal g = y₀ + Δg,
+/// velocities converted by the segment's duration) are movprim's NDP DMP with
+/// `segment_duration` = T·Δt_env run on the same network outputs.
+#[test]
+fn policy_desired_states_are_movprims_ndp_dmp() {
+    let dev = infer_device();
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let (obs_dim, dof, batch, env_dt) = (3, 2, 4, 0.02);
+    // A large weight scale so that the untrained network's outputs move the DMP.
+    let policy = NdpPolicy::new(
+        obs_dim,
+        dof,
+        N,
+        &[16],
+        Activation::Tanh,
+        0.5,
+        2000.0,
+        &mut rng,
+        &dev,
+    );
+    let head = NdpHead::new(
+        DmpIntegrator::new(N, T, L, ALPHA, AX),
+        Controller::EndEffectorDelta { dof, gain: 1.0 },
+        env_dt,
+    );
+    let obs: Vec<f64> = (0..batch * obs_dim)
+        .map(|_| rng.random_range(-1.0..1.0))
+        .collect();
+    let rows = batch * dof;
+    let pos0: Vec<f64> = (0..rows).map(|_| rng.random_range(-1.0..1.0)).collect();
+    let vel0: Vec<f64> = (0..rows).map(|_| rng.random_range(-5.0..5.0)).collect();
+    let obs_t = tensor2(&obs, batch, obs_dim, &dev);
+    let (y, v) = head.desired(&policy, obs_t.clone(), &pos0, &vel0);
+    let (y, v) = (to_f64_vec(&y), to_f64_vec(&v));
+    let (dg, w) = policy.dmp_params(obs_t);
+    let (dg, w) = (to_f64_vec(&dg), to_f64_vec(&w));
+    let goal: Vec<f64> = pos0.iter().zip(&dg).map(|(p, d)| p + d).collect();
+    let dmp = NdpDmp::new(NdpDmpConfig {
+        num_basis: N,
+        segment_steps: T,
+        substeps: L,
+        alpha: ALPHA,
+        alpha_phase: AX,
+        segment_duration: T as f64 * env_dt,
+    })
+    .unwrap();
+    let (pos, vel) = dmp.integrate(&pos0, &vel0, &goal, &w).unwrap();
+    let mut worst = 0.0f64;
+    for r in 0..rows {
+        for t in 0..T {
+            let (py, pv) = (pos[t * rows + r], vel[t * rows + r]);
+            worst = worst.max((y[r * T + t] - py).abs() / py.abs().max(1.0));
+            worst = worst.max((v[r * T + t] - pv).abs() / pv.abs().max(1.0));
+        }
+    }
+    assert!(worst < F32_TOL, "largest relative error {worst:e}");
+    // The network's weights matter at this scale.
+    let (unforced, _) = dmp
+        .integrate(&pos0, &vel0, &goal, &vec![0.0; rows * N])
+        .unwrap();
+    let moved = pos
+        .iter()
+        .zip(&unforced)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        moved > 100.0 * F32_TOL,
+        "forcing moved the DMP by only {moved:e}"
+    );
+}
+
+/// The test's own f64 transcription of `ndp.md` and movprim's agree to rounding, so the
+/// gradient check below (against `reference`) is also a check against movprim's DMP.
+#[test]
+fn reference_integrator_is_movprims_ndp_dmp() {
+    let dmp = NdpDmpConfig {
+        num_basis: N,
+        segment_steps: T,
+        substeps: L,
+        alpha: ALPHA,
+        alpha_phase: AX,
+        segment_duration: 1.0,
+    }
+    .build()
+    .unwrap();
+    let mut worst = 0.0f64;
+    for (y0, z0, g, w) in rows() {
+        let (ys, zs) = reference(y0, z0, g, &w);
+        let (pos, vel) = dmp.integrate(&[y0], &[z0], &[g], &w).unwrap();
+        for t in 0..T {
+            worst = worst.max((pos[t] - ys[t]).abs() / ys[t].abs().max(1.0));
+            worst = worst.max((vel[t] - zs[t]).abs() / zs[t].abs().max(1.0));
+        }
+    }
+    assert!(worst < F64_TOL, "largest relative difference {worst:e}");
 }
 
 /// Sub-steps per environment step of the fine-step comparison (dt = 1e-5).
