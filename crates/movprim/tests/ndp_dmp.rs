@@ -246,3 +246,20 @@ fn bad_settings_and_inputs_are_errors() {
         Err(MpError::ZeroCount { name: "y0" })
     ));
 }
+
+#[test]
+fn config_takes_defaults_and_refuses_unknown_fields() {
+    let parsed: NdpDmpConfig = toml::from_str("substeps = 3\nsegment_duration = 0.1").unwrap();
+    assert_eq!(
+        parsed,
+        NdpDmpConfig {
+            substeps: 3,
+            segment_duration: 0.1,
+            ..NdpDmpConfig::default()
+        }
+    );
+    assert!(toml::from_str::<NdpDmpConfig>("sub_steps = 3").is_err());
+    let back: NdpDmpConfig =
+        serde_json::from_str(&serde_json::to_string(&parsed).unwrap()).unwrap();
+    assert_eq!(back, parsed);
+}
