@@ -1,6 +1,7 @@
 //! End to end: `bbrl reproduce table2 --budget smoke` produces the report, the plots and
-//! the metrics with all nine rows (three rewards × PPO, BBRL-PPO, BBRL-TRPL); killing it
-//! part-way and running it again finishes without redoing the runs that had finished.
+//! the metrics with all twelve rows (three rewards × PPO, NDP, BBRL-PPO, BBRL-TRPL);
+//! killing it part-way and running it again finishes without redoing the runs that had
+//! finished.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -9,6 +10,9 @@ use std::time::{Duration, Instant};
 use bbrl_tests::workspace_root;
 
 const BBRL: &str = env!("CARGO_BIN_EXE_bbrl-e2e");
+
+/// Runs of the table at one seed: three rewards × four methods.
+const RUNS: usize = 12;
 
 fn done_files(results: &Path) -> Vec<PathBuf> {
     fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -52,7 +56,7 @@ fn reproduce(results: &Path) -> Command {
 }
 
 #[test]
-fn smoke_reproduction_survives_a_kill_and_reports_nine_rows() {
+fn smoke_reproduction_survives_a_kill_and_reports_twelve_rows() {
     let results = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("reproduce-smoke");
     let _ = std::fs::remove_dir_all(&results);
 
@@ -89,7 +93,7 @@ fn smoke_reproduction_survives_a_kill_and_reports_nine_rows() {
             (p, t)
         })
         .collect();
-    assert!(!finished_before.is_empty() && finished_before.len() < 9);
+    assert!(!finished_before.is_empty() && finished_before.len() < RUNS);
 
     // Second invocation: completes the rest.
     let out = reproduce(&results).output().unwrap();
@@ -103,17 +107,20 @@ fn smoke_reproduction_survives_a_kill_and_reports_nine_rows() {
         let now = std::fs::metadata(path).unwrap().modified().unwrap();
         assert_eq!(&now, modified, "{} was redone", path.display());
     }
-    assert_eq!(done_files(&results).len(), 9);
+    assert_eq!(done_files(&results).len(), RUNS);
 
     let table = results.join("table2");
     let report = std::fs::read_to_string(table.join("report.md")).unwrap();
     for label in ["dense", "temporal sparse", "temporal-spatial sparse"] {
-        for method in ["PPO", "BBRL-PPO", "BBRL-TRPL"] {
+        for method in ["PPO", "NDP", "BBRL-PPO", "BBRL-TRPL"] {
             let row = format!("| {label} | {method} |");
             assert_eq!(report.matches(&row).count(), 1, "row `{row}` in:\n{report}");
         }
     }
-    assert!(report.contains("runs finished: 9 of 9"), "{report}");
+    assert!(
+        report.contains(&format!("runs finished: {RUNS} of {RUNS}")),
+        "{report}"
+    );
     assert!(report.contains("Budget: **smoke**"));
     assert!(report.contains("## Provenance"));
     for file in ["curves.png", "curves.svg", "metrics.csv"] {
@@ -124,5 +131,5 @@ fn smoke_reproduction_survives_a_kill_and_reports_nine_rows() {
     }
     let csv = std::fs::read_to_string(table.join("metrics.csv")).unwrap();
     // Three smoke iterations per run.
-    assert_eq!(csv.lines().count(), 1 + 9 * 3, "{csv}");
+    assert_eq!(csv.lines().count(), 1 + RUNS * 3, "{csv}");
 }
