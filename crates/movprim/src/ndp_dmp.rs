@@ -167,7 +167,7 @@ impl NdpDmp {
     }
 
     /// The forcing basis at phase `x`: `out[k] = ψ_k(x) x / Σ_i ψ_i(x)`, so that the
-    /// forcing is f = (g − y₀) Σ_k w_k out[k]; `out` holds N values. If every ψ_k
+    /// forcing is f = (g − y₀) `Σ_k w_k out[k]`; `out` holds N values. If every ψ_k
     /// underflows to zero (a phase far outside the centres) the basis is zero.
     pub fn forcing_basis(&self, x: f64, out: &mut [f64]) -> Result<(), MpError> {
         check_len("out", out, self.config.num_basis)?;
