@@ -80,11 +80,14 @@ pub mod model_files {
     /// Meta-World plate-slide-side and plate-slide-back-side: the goal slot beside the plate.
     pub const METAWORLD_PLATE_SLIDE_SIDE: &str =
         "metaworld/sawyer_xyz/sawyer_plate_slide_sideway.xml";
+    /// Meta-World faucet (`faucet-open-v3`, `faucet-close-v3`).
+    pub const METAWORLD_FAUCET: &str = "metaworld/sawyer_xyz/sawyer_faucet.xml";
     /// Meta-World coffee machine with a mug (`coffee-button-v3`).
     pub const METAWORLD_COFFEE: &str = "metaworld/sawyer_xyz/sawyer_coffee.xml";
     /// Every Meta-World model file the project uses (drawer-open, window-close,
     /// door-close and plate-slide-back share the drawer, window, door and plate models).
-    pub const METAWORLD_ALL: [&str; 19] = [
+    pub const METAWORLD_ALL: [&str; 20] = [
+        METAWORLD_FAUCET,
         METAWORLD_COFFEE,
         METAWORLD_HANDLE_PRESS_SIDE,
         METAWORLD_PLATE_SLIDE_SIDE,

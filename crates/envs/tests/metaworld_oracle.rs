@@ -765,3 +765,52 @@ fn coffee_button_oracle() {
         }
     });
 }
+
+/// The faucet's handle (0.175 m long, 0.125 m up) turns about a vertical axis through the
+/// faucet's base (the context): put the fingers 0.04 m behind the handle's tip along the
+/// turning direction (`ccw`: counter-clockwise seen from above, which opens), then keep
+/// pushing the tip along its arc.
+fn turn_faucet(env: &MetaWorld, obs: &[f64], m: &mut Memory, ccw: bool) -> [f64; 4] {
+    let tcp = env.tcp();
+    let tip = View(obs).obj();
+    let base = env.context();
+    let r = [tip[0] - base[0], tip[1] - base[1]];
+    let len = (r[0] * r[0] + r[1] * r[1]).sqrt();
+    let t = if ccw {
+        [-r[1] / len, r[0] / len]
+    } else {
+        [r[1] / len, -r[0] / len]
+    };
+    let at = |k: f64| [tip[0] + k * t[0], tip[1] + k * t[1], tip[2]];
+    match m.phase {
+        0 => {
+            let behind = at(-0.04);
+            if xy_dist(tcp, behind) < 0.01 {
+                m.phase = 1;
+            }
+            toward(tcp, add(behind, [0.0, 0.0, 0.1]), 1.0)
+        }
+        1 => {
+            let behind = at(-0.04);
+            if (tcp[2] - behind[2]).abs() < 0.01 {
+                m.phase = 2;
+            }
+            toward(tcp, behind, 1.0)
+        }
+        _ => toward(tcp, at(0.05), 1.0),
+    }
+}
+
+#[test]
+fn faucet_open_oracle() {
+    check(MetaWorldTask::FaucetOpen, |env, obs, m| {
+        turn_faucet(env, obs, m, true)
+    });
+}
+
+#[test]
+fn faucet_close_oracle() {
+    check(MetaWorldTask::FaucetClose, |env, obs, m| {
+        turn_faucet(env, obs, m, false)
+    });
+}

@@ -236,6 +236,7 @@ enum Resolved {
     Body(usize, [f64; 3]),
     Geom(usize),
     Site(usize),
+    SiteOffset(usize, [f64; 3]),
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -329,7 +330,9 @@ impl MetaWorld {
             | MetaWorldTask::HandlePress
             | MetaWorldTask::HandlePressSide
             | MetaWorldTask::HandlePull
-            | MetaWorldTask::HandlePullSide => self.sim.data().qpos()[self.ids.obj_qpos],
+            | MetaWorldTask::HandlePullSide
+            | MetaWorldTask::FaucetOpen
+            | MetaWorldTask::FaucetClose => self.sim.data().qpos()[self.ids.obj_qpos],
             _ => 0.0,
         }
     }
@@ -342,6 +345,7 @@ impl MetaWorld {
             }
             Resolved::Geom(g) => self.sim.geom_pos(g),
             Resolved::Site(s) => self.sim.site_pos(s),
+            Resolved::SiteOffset(s, off) => add3(self.sim.site_pos(s), off),
         }
     }
 
@@ -468,6 +472,7 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
         PosSource::Body(b, off) => Resolved::Body(sim.body_id(b)?, off),
         PosSource::Geom(g) => Resolved::Geom(sim.geom_id(g)?),
         PosSource::Site(s) => Resolved::Site(sim.site_id(s)?),
+        PosSource::SiteOffset(s, off) => Resolved::SiteOffset(sim.site_id(s)?, off),
     };
     let obj_quat = match tspec.obj_quat {
         QuatSource::GeomMat(g) => ResolvedQuat::GeomMat(sim.geom_id(g)?),
@@ -530,6 +535,11 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
             joint_of_body("handle_link")?,
             Some(sim.body_id("box")?),
             [sim.site_id("goalPress")?, 0, 0, 0, 0],
+        ),
+        FaucetOpen | FaucetClose => (
+            joint("knob_Joint_1")?,
+            Some(sim.body_id("faucetBase")?),
+            [0; 5],
         ),
         // The mug's free joint (the button's slide stays at its reset value 0).
         CoffeeButton => (
@@ -739,6 +749,12 @@ impl Env for MetaWorld {
             HandlePress | HandlePressSide => {
                 e.obj_init = c3(0);
                 self.set_object_joint(-0.001, true);
+            }
+            FaucetOpen | FaucetClose => {
+                // The handle's hinge stays at its reset value 0 (pointing along −y).
+                let side = if self.task == FaucetOpen { 1.0 } else { -1.0 };
+                e.obj_init = c3(0);
+                e.target = add3(c3(0), [side * tasks::FAUCET_HANDLE_LENGTH, 0.0, 0.125]);
             }
             CoffeeButton => {
                 e.obj_init = c3(0);

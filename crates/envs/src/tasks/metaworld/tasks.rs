@@ -68,6 +68,10 @@ pub enum MetaWorldTask {
     HandlePullSide,
     /// `coffee-button-v3`: press the coffee machine's button (along +y).
     CoffeeButton,
+    /// `faucet-open-v3`: turn the faucet's handle from −y round to +x.
+    FaucetOpen,
+    /// `faucet-close-v3`: turn the faucet's handle from −y round to −x.
+    FaucetClose,
 }
 
 /// Where a task reads its object's position (the observation's object block).
@@ -80,6 +84,8 @@ pub enum PosSource {
     Geom(&'static str),
     /// A site's position.
     Site(&'static str),
+    /// A site's position plus a fixed offset (m).
+    SiteOffset(&'static str, [f64; 3]),
 }
 
 /// Where a task reads its object's orientation (x y z w in the observation).
@@ -132,6 +138,8 @@ pub struct TaskSpec {
 const HAND_LOW: [f64; 3] = [-0.5, 0.4, 0.05];
 /// Upper hand bound.
 const HAND_HIGH: [f64; 3] = [0.5, 1.0, 0.5];
+/// The faucet tasks' lower hand (and mocap) bound: 0.15 m below the table.
+const FAUCET_HAND_LOW: [f64; 3] = [-0.5, 0.4, -0.15];
 /// The hand start of most tasks.
 const HAND_MID: [f64; 3] = [0.0, 0.6, 0.2];
 /// The reference stores some hand starts as float32; the mocap receives those values.
@@ -160,7 +168,7 @@ impl MetaWorldTask {
     ];
 
     /// Every task, in registry order.
-    pub const ALL: [MetaWorldTask; 26] = [
+    pub const ALL: [MetaWorldTask; 28] = [
         MetaWorldTask::Reach,
         MetaWorldTask::Push,
         MetaWorldTask::PickPlace,
@@ -187,6 +195,8 @@ impl MetaWorldTask {
         MetaWorldTask::HandlePull,
         MetaWorldTask::HandlePullSide,
         MetaWorldTask::CoffeeButton,
+        MetaWorldTask::FaucetOpen,
+        MetaWorldTask::FaucetClose,
     ];
 
     /// The task's constant description.
@@ -449,6 +459,37 @@ impl MetaWorldTask {
                 obj_quat: QuatSource::Fixed([1.0, 0.0, 0.0, 0.0]),
                 ..base
             },
+            FaucetOpen | FaucetClose => TaskSpec {
+                name: if self == FaucetOpen {
+                    "metaworld_faucet_open"
+                } else {
+                    "metaworld_faucet_close"
+                },
+                model_file: model_files::METAWORLD_FAUCET,
+                hand_init: [0.0, 0.4, 0.2],
+                mocap_low: FAUCET_HAND_LOW,
+                goal_low: FAUCET_HAND_LOW,
+                rand_low: if self == FaucetOpen {
+                    &[-0.05, 0.8, 0.0]
+                } else {
+                    &[-0.1, 0.8, 0.0]
+                },
+                rand_high: if self == FaucetOpen {
+                    &[0.05, 0.85, 0.0]
+                } else {
+                    &[0.1, 0.85, 0.0]
+                },
+                obj_pos: PosSource::SiteOffset(
+                    if self == FaucetOpen {
+                        "handleStartOpen"
+                    } else {
+                        "handleStartClose"
+                    },
+                    [0.0, 0.0, -0.01],
+                ),
+                obj_quat: QuatSource::BodyQuat("faucetBase"),
+                ..base
+            },
             PlateSlideSide => TaskSpec {
                 name: "metaworld_plate_slide_side",
                 model_file: model_files::METAWORLD_PLATE_SLIDE_SIDE,
@@ -608,6 +649,8 @@ pub fn evaluate(task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
         MetaWorldTask::HandlePullSide => handle_pull_side(s, e),
         // The button-press reward with the button's full travel 0.03 as the press margin.
         MetaWorldTask::CoffeeButton => button_press(s, e),
+        MetaWorldTask::FaucetOpen => faucet(s, e, [-0.04, 0.0, 0.03]),
+        MetaWorldTask::FaucetClose => faucet(s, e, [0.0; 3]),
     }
 }
 
@@ -1347,6 +1390,47 @@ pub fn handle_pull_side(s: &MwState, e: &MwEpisode) -> MwEval {
     }
 }
 
+/// The faucets' in-place and success radius (m).
+pub const FAUCET_RADIUS: f64 = 0.07;
+/// How far the faucet's goal lies beside the faucet's base (m): the handle's length.
+pub const FAUCET_HANDLE_LENGTH: f64 = 0.175;
+
+/// Faucet-open and -close: `2 · (2 · reach + 3 · in_place)`, 10 within 0.07 of the goal
+/// (the success). The handle point is the observed one plus `offset` (open: (−0.04, 0,
+/// 0.03), close: 0); in place has margin |‖base − goal‖ − 0.07|, reach is a Gaussian
+/// tolerance of the TCP's distance in (0, 0.01), margin |‖base − init TCP‖ − 0.01|.
+pub fn faucet(s: &MwState, e: &MwEpisode, offset: [f64; 3]) -> MwEval {
+    let obj = add3(s.obj, offset);
+    let obj_to_target = dist3(obj, e.target);
+    let in_place = tolerance(
+        obj_to_target,
+        (0.0, FAUCET_RADIUS),
+        (dist3(e.obj_init, e.target) - FAUCET_RADIUS).abs(),
+        Sigmoid::LongTail,
+    );
+    const REACH_RADIUS: f64 = 0.01;
+    let tcp_to_obj = dist3(obj, s.tcp);
+    let reach = tolerance(
+        tcp_to_obj,
+        (0.0, REACH_RADIUS),
+        (dist3(e.obj_init, e.init_tcp) - REACH_RADIUS).abs(),
+        Sigmoid::Gaussian,
+    );
+    let success = obj_to_target <= FAUCET_RADIUS;
+    MwEval {
+        reward: if success {
+            10.0
+        } else {
+            2.0 * (2.0 * reach + 3.0 * in_place)
+        },
+        success,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: reach,
+        in_place,
+    }
+}
+
 /// Handle-press's success and in-place radius (m, in z).
 pub const HANDLE_RADIUS: f64 = 0.02;
 
@@ -2076,5 +2160,49 @@ mod tests {
             (r.reward - 2.0 - 8.0 * lt(0.02 / 0.03)).abs() < 1e-9,
             "{r:?}"
         );
+    }
+    #[test]
+    fn faucet_rewards_match_hand_values() {
+        let open = MwEpisode {
+            target: [0.175, 0.8, 0.125],
+            obj_init: [0.0, 0.8, 0.0],
+            init_tcp: [0.0, 0.4, 0.2],
+            ..episode()
+        };
+        let m_in = (0.175f64.powi(2) + 0.125f64.powi(2)).sqrt() - 0.07;
+        let m_reach = 0.2f64.sqrt() - 0.01;
+        // Open: the handle point is the observed one + (−0.04, 0, 0.03); TCP on it.
+        let s = MwState {
+            obj: [0.1, 0.7, 0.114],
+            tcp: [0.06, 0.7, 0.144],
+            ..MwState::default()
+        };
+        let r = evaluate(MetaWorldTask::FaucetOpen, &s, &open);
+        let d = (0.115f64.powi(2) + 0.1f64.powi(2) + 0.019f64.powi(2)).sqrt();
+        let want = 2.0 * (2.0 + 3.0 * lt((d - 0.07) / m_in));
+        assert!((r.obj_to_target - d).abs() < 1e-12, "{r:?}");
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        assert!(!r.success);
+        let turned = MwState {
+            obj: [0.2, 0.8, 0.1],
+            ..s
+        };
+        let r = evaluate(MetaWorldTask::FaucetOpen, &turned, &open);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
+        // Close: no offset; the TCP 0.02 from the handle: reach = gauss((0.02 − 0.01)/m).
+        let close = MwEpisode {
+            target: [-0.175, 0.8, 0.125],
+            ..open
+        };
+        let s = MwState {
+            obj: [-0.1, 0.75, 0.114],
+            tcp: [-0.1, 0.73, 0.114],
+            ..MwState::default()
+        };
+        let r = evaluate(MetaWorldTask::FaucetClose, &s, &close);
+        let d = (0.075f64.powi(2) + 0.05f64.powi(2) + 0.011f64.powi(2)).sqrt();
+        let want = 2.0 * (2.0 * gauss(0.01 / m_reach) + 3.0 * lt((d - 0.07) / m_in));
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        assert!(!r.success);
     }
 }
