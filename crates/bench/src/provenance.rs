@@ -8,9 +8,17 @@ use serde::{Deserialize, Serialize};
 /// Everything needed to trace a result back to the code, models and machine behind it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Provenance {
-    /// `git rev-parse HEAD` of the workspace, if it is a git checkout.
+    /// The commit the running `bbrl` binary was built from (`None` outside a checkout).
+    #[serde(default)]
+    pub build_commit: Option<String>,
+    /// Whether the compiled sources (crates, manifests, lock file) differed from
+    /// `build_commit` when the binary was built.
+    #[serde(default)]
+    pub build_dirty: Option<bool>,
+    /// `git rev-parse HEAD` of the workspace when the run started, if it is a git
+    /// checkout (it can differ from `build_commit` for a binary built earlier).
     pub git_commit: Option<String>,
-    /// Whether the work tree had uncommitted changes.
+    /// Whether the work tree had uncommitted changes when the run started.
     pub git_dirty: Option<bool>,
     /// Versions of the project's crates (name, version).
     pub crate_versions: Vec<(String, String)>,
@@ -64,7 +72,17 @@ impl Provenance {
             .duration_since(std::time::UNIX_EPOCH)
             .map(|d| d.as_secs())
             .unwrap_or(0);
+        let build_commit = Some(env!("BBRL_BUILD_COMMIT"))
+            .filter(|c| !c.is_empty())
+            .map(str::to_string);
+        let build_dirty = match env!("BBRL_BUILD_DIRTY") {
+            "true" => Some(true),
+            "false" => Some(false),
+            _ => None,
+        };
         Provenance {
+            build_commit,
+            build_dirty,
             git_commit,
             git_dirty,
             crate_versions,
@@ -92,4 +110,29 @@ fn cpu_model() -> String {
                 .map(|s| s.trim().to_string())
         })
         .unwrap_or_else(|| "unknown".into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_build_commit_is_recorded_in_a_checkout() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let p = Provenance::collect(&root, "no_such_task", 3, 1);
+        if root.join(".git").exists() {
+            let c = p.build_commit.expect("a build commit in a git checkout");
+            assert!(
+                c.len() == 40 && c.chars().all(|ch| ch.is_ascii_hexdigit()),
+                "not a commit id: {c}"
+            );
+            assert!(p.build_dirty.is_some());
+            // The checkout's commit is read separately, at run time.
+            assert!(p.git_commit.is_some());
+        } else {
+            assert_eq!(p.build_commit, None);
+        }
+        assert_eq!(p.seed, 3);
+        assert!(p.model_files.is_empty(), "an unknown task has no model files");
+    }
 }

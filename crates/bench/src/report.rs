@@ -280,6 +280,12 @@ pub fn report_markdown(input: &ReportInput<'_>) -> String {
     let _ = writeln!(md, "\n## Provenance\n");
     let _ = writeln!(
         md,
+        "`commit` and `dirty`: the commit the run's `bbrl` binary was built from and whether \
+         its compiled sources differed from it (`provenance.json` also holds the checkout's \
+         state when the run started).\n"
+    );
+    let _ = writeln!(
+        md,
         "| task | method | seed | commit | dirty | MuJoCo | threads | CPU | cores |"
     );
     let _ = writeln!(
@@ -295,10 +301,13 @@ pub fn report_markdown(input: &ReportInput<'_>) -> String {
                 r.spec.task,
                 r.spec.method.display_name(),
                 r.spec.seed,
-                p.git_commit
+                p.build_commit
                     .as_deref()
+                    .or(p.git_commit.as_deref())
                     .map_or("–", |c| &c[..c.len().min(12)]),
-                p.git_dirty.map_or("–".into(), |d| d.to_string()),
+                p.build_dirty
+                    .or(p.git_dirty)
+                    .map_or("–".into(), |d| d.to_string()),
                 p.mujoco_version,
                 p.threads,
                 p.cpu_model,
