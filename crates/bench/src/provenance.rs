@@ -133,6 +133,9 @@ mod tests {
             assert_eq!(p.build_commit, None);
         }
         assert_eq!(p.seed, 3);
-        assert!(p.model_files.is_empty(), "an unknown task has no model files");
+        assert!(
+            p.model_files.is_empty(),
+            "an unknown task has no model files"
+        );
     }
 }
