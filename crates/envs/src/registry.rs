@@ -4,11 +4,11 @@
 //! `box_pushing_temporal_spatial_sparse`, `reacher5d_dense`, `reacher5d_sparse`,
 //! `hopper_jump`, `beer_pong`, `table_tennis_4d`, the eight Meta-World ML1 tasks of
 //! Table 3 `metaworld_{reach, push, pick_place, door_open, drawer_close, button_press,
-//! window_open, peg_insert_side}` and twenty more (`metaworld_{reach_wall, push_wall,
+//! window_open, peg_insert_side}` and twenty-one more (`metaworld_{reach_wall, push_wall,
 //! pick_place_wall, drawer_open, window_close, button_press_wall, button_press_topdown,
 //! button_press_topdown_wall, door_close, plate_slide, handle_press, handle_press_side,
 //! plate_slide_side, plate_slide_back, plate_slide_back_side, handle_pull,
-//! handle_pull_side, coffee_button, faucet_open, faucet_close}`); the black-box
+//! handle_pull_side, coffee_button, faucet_open, faucet_close, dial_turn}`); the black-box
 //! forms carry the suffix `_bb`. Most families
 //! use the same configuration in both forms; hopper jump pays its step-based reward in
 //! `hopper_jump` and its episodic (non-Markovian) reward in `hopper_jump_bb`, and beer
@@ -225,6 +225,8 @@ static ENTRIES: &[Entry] = entries! {
         metaworld(MetaWorldTask::FaucetOpen);
     "metaworld_faucet_close", "metaworld_faucet_close_bb", assets::model_files::METAWORLD_FAUCET,
         metaworld(MetaWorldTask::FaucetClose);
+    "metaworld_dial_turn", "metaworld_dial_turn_bb", assets::model_files::METAWORLD_DIAL,
+        metaworld(MetaWorldTask::DialTurn);
 };
 
 fn entry(name: &str) -> Result<&'static Entry, EnvError> {

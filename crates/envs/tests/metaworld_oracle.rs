@@ -768,11 +768,11 @@ fn coffee_button_oracle() {
 
 /// The faucet's handle (0.175 m long, 0.125 m up) turns about a vertical axis through the
 /// faucet's base (the context): put the fingers 0.04 m behind the handle's tip along the
-/// turning direction (`ccw`: counter-clockwise seen from above, which opens), then keep
-/// pushing the tip along its arc.
-fn turn_faucet(env: &MetaWorld, obs: &[f64], m: &mut Memory, ccw: bool) -> [f64; 4] {
+/// turning direction (`ccw`: counter-clockwise seen from above, which opens), `lift`
+/// above the observed tip, then keep pushing the tip along its arc.
+fn turn_about_base(env: &MetaWorld, obs: &[f64], m: &mut Memory, ccw: bool, lift: f64) -> [f64; 4] {
     let tcp = env.tcp();
-    let tip = View(obs).obj();
+    let tip = add(View(obs).obj(), [0.0, 0.0, lift]);
     let base = env.context();
     let r = [tip[0] - base[0], tip[1] - base[1]];
     let len = (r[0] * r[0] + r[1] * r[1]).sqrt();
@@ -804,13 +804,22 @@ fn turn_faucet(env: &MetaWorld, obs: &[f64], m: &mut Memory, ccw: bool) -> [f64;
 #[test]
 fn faucet_open_oracle() {
     check(MetaWorldTask::FaucetOpen, |env, obs, m| {
-        turn_faucet(env, obs, m, true)
+        turn_about_base(env, obs, m, true, 0.0)
     });
 }
 
 #[test]
 fn faucet_close_oracle() {
     check(MetaWorldTask::FaucetClose, |env, obs, m| {
-        turn_faucet(env, obs, m, false)
+        turn_about_base(env, obs, m, false, 0.0)
+    });
+}
+
+/// The dial's knob is a bar along its rim point's radius, 0.036–0.066 m up: push the bar's
+/// end round (counter-clockwise) as the faucet's handle, at the bar's height.
+#[test]
+fn dial_turn_oracle() {
+    check(MetaWorldTask::DialTurn, |env, obs, m| {
+        turn_about_base(env, obs, m, true, 0.05)
     });
 }

@@ -237,6 +237,7 @@ enum Resolved {
     Geom(usize),
     Site(usize),
     SiteOffset(usize, [f64; 3]),
+    BodyRim(usize, f64),
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -332,7 +333,8 @@ impl MetaWorld {
             | MetaWorldTask::HandlePull
             | MetaWorldTask::HandlePullSide
             | MetaWorldTask::FaucetOpen
-            | MetaWorldTask::FaucetClose => self.sim.data().qpos()[self.ids.obj_qpos],
+            | MetaWorldTask::FaucetClose
+            | MetaWorldTask::DialTurn => self.sim.data().qpos()[self.ids.obj_qpos],
             _ => 0.0,
         }
     }
@@ -346,6 +348,13 @@ impl MetaWorld {
             Resolved::Geom(g) => self.sim.geom_pos(g),
             Resolved::Site(s) => self.sim.site_pos(s),
             Resolved::SiteOffset(s, off) => add3(self.sim.site_pos(s), off),
+            Resolved::BodyRim(b, r) => {
+                let theta = self.sim.data().qpos()[self.ids.obj_qpos];
+                add3(
+                    self.sim.body_pos(b),
+                    [r * theta.sin(), -r * theta.cos(), 0.0],
+                )
+            }
         }
     }
 
@@ -473,6 +482,7 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
         PosSource::Geom(g) => Resolved::Geom(sim.geom_id(g)?),
         PosSource::Site(s) => Resolved::Site(sim.site_id(s)?),
         PosSource::SiteOffset(s, off) => Resolved::SiteOffset(sim.site_id(s)?, off),
+        PosSource::BodyRim(b, r) => Resolved::BodyRim(sim.body_id(b)?, r),
     };
     let obj_quat = match tspec.obj_quat {
         QuatSource::GeomMat(g) => ResolvedQuat::GeomMat(sim.geom_id(g)?),
@@ -541,6 +551,7 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
             Some(sim.body_id("faucetBase")?),
             [0; 5],
         ),
+        DialTurn => (joint("knob_Joint_1")?, Some(sim.body_id("dial")?), [0; 5]),
         // The mug's free joint (the button's slide stays at its reset value 0).
         CoffeeButton => (
             joint_of_body("obj")?,
@@ -750,6 +761,11 @@ impl Env for MetaWorld {
                 e.obj_init = c3(0);
                 self.set_object_joint(-0.001, true);
             }
+            DialTurn => {
+                // The dial's hinge stays at its reset value 0.
+                e.obj_init = c3(0);
+                e.target = add3(c3(0), [0.0, 0.03, 0.03]);
+            }
             FaucetOpen | FaucetClose => {
                 // The handle's hinge stays at its reset value 0 (pointing along −y).
                 let side = if self.task == FaucetOpen { 1.0 } else { -1.0 };
@@ -809,6 +825,7 @@ impl Env for MetaWorld {
                 e.aux_init = self.obj_pos();
             }
             HandlePull => e.target = self.sim.site_pos(self.ids.sites[0]),
+            DialTurn => e.aux_init = add3(self.obj_pos(), tasks::DIAL_PUSH_OFFSET),
             HandlePullSide => {
                 e.target = self.sim.site_pos(self.ids.sites[0]);
                 // The reference's initial object here is the handle after placement.

@@ -72,6 +72,8 @@ pub enum MetaWorldTask {
     FaucetOpen,
     /// `faucet-close-v3`: turn the faucet's handle from −y round to −x.
     FaucetClose,
+    /// `dial-turn-v3`: turn a dial (about z) until its marked rim point nears the goal.
+    DialTurn,
 }
 
 /// Where a task reads its object's position (the observation's object block).
@@ -86,6 +88,9 @@ pub enum PosSource {
     Site(&'static str),
     /// A site's position plus a fixed offset (m).
     SiteOffset(&'static str, [f64; 3]),
+    /// The point at this radius (m) on a body's rim that its hinge (the task's object
+    /// joint, angle θ) turns: body origin + r (sin θ, −cos θ, 0).
+    BodyRim(&'static str, f64),
 }
 
 /// Where a task reads its object's orientation (x y z w in the observation).
@@ -168,7 +173,7 @@ impl MetaWorldTask {
     ];
 
     /// Every task, in registry order.
-    pub const ALL: [MetaWorldTask; 28] = [
+    pub const ALL: [MetaWorldTask; 29] = [
         MetaWorldTask::Reach,
         MetaWorldTask::Push,
         MetaWorldTask::PickPlace,
@@ -197,6 +202,7 @@ impl MetaWorldTask {
         MetaWorldTask::CoffeeButton,
         MetaWorldTask::FaucetOpen,
         MetaWorldTask::FaucetClose,
+        MetaWorldTask::DialTurn,
     ];
 
     /// The task's constant description.
@@ -490,6 +496,18 @@ impl MetaWorldTask {
                 obj_quat: QuatSource::BodyQuat("faucetBase"),
                 ..base
             },
+            DialTurn => TaskSpec {
+                name: "metaworld_dial_turn",
+                model_file: model_files::METAWORLD_DIAL,
+                hand_init: HAND_MID_F32,
+                rand_low: &[-0.1, 0.7, 0.0],
+                rand_high: &[0.1, 0.8, 0.0],
+                goal_low: [-0.1, 0.73, 0.0299],
+                goal_high: [0.1, 0.83, 0.0301],
+                obj_pos: PosSource::BodyRim("dial", DIAL_RADIUS),
+                obj_quat: QuatSource::BodyQuat("dial"),
+                ..base
+            },
             PlateSlideSide => TaskSpec {
                 name: "metaworld_plate_slide_side",
                 model_file: model_files::METAWORLD_PLATE_SLIDE_SIDE,
@@ -651,6 +669,7 @@ pub fn evaluate(task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
         MetaWorldTask::CoffeeButton => button_press(s, e),
         MetaWorldTask::FaucetOpen => faucet(s, e, [-0.04, 0.0, 0.03]),
         MetaWorldTask::FaucetClose => faucet(s, e, [0.0; 3]),
+        MetaWorldTask::DialTurn => dial_turn(s, e),
     }
 }
 
@@ -1386,6 +1405,46 @@ pub fn handle_pull_side(s: &MwState, e: &MwEpisode) -> MwEval {
         obj_to_target,
         tcp_to_obj,
         grasp_reward: grasped,
+        in_place,
+    }
+}
+
+/// The dial's radius (m): the observed rim point's distance from its axis.
+pub const DIAL_RADIUS: f64 = 0.05;
+/// Where the reward wants the TCP relative to the dial's rim point (m).
+pub const DIAL_PUSH_OFFSET: [f64; 3] = [0.05, 0.02, 0.09];
+/// Dial-turn's in-place and success radius (m).
+pub const DIAL_RADIUS_SUCCESS: f64 = 0.07;
+
+/// Dial-turn: `10 · H(H(reach, grip), in_place)`; in place on the rim point's distance to
+/// the goal in (0, 0.07), margin |‖push point at reset (`aux_init`) − goal‖ − 0.07|;
+/// reach a Gaussian tolerance of the TCP's distance to the push point (rim point +
+/// (0.05, 0.02, 0.09)) in (0, 0.005), margin from the TCP at reset; grip = the gripper
+/// command clipped to [0, 1]. Success at ≤ 0.07.
+pub fn dial_turn(s: &MwState, e: &MwEpisode) -> MwEval {
+    let obj_to_target = dist3(s.obj, e.target);
+    let in_place = tolerance(
+        obj_to_target,
+        (0.0, DIAL_RADIUS_SUCCESS),
+        (dist3(e.aux_init, e.target) - DIAL_RADIUS_SUCCESS).abs(),
+        Sigmoid::LongTail,
+    );
+    const REACH_RADIUS: f64 = 0.005;
+    let push = add3(s.obj, DIAL_PUSH_OFFSET);
+    let tcp_to_obj = dist3(push, s.tcp);
+    let reach = tolerance(
+        tcp_to_obj,
+        (0.0, REACH_RADIUS),
+        (dist3(e.aux_init, e.init_tcp) - REACH_RADIUS).abs(),
+        Sigmoid::Gaussian,
+    );
+    let reach = hamacher_product(reach, s.grip.clamp(0.0, 1.0));
+    MwEval {
+        reward: 10.0 * hamacher_product(reach, in_place),
+        success: obj_to_target <= DIAL_RADIUS_SUCCESS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: reach,
         in_place,
     }
 }
@@ -2202,6 +2261,40 @@ mod tests {
         let r = evaluate(MetaWorldTask::FaucetClose, &s, &close);
         let d = (0.075f64.powi(2) + 0.05f64.powi(2) + 0.011f64.powi(2)).sqrt();
         let want = 2.0 * (2.0 * gauss(0.01 / m_reach) + 3.0 * lt((d - 0.07) / m_in));
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        assert!(!r.success);
+    }
+    #[test]
+    fn dial_turn_reward_matches_hand_values() {
+        let e = MwEpisode {
+            target: [0.0, 0.73, 0.03],
+            aux_init: [0.05, 0.67, 0.09],
+            init_tcp: [0.0, 0.6, 0.15],
+            ..episode()
+        };
+        // Turned by 90°: the rim point ‖(0.05, −0.03, −0.03)‖ ≈ 0.0656 from the goal, TCP
+        // at the push point, gripper closed: 10 · H(1, 1).
+        let s = MwState {
+            obj: [0.05, 0.7, 0.0],
+            tcp: [0.1, 0.72, 0.09],
+            grip: 1.0,
+            ..MwState::default()
+        };
+        let r = dial_turn(&s, &e);
+        assert!(r.success && (r.reward - 10.0).abs() < TOL, "{r:?}");
+        // At the start with half a grip: reach = H(1, 0.5) = 0.5, in place a long tail.
+        let start = MwState {
+            obj: [0.0, 0.65, 0.0],
+            tcp: [0.05, 0.67, 0.09],
+            grip: 0.5,
+            ..MwState::default()
+        };
+        let r = dial_turn(&start, &e);
+        let d = 0.0073f64.sqrt();
+        let margin = 0.0097f64.sqrt() - 0.07;
+        let in_place = lt((d - 0.07) / margin);
+        let want = 10.0 * hamacher_product(0.5, in_place);
+        assert!((r.grasp_reward - 0.5).abs() < TOL, "{r:?}");
         assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
         assert!(!r.success);
     }
