@@ -80,6 +80,8 @@ pub mod model_files {
     /// Meta-World plate-slide-side and plate-slide-back-side: the goal slot beside the plate.
     pub const METAWORLD_PLATE_SLIDE_SIDE: &str =
         "metaworld/sawyer_xyz/sawyer_plate_slide_sideway.xml";
+    /// Meta-World table with a hole and a block (`hand-insert-v3`).
+    pub const METAWORLD_TABLE_WITH_HOLE: &str = "metaworld/sawyer_xyz/sawyer_table_with_hole.xml";
     /// Meta-World dial (`dial-turn-v3`).
     pub const METAWORLD_DIAL: &str = "metaworld/sawyer_xyz/sawyer_dial.xml";
     /// Meta-World faucet (`faucet-open-v3`, `faucet-close-v3`).
@@ -88,7 +90,8 @@ pub mod model_files {
     pub const METAWORLD_COFFEE: &str = "metaworld/sawyer_xyz/sawyer_coffee.xml";
     /// Every Meta-World model file the project uses (drawer-open, window-close,
     /// door-close and plate-slide-back share the drawer, window, door and plate models).
-    pub const METAWORLD_ALL: [&str; 21] = [
+    pub const METAWORLD_ALL: [&str; 22] = [
+        METAWORLD_TABLE_WITH_HOLE,
         METAWORLD_DIAL,
         METAWORLD_FAUCET,
         METAWORLD_COFFEE,

@@ -823,3 +823,11 @@ fn dial_turn_oracle() {
         turn_about_base(env, obs, m, true, 0.05)
     });
 }
+
+/// As pick-place: grasp the block, lift it, carry it to the goal inside the hole.
+#[test]
+fn hand_insert_oracle() {
+    check(MetaWorldTask::HandInsert, |env, obs, m| {
+        puck(env, obs, m, true)
+    });
+}

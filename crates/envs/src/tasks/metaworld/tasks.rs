@@ -74,6 +74,8 @@ pub enum MetaWorldTask {
     FaucetClose,
     /// `dial-turn-v3`: turn a dial (about z) until its marked rim point nears the goal.
     DialTurn,
+    /// `hand-insert-v3`: carry a block into a hole in the table.
+    HandInsert,
 }
 
 /// Where a task reads its object's position (the observation's object block).
@@ -143,7 +145,8 @@ pub struct TaskSpec {
 const HAND_LOW: [f64; 3] = [-0.5, 0.4, 0.05];
 /// Upper hand bound.
 const HAND_HIGH: [f64; 3] = [0.5, 1.0, 0.5];
-/// The faucet tasks' lower hand (and mocap) bound: 0.15 m below the table.
+/// The lower hand (and mocap) bound of the faucets and hand-insert: 0.15 m below the
+/// table.
 const FAUCET_HAND_LOW: [f64; 3] = [-0.5, 0.4, -0.15];
 /// The hand start of most tasks.
 const HAND_MID: [f64; 3] = [0.0, 0.6, 0.2];
@@ -173,7 +176,7 @@ impl MetaWorldTask {
     ];
 
     /// Every task, in registry order.
-    pub const ALL: [MetaWorldTask; 29] = [
+    pub const ALL: [MetaWorldTask; 30] = [
         MetaWorldTask::Reach,
         MetaWorldTask::Push,
         MetaWorldTask::PickPlace,
@@ -203,6 +206,7 @@ impl MetaWorldTask {
         MetaWorldTask::FaucetOpen,
         MetaWorldTask::FaucetClose,
         MetaWorldTask::DialTurn,
+        MetaWorldTask::HandInsert,
     ];
 
     /// The task's constant description.
@@ -496,6 +500,19 @@ impl MetaWorldTask {
                 obj_quat: QuatSource::BodyQuat("faucetBase"),
                 ..base
             },
+            HandInsert => TaskSpec {
+                name: "metaworld_hand_insert",
+                model_file: model_files::METAWORLD_TABLE_WITH_HOLE,
+                hand_init: HAND_MID_F32,
+                mocap_low: FAUCET_HAND_LOW,
+                rand_low: &[-0.1, 0.6, 0.05, -0.04, 0.8, -0.0201],
+                rand_high: &[0.1, 0.7, 0.05, 0.04, 0.88, -0.0199],
+                goal_low: [-0.04, 0.8, -0.0201],
+                goal_high: [0.04, 0.88, -0.0199],
+                min_xy_separation: 0.15,
+                obj_quat: QuatSource::BodyQuat("obj"),
+                ..base
+            },
             DialTurn => TaskSpec {
                 name: "metaworld_dial_turn",
                 model_file: model_files::METAWORLD_DIAL,
@@ -670,6 +687,7 @@ pub fn evaluate(task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
         MetaWorldTask::FaucetOpen => faucet(s, e, [-0.04, 0.0, 0.03]),
         MetaWorldTask::FaucetClose => faucet(s, e, [0.0; 3]),
         MetaWorldTask::DialTurn => dial_turn(s, e),
+        MetaWorldTask::HandInsert => hand_insert(s, e),
     }
 }
 
@@ -1402,6 +1420,46 @@ pub fn handle_pull_side(s: &MwState, e: &MwEpisode) -> MwEval {
     MwEval {
         reward,
         success: obj_to_target <= HANDLE_PULL_SIDE_SUCCESS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: grasped,
+        in_place,
+    }
+}
+
+/// Hand-insert: `H(caging, in_place)` (caging high density, object radius 0.015), `+1 + 7
+/// · in_place` with the TCP within 0.02 of the block and the gripper open, 10 within 0.05
+/// of the goal (also the success).
+pub fn hand_insert(s: &MwState, e: &MwEpisode) -> MwEval {
+    let obj_to_target = dist3(s.obj, e.target);
+    let in_place = tolerance(
+        obj_to_target,
+        (0.0, TARGET_RADIUS),
+        dist3(e.obj_init, e.target),
+        Sigmoid::LongTail,
+    );
+    let grasped = gripper_caging_reward(
+        &CagingParams {
+            obj_radius: 0.015,
+            pad_success_thresh: 0.05,
+            object_reach_radius: 0.01,
+            xz_thresh: 0.005,
+            desired_gripper_effort: 1.0,
+            density: CagingDensity::High,
+        },
+        &caging_state(s, e),
+    );
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let mut reward = hamacher_product(grasped, in_place);
+    if tcp_to_obj < 0.02 && s.gripper_opening > 0.0 {
+        reward += 1.0 + 7.0 * in_place;
+    }
+    if obj_to_target < TARGET_RADIUS {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= TARGET_RADIUS,
         obj_to_target,
         tcp_to_obj,
         grasp_reward: grasped,
@@ -2297,5 +2355,37 @@ mod tests {
         assert!((r.grasp_reward - 0.5).abs() < TOL, "{r:?}");
         assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
         assert!(!r.success);
+    }
+    #[test]
+    fn hand_insert_pays_seven_in_place_near_the_block_and_ten_in_the_hole() {
+        let e = MwEpisode {
+            target: [0.0, 0.84, -0.02],
+            obj_init: [0.0, 0.65, 0.05],
+            ..episode()
+        };
+        let closed = MwState {
+            obj: [0.0, 0.75, 0.05],
+            tcp: [0.0, 0.75, 0.05],
+            ..MwState::default()
+        };
+        let open = MwState {
+            gripper_opening: 0.5,
+            ..closed
+        };
+        let in_place = lt((0.013f64.sqrt() - 0.05) / 0.041f64.sqrt());
+        let r0 = hand_insert(&closed, &e);
+        let r1 = hand_insert(&open, &e);
+        assert!((r0.in_place - in_place).abs() < 1e-9, "{r0:?}");
+        assert!(
+            (r1.reward - r0.reward - 1.0 - 7.0 * in_place).abs() < 1e-9,
+            "{r0:?} {r1:?}"
+        );
+        assert!(!r1.success);
+        let inside = MwState {
+            obj: [0.0, 0.84, 0.02],
+            ..open
+        };
+        let r = hand_insert(&inside, &e);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
     }
 }
