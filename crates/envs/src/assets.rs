@@ -80,6 +80,8 @@ pub mod model_files {
     /// Meta-World plate-slide-side and plate-slide-back-side: the goal slot beside the plate.
     pub const METAWORLD_PLATE_SLIDE_SIDE: &str =
         "metaworld/sawyer_xyz/sawyer_plate_slide_sideway.xml";
+    /// Meta-World block in a hole (`pick-out-of-hole-v3`).
+    pub const METAWORLD_PICK_OUT_OF_HOLE: &str = "metaworld/sawyer_xyz/sawyer_pick_out_of_hole.xml";
     /// Meta-World table with a hole and a block (`hand-insert-v3`).
     pub const METAWORLD_TABLE_WITH_HOLE: &str = "metaworld/sawyer_xyz/sawyer_table_with_hole.xml";
     /// Meta-World dial (`dial-turn-v3`).
@@ -90,7 +92,8 @@ pub mod model_files {
     pub const METAWORLD_COFFEE: &str = "metaworld/sawyer_xyz/sawyer_coffee.xml";
     /// Every Meta-World model file the project uses (drawer-open, window-close,
     /// door-close and plate-slide-back share the drawer, window, door and plate models).
-    pub const METAWORLD_ALL: [&str; 22] = [
+    pub const METAWORLD_ALL: [&str; 23] = [
+        METAWORLD_PICK_OUT_OF_HOLE,
         METAWORLD_TABLE_WITH_HOLE,
         METAWORLD_DIAL,
         METAWORLD_FAUCET,

@@ -4,12 +4,12 @@
 //! `box_pushing_temporal_spatial_sparse`, `reacher5d_dense`, `reacher5d_sparse`,
 //! `hopper_jump`, `beer_pong`, `table_tennis_4d`, the eight Meta-World ML1 tasks of
 //! Table 3 `metaworld_{reach, push, pick_place, door_open, drawer_close, button_press,
-//! window_open, peg_insert_side}` and twenty-two more (`metaworld_{reach_wall, push_wall,
+//! window_open, peg_insert_side}` and twenty-three more (`metaworld_{reach_wall, push_wall,
 //! pick_place_wall, drawer_open, window_close, button_press_wall, button_press_topdown,
 //! button_press_topdown_wall, door_close, plate_slide, handle_press, handle_press_side,
 //! plate_slide_side, plate_slide_back, plate_slide_back_side, handle_pull,
 //! handle_pull_side, coffee_button, faucet_open, faucet_close, dial_turn,
-//! hand_insert}`); the black-box
+//! hand_insert, pick_out_of_hole}`); the black-box
 //! forms carry the suffix `_bb`. Most families
 //! use the same configuration in both forms; hopper jump pays its step-based reward in
 //! `hopper_jump` and its episodic (non-Markovian) reward in `hopper_jump_bb`, and beer
@@ -230,6 +230,8 @@ static ENTRIES: &[Entry] = entries! {
         metaworld(MetaWorldTask::DialTurn);
     "metaworld_hand_insert", "metaworld_hand_insert_bb",
         assets::model_files::METAWORLD_TABLE_WITH_HOLE, metaworld(MetaWorldTask::HandInsert);
+    "metaworld_pick_out_of_hole", "metaworld_pick_out_of_hole_bb",
+        assets::model_files::METAWORLD_PICK_OUT_OF_HOLE, metaworld(MetaWorldTask::PickOutOfHole);
 };
 
 fn entry(name: &str) -> Result<&'static Entry, EnvError> {

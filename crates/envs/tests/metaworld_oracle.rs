@@ -831,3 +831,11 @@ fn hand_insert_oracle() {
         puck(env, obs, m, true)
     });
 }
+
+/// As pick-place: the block sits in a hole, so the grasp goes down into it.
+#[test]
+fn pick_out_of_hole_oracle() {
+    check(MetaWorldTask::PickOutOfHole, |env, obs, m| {
+        puck(env, obs, m, true)
+    });
+}

@@ -516,9 +516,8 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
     };
     use MetaWorldTask::*;
     let ((obj_qpos, obj_qvel), fixture, sites) = match task {
-        Reach | Push | PickPlace | ReachWall | PushWall | PickPlaceWall | HandInsert => {
-            (joint("objjoint")?, None, [0; 5])
-        }
+        Reach | Push | PickPlace | ReachWall | PushWall | PickPlaceWall | HandInsert
+        | PickOutOfHole => (joint("objjoint")?, None, [0; 5]),
         DrawerOpen => (joint("goal_slidey")?, Some(sim.body_id("drawer")?), [0; 5]),
         WindowClose => (joint("window_slide")?, Some(sim.body_id("window")?), [0; 5]),
         PlateSlide | PlateSlideSide | PlateSlideBack | PlateSlideBackSide => {
@@ -717,7 +716,7 @@ impl Env for MetaWorld {
         };
         use MetaWorldTask::*;
         match self.task {
-            Reach | PickPlace | ReachWall | PickPlaceWall | HandInsert => {
+            Reach | PickPlace | ReachWall | PickPlaceWall | HandInsert | PickOutOfHole => {
                 e.obj_init = c3(0);
                 e.target = c3(3);
                 self.place_free_object(e.obj_init);

@@ -76,6 +76,8 @@ pub enum MetaWorldTask {
     DialTurn,
     /// `hand-insert-v3`: carry a block into a hole in the table.
     HandInsert,
+    /// `pick-out-of-hole-v3`: lift a block out of a hole to a goal in the air.
+    PickOutOfHole,
 }
 
 /// Where a task reads its object's position (the observation's object block).
@@ -176,7 +178,7 @@ impl MetaWorldTask {
     ];
 
     /// Every task, in registry order.
-    pub const ALL: [MetaWorldTask; 30] = [
+    pub const ALL: [MetaWorldTask; 31] = [
         MetaWorldTask::Reach,
         MetaWorldTask::Push,
         MetaWorldTask::PickPlace,
@@ -207,6 +209,7 @@ impl MetaWorldTask {
         MetaWorldTask::FaucetClose,
         MetaWorldTask::DialTurn,
         MetaWorldTask::HandInsert,
+        MetaWorldTask::PickOutOfHole,
     ];
 
     /// The task's constant description.
@@ -500,6 +503,18 @@ impl MetaWorldTask {
                 obj_quat: QuatSource::BodyQuat("faucetBase"),
                 ..base
             },
+            PickOutOfHole => TaskSpec {
+                name: "metaworld_pick_out_of_hole",
+                model_file: model_files::METAWORLD_PICK_OUT_OF_HOLE,
+                mocap_low: [-0.5, 0.4, -0.05],
+                rand_low: &[0.0, 0.75, 0.02, -0.1, 0.5, 0.15],
+                rand_high: &[0.0, 0.75, 0.02, 0.1, 0.6, 0.3],
+                goal_low: [-0.1, 0.5, 0.15],
+                goal_high: [0.1, 0.6, 0.3],
+                min_xy_separation: 0.15,
+                obj_quat: QuatSource::BodyQuat("obj"),
+                ..base
+            },
             HandInsert => TaskSpec {
                 name: "metaworld_hand_insert",
                 model_file: model_files::METAWORLD_TABLE_WITH_HOLE,
@@ -688,6 +703,7 @@ pub fn evaluate(task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
         MetaWorldTask::FaucetClose => faucet(s, e, [0.0; 3]),
         MetaWorldTask::DialTurn => dial_turn(s, e),
         MetaWorldTask::HandInsert => hand_insert(s, e),
+        MetaWorldTask::PickOutOfHole => pick_out_of_hole(s, e),
     }
 }
 
@@ -1460,6 +1476,67 @@ pub fn hand_insert(s: &MwState, e: &MwEpisode) -> MwEval {
     MwEval {
         reward,
         success: obj_to_target <= TARGET_RADIUS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: grasped,
+        in_place,
+    }
+}
+
+/// Pick-out-of-hole: `H(caging, in_place)` (caging high density, object radius 0.015,
+/// pad threshold 0.02, xz threshold 0.03, desired effort 0.1; in place in (0, 0.02)),
+/// `+1 + 5 · H(in_place, above_floor)` once grasped (TCP within 0.04, lifted 0.02 above
+/// the start, gripper opening ≥ 0.33), where `above_floor` keeps the TCP above a funnel
+/// round the hole; 10 within 0.05 of the goal; success at ≤ 0.07.
+pub fn pick_out_of_hole(s: &MwState, e: &MwEpisode) -> MwEval {
+    let obj_to_target = dist3(s.obj, e.target);
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    const THRESHOLD: f64 = 0.03;
+    let radius = ((s.tcp[0] - e.obj_init[0]).powi(2) + (s.tcp[1] - e.obj_init[1]).powi(2)).sqrt();
+    let floor = if radius <= THRESHOLD {
+        0.0
+    } else {
+        0.015 * (radius - THRESHOLD).ln() + 0.15
+    };
+    let above_floor = if s.tcp[2] >= floor {
+        1.0
+    } else {
+        tolerance(
+            (floor - s.tcp[2]).max(0.0),
+            (0.0, 0.01),
+            0.02,
+            Sigmoid::LongTail,
+        )
+    };
+    let grasped = gripper_caging_reward(
+        &CagingParams {
+            obj_radius: 0.015,
+            pad_success_thresh: 0.02,
+            object_reach_radius: 0.01,
+            xz_thresh: 0.03,
+            desired_gripper_effort: 0.1,
+            density: CagingDensity::High,
+        },
+        &caging_state(s, e),
+    );
+    let in_place = tolerance(
+        obj_to_target,
+        (0.0, 0.02),
+        dist3(e.obj_init, e.target),
+        Sigmoid::LongTail,
+    );
+    let mut reward = hamacher_product(grasped, in_place);
+    let grasp_success =
+        tcp_to_obj < 0.04 && s.obj[2] - 0.02 > e.obj_init[2] && s.gripper_opening >= 0.33;
+    if grasp_success {
+        reward += 1.0 + 5.0 * hamacher_product(in_place, above_floor);
+    }
+    if obj_to_target < TARGET_RADIUS {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
         obj_to_target,
         tcp_to_obj,
         grasp_reward: grasped,
@@ -2387,5 +2464,57 @@ mod tests {
         };
         let r = hand_insert(&inside, &e);
         assert!(r.success && r.reward == 10.0, "{r:?}");
+    }
+    #[test]
+    fn pick_out_of_hole_pays_the_grasp_bonus_above_its_funnel() {
+        let e = MwEpisode {
+            target: [0.0, 0.55, 0.2],
+            obj_init: [0.0, 0.75, 0.02],
+            ..episode()
+        };
+        let in_place = lt((0.0325f64.sqrt() - 0.02) / 0.0724f64.sqrt());
+        // Lifted, TCP on the block, gripper at 0.5 (≥ 0.33): bonus 1 + 5 · H(in_place, 1)
+        // (the funnel's floor 0.015 ln(0.05 − 0.03) + 0.15 ≈ 0.091 is below the TCP);
+        // pinched (0.2 < 0.33): none.
+        let held = MwState {
+            obj: [0.0, 0.7, 0.1],
+            tcp: [0.0, 0.7, 0.1],
+            gripper_opening: 0.5,
+            ..MwState::default()
+        };
+        let pinched = MwState {
+            gripper_opening: 0.2,
+            ..held
+        };
+        let r1 = pick_out_of_hole(&held, &e);
+        let r0 = pick_out_of_hole(&pinched, &e);
+        assert!((r1.in_place - in_place).abs() < 1e-9, "{r1:?}");
+        assert!(
+            (r1.reward - r0.reward - 1.0 - 5.0 * in_place).abs() < 1e-9,
+            "{r0:?} {r1:?}"
+        );
+        // TCP 0.019 below the block, under the funnel's floor: the bonus is damped by
+        // above_floor = lt((floor − z − 0.01)/0.02).
+        let low = MwState {
+            tcp: [0.0, 0.7, 0.081],
+            ..held
+        };
+        let floor = 0.015 * 0.02f64.ln() + 0.15;
+        let above = lt((floor - 0.081 - 0.01) / 0.02);
+        let r = pick_out_of_hole(&low, &e);
+        let low_pinched = MwState {
+            gripper_opening: 0.2,
+            ..low
+        };
+        let r_p = pick_out_of_hole(&low_pinched, &e);
+        let want = 1.0 + 5.0 * hamacher_product(in_place, above);
+        assert!((r.reward - r_p.reward - want).abs() < 1e-9, "{r:?} {r_p:?}");
+        assert!(!r.success);
+        let done = MwState {
+            obj: [0.0, 0.55, 0.26],
+            ..held
+        };
+        let r = pick_out_of_hole(&done, &e);
+        assert!(r.success && r.reward < 10.0, "0.06: success, not 10: {r:?}");
     }
 }
