@@ -611,16 +611,16 @@ fn sweep_on_a_slurm_cluster_matches_local_runs_resumes_requeued_tasks_and_report
     assert_eq!(rows.len(), 4, "{rows:?}");
     assert_eq!(rows, report_rows_without_times(&local_results));
 
-    // 3. A failing array task: BBRL-PPO's config made invalid (a weight scale the
-    //    movement primitive does not have), next to BBRL-TRPL's finished dense run.
+    // 3. A failing array task: BBRL-PPO's config made invalid (its `ratio_clip` row
+    //    removed), next to BBRL-TRPL's finished dense run.
     let bad_configs = tmp.join("configs-failing");
     let _ = std::fs::remove_dir_all(&bad_configs);
     std::fs::create_dir_all(bad_configs.join("table2")).unwrap();
     for method in ["bbrl_ppo", "bbrl_trpl"] {
         let body = std::fs::read_to_string(configs.join(format!("table2/{method}.toml"))).unwrap();
         let body = if method == "bbrl_ppo" {
-            assert!(body.contains("weight_scale = 1.0"));
-            body.replace("weight_scale = 1.0", "weight_scale = 2.0")
+            assert!(body.contains("ratio_clip = 0.2\n"));
+            body.replace("ratio_clip = 0.2\n", "")
         } else {
             body
         };
@@ -646,7 +646,9 @@ fn sweep_on_a_slurm_cluster_matches_local_runs_resumes_requeued_tasks_and_report
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
         stderr.contains("1 run(s) did not finish")
-            && stderr.contains("box_pushing_dense_bb bbrl_ppo seed 0: failed: weight_scale"),
+            && stderr.contains(
+                "box_pushing_dense_bb bbrl_ppo seed 0: failed: BBRL-PPO needs the row `ratio_clip`"
+            ),
         "{}",
         text(&out)
     );
@@ -654,7 +656,7 @@ fn sweep_on_a_slurm_cluster_matches_local_runs_resumes_requeued_tasks_and_report
     assert!(report.contains("runs finished: 1 of 2"), "{report}");
     assert!(report.contains("## Runs not finished"), "{report}");
     assert!(
-        report.contains("BBRL-PPO / seed 0: failed: weight_scale"),
+        report.contains("BBRL-PPO / seed 0: failed: BBRL-PPO needs the row `ratio_clip`"),
         "{report}"
     );
     drop(cluster);

@@ -226,21 +226,30 @@ fn check_task_rows(method: Method, h: &Hyper, task: &envs::TaskInfo) -> Result<(
             task.name
         );
     }
-    if h.weight_scale.is_some_and(|s| s != 1.0) {
-        return Err(BenchError::Unsupported(format!(
-            "weight_scale {} differs from the task's movement primitive (1)",
-            h.weight_scale.unwrap_or(1.0)
-        )));
-    }
     Ok(())
 }
 
-/// The task object an algorithm trains on.
-pub fn make_task(config: &AlgoConfig, task: &str, threads: usize) -> Result<Task, BenchError> {
+/// The task object an algorithm trains on. For the black-box methods the table's
+/// `weight_scale` row, when present, replaces the weight scale of the task's movement
+/// primitive (Table 3's BBRL columns: 1 as in the paper-era code, 10 as in later code);
+/// NDP's `weight_scale` is its own output scale and is part of its algorithm config.
+pub fn make_task(
+    config: &AlgoConfig,
+    task: &str,
+    threads: usize,
+    h: &Hyper,
+) -> Result<Task, BenchError> {
     Ok(match config {
         AlgoConfig::Ppo(c) => Task::Step(envs::make_vec_env(task, c.num_envs)?),
         AlgoConfig::Ndp(c) => Task::Step(envs::make_vec_env(task, c.ppo.num_envs)?),
-        _ => Task::Episodic(envs::make_episodic(task, threads)?),
+        _ => {
+            let task_config = envs::default_config(task)?;
+            let mut bb = envs::default_black_box(&task_config);
+            if let Some(scale) = h.weight_scale {
+                bb.mp = bb.mp.with_weights_scale(scale);
+            }
+            Task::Episodic(envs::make_episodic_with(task, &task_config, bb, threads)?)
+        }
     })
 }
 
@@ -420,7 +429,7 @@ fn train_in(
         rundir::write_json(&dir.join(PROVENANCE_JSON), &provenance)?;
     }
 
-    let task = make_task(&algorithm, &spec.task, threads)?;
+    let task = make_task(&algorithm, &spec.task, threads, &req.experiment.hyper)?;
     let options = TrainerOptions {
         checkpoint_dir: Some(dir.join(CHECKPOINT_DIR)),
         checkpoint_every: spec.iterations.div_ceil(CHECKPOINTS_PER_RUN).max(1),
@@ -505,7 +514,12 @@ pub fn evaluate_run(
         path: dir.join(CONFIG_TOML),
         message: e.to_string(),
     })?;
-    let task = make_task(&resolved.algorithm, &resolved.run.task, resolved.threads)?;
+    let task = make_task(
+        &resolved.algorithm,
+        &resolved.run.task,
+        resolved.threads,
+        &resolved.experiment.hyper,
+    )?;
     let options = TrainerOptions {
         checkpoint_dir: Some(dir.join(CHECKPOINT_DIR)),
         checkpoint_every: 0,
@@ -575,11 +589,47 @@ mod tests {
             assert_eq!(c.ppo.lr_decay_iterations, 7);
             assert_eq!(c.ppo.num_envs * info.max_steps, c.ppo.number_samples);
             cfg.validate().unwrap();
-            let Task::Step(env) = make_task(&cfg, &task, 1).unwrap() else {
+            let Task::Step(env) = make_task(&cfg, &task, 1, &exp.hyper).unwrap() else {
                 panic!("table {table}: NDP trains on the step-based task")
             };
             let controller = env.controller().expect("a tracking controller");
             assert_eq!(controller.num_dof(), env.spec().act_dim, "table {table}");
         }
+    }
+
+    /// The `weight_scale` row of a black-box column reaches the task's movement
+    /// primitive: parameters `p` under scale 10 give exactly the episode of `10·p` under
+    /// the table's scale 1, and a different one from `p` under scale 1.
+    #[test]
+    fn the_weight_scale_row_scales_the_black_box_primitive() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+        let exp = ExperimentConfig::load(&root.join("table3/bbrl_trpl.toml")).unwrap();
+        assert_eq!(exp.hyper.weight_scale, Some(1.0));
+        let task = exp.tasks[0].task_for(exp.method);
+        let info = envs::task_info(&task).unwrap();
+        let cfg = algo_config(exp.method, &exp.hyper, &info, 1).unwrap();
+        let mut ten = exp.hyper.clone();
+        ten.weight_scale = Some(10.0);
+        let episodic = |h: &Hyper| match make_task(&cfg, &task, 1, h).unwrap() {
+            Task::Episodic(e) => e,
+            Task::Step(_) => panic!("BBRL trains on the black-box task"),
+        };
+        let (one, scaled) = (episodic(&exp.hyper), episodic(&ten));
+        let context = one.sample_contexts(&[5]).unwrap().remove(0);
+        let p: Vec<f64> = (0..info.num_params)
+            .map(|i| 0.4 * ((i as f64) * 1.3).sin())
+            .collect();
+        let job = |params: Vec<f64>| envs::EpisodeJob {
+            seed: 5,
+            context: context.clone(),
+            params,
+        };
+        let a = scaled.run_episodes(&[job(p.clone())]).unwrap();
+        let b = one
+            .run_episodes(&[job(p.iter().map(|x| 10.0 * x).collect())])
+            .unwrap();
+        let c = one.run_episodes(&[job(p)]).unwrap();
+        assert_eq!(a, b);
+        assert_ne!(a[0].ret, c[0].ret);
     }
 }

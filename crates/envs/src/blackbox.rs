@@ -72,10 +72,11 @@ pub struct BlackBoxConfig {
 }
 
 impl BlackBoxConfig {
-    /// The paper's ProMP for joint-space tasks (reacher, hopper jump): per degree of
-    /// freedom 5 learned basis functions plus 1 zero-start one, bandwidth factor 3,
-    /// weights scale 1, over `num_steps` control steps of `dt` seconds; the reference's
-    /// `dt, 2dt, …` grid and forward-difference desired velocities.
+    /// The paper's ProMP of reacher, hopper jump and Meta-World: per degree of freedom
+    /// 5 learned basis functions plus 1 zero-start one, bandwidth factor 3, weights
+    /// scale 1 (`mp.with_weights_scale` changes it), over `num_steps` control steps of
+    /// `dt` seconds; the reference's `dt, 2dt, …` grid and forward-difference desired
+    /// velocities.
     pub fn zero_start_promp(num_dof: usize, num_steps: usize, dt: f64, gains: PdGains) -> Self {
         Self {
             mp: MpConfig::Promp(movprim::ProMpConfig {

@@ -39,6 +39,23 @@ impl MpConfig {
         self.common().num_dof
     }
 
+    /// The factor the learned weights are multiplied by before they shape the trajectory.
+    pub fn weights_scale(&self) -> f64 {
+        self.common().weights_scale
+    }
+
+    /// The same configuration with another weight scale (validated by [`build`]).
+    ///
+    /// [`build`]: MpConfig::build
+    pub fn with_weights_scale(mut self, scale: f64) -> Self {
+        match &mut self {
+            MpConfig::Promp(c) => c.weights_scale = scale,
+            MpConfig::Dmp(c) => c.weights_scale = scale,
+            MpConfig::Prodmp(c) => c.weights_scale = scale,
+        }
+        self
+    }
+
     /// The fields every generator shares.
     pub(crate) fn common(&self) -> Common {
         match self {

@@ -273,3 +273,38 @@ fn malformed_arguments() {
         Some("params")
     );
 }
+
+/// `with_weights_scale` changes only the scale: for a ProMP, weights `w` under scale `s`
+/// give the trajectory of weights `s·w` under scale 1; every generator reads it back.
+#[test]
+fn with_weights_scale_scales_the_weights() {
+    const TOL: f64 = 1e-12;
+    let base: MpConfig = ProMpConfig {
+        num_dof: 2,
+        ..Default::default()
+    }
+    .into();
+    let scale = 7.5;
+    let scaled = base.clone().with_weights_scale(scale);
+    assert_eq!(scaled.weights_scale(), scale);
+    let (one, many) = (base.build().unwrap(), scaled.build().unwrap());
+    let mut r = common::rng(3);
+    let w = common::random_params(&one, &mut r, 1.0);
+    let sw: Vec<f64> = w.iter().map(|x| scale * x).collect();
+    let (y0, v0) = ([0.3, -0.2], [0.0, 0.0]);
+    let a = many.trajectory(&w, 0.0, &y0, &v0).unwrap();
+    let b = one.trajectory(&sw, 0.0, &y0, &v0).unwrap();
+    let err = common::max_abs_diff(&a.pos, &b.pos).max(common::max_abs_diff(&a.vel, &b.vel));
+    assert!(err < TOL, "largest difference {err}");
+    let c = one.trajectory(&w, 0.0, &y0, &v0).unwrap();
+    assert!(
+        common::max_abs_diff(&a.pos, &c.pos) > 1e-3,
+        "the scale had no effect"
+    );
+    for c in [
+        MpConfig::from(DmpConfig::default()),
+        MpConfig::from(ProDmpConfig::default()),
+    ] {
+        assert_eq!(c.with_weights_scale(0.25).weights_scale(), 0.25);
+    }
+}

@@ -39,11 +39,9 @@ use std::sync::{Arc, Mutex, OnceLock};
 use mujoco_rs::prelude::{MjModel, MjSpec, MjtEq};
 use serde::{Deserialize, Serialize};
 
-use movprim::{MpConfig, ProMpConfig};
-
 use crate::api::StepSpec;
 use crate::assets;
-use crate::blackbox::{BlackBoxConfig, DesiredVelocity, TimeGrid};
+use crate::blackbox::BlackBoxConfig;
 use crate::env::{Env, EpisodicTask, PdGains, Step, StepInfo, check_finite, check_len};
 use crate::rng::{SeedStream, TaskRng, uniform};
 use crate::sim::Sim;
@@ -924,21 +922,15 @@ impl EpisodicTask for MetaWorld {
     /// [`track`]: EpisodicTask::track
     fn default_black_box(config: &MetaWorldConfig) -> BlackBoxConfig {
         let dt = FRAME_SKIP as f64 * TIMESTEP;
+        let bb = BlackBoxConfig::zero_start_promp(
+            ACT_DIM,
+            MAX_STEPS,
+            dt,
+            PdGains::uniform(ACT_DIM, 1.0, 0.0),
+        );
         BlackBoxConfig {
-            mp: MpConfig::Promp(ProMpConfig {
-                num_dof: ACT_DIM,
-                num_basis: 5,
-                num_basis_zero_start: 1,
-                num_basis_zero_goal: 0,
-                basis_bandwidth_factor: 3.0,
-                weights_scale: config.weights_scale,
-                duration: MAX_STEPS as f64 * dt,
-                dt,
-                ..ProMpConfig::default()
-            }),
-            gains: PdGains::uniform(ACT_DIM, 1.0, 0.0),
-            time_grid: TimeGrid::FromDt,
-            desired_velocity: DesiredVelocity::ForwardDifference,
+            mp: bb.mp.with_weights_scale(config.weights_scale),
+            ..bb
         }
     }
 
