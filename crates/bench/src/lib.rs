@@ -58,6 +58,23 @@ pub enum BenchError {
     /// The experiment cannot run (unsupported method, unregistered task, ...).
     #[error("{0}")]
     Unsupported(String),
+    /// A run directory holds a checkpoint trained with other hyper-parameter rows than
+    /// the experiment file now gives; resuming it would mix two configurations.
+    #[error(
+        "{} was started with other hyper-parameters (rows {}: {}); use another results \
+         folder or remove the run directory",
+        dir.display(),
+        rows.join(", "),
+        detail
+    )]
+    ResumeMismatch {
+        /// The run directory.
+        dir: PathBuf,
+        /// The rows that differ.
+        rows: Vec<String>,
+        /// Stored and new values of the first differing row.
+        detail: String,
+    },
     /// The environment layer failed.
     #[error(transparent)]
     Env(#[from] envs::EnvError),

@@ -417,6 +417,7 @@ fn train_in(
         algorithm: algorithm.clone(),
         experiment: req.experiment.clone(),
     };
+    check_resumed_rows(dir, &req.experiment.hyper)?;
     let toml_text = toml::to_string(&resolved).map_err(|e| BenchError::Corrupt {
         path: dir.join(CONFIG_TOML),
         message: e.to_string(),
@@ -489,6 +490,54 @@ fn train_in(
     };
     rundir::write_json(&dir.join(DONE_JSON), &summary)?;
     Ok(summary)
+}
+
+/// Refuses to resume a run directory whose checkpoint was trained with other
+/// hyper-parameter rows (the algorithm's own checkpoint check does not see the rows that
+/// configure the task, such as the black-box `weight_scale`). The thread count may differ:
+/// results do not depend on it.
+fn check_resumed_rows(dir: &Path, hyper: &Hyper) -> Result<(), BenchError> {
+    let path = dir.join(CONFIG_TOML);
+    if !dir.join(CHECKPOINT_DIR).exists() || !path.is_file() {
+        return Ok(());
+    }
+    let corrupt = |message: String| BenchError::Corrupt {
+        path: path.clone(),
+        message,
+    };
+    let text = std::fs::read_to_string(&path).map_err(|source| BenchError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    let stored: ResolvedConfig = toml::from_str(&text).map_err(|e| corrupt(e.to_string()))?;
+    let table = |h: &Hyper| match toml::Value::try_from(h) {
+        Ok(toml::Value::Table(t)) => Ok(t),
+        Ok(_) => Err(corrupt("hyper-parameters are not a table".into())),
+        Err(e) => Err(corrupt(e.to_string())),
+    };
+    let (old, new) = (table(&stored.experiment.hyper)?, table(hyper)?);
+    let mut rows: Vec<String> = old
+        .keys()
+        .chain(new.keys())
+        .filter(|k| old.get(*k) != new.get(*k))
+        .cloned()
+        .collect();
+    rows.sort();
+    rows.dedup();
+    let Some(first) = rows.first() else {
+        return Ok(());
+    };
+    let show = |v: Option<&toml::Value>| v.map_or_else(|| "absent".to_string(), |v| v.to_string());
+    let detail = format!(
+        "`{first}` was {}, is now {}",
+        show(old.get(first)),
+        show(new.get(first))
+    );
+    Err(BenchError::ResumeMismatch {
+        dir: dir.to_path_buf(),
+        rows,
+        detail,
+    })
 }
 
 fn algo_error(e: algos::AlgoError) -> BenchError {
@@ -631,5 +680,55 @@ mod tests {
         let c = one.run_episodes(&[job(p)]).unwrap();
         assert_eq!(a, b);
         assert_ne!(a[0].ret, c[0].ret);
+    }
+
+    /// A run directory resumes only with the hyper-parameter rows it was started with:
+    /// another `weight_scale` (a row the algorithm's checkpoint does not cover) is a
+    /// typed error naming the row, and nothing in the directory changes; the same rows
+    /// with another thread count resume.
+    #[test]
+    fn a_run_resumes_only_with_its_own_rows() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+        let config_path = root.join("table1/bbrl_trpl.toml");
+        let experiment = ExperimentConfig::load(&config_path).unwrap();
+        let dir = std::env::temp_dir().join(format!("bbrl-resume-rows-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let request =
+            |experiment: ExperimentConfig, iterations: u64, threads: usize| TrainRequest {
+                config_path: config_path.clone(),
+                experiment,
+                task: None,
+                seed: 0,
+                budget: BudgetLevel::Smoke,
+                iterations: Some(iterations),
+                out: Some(dir.clone()),
+                results: dir.clone(),
+                threads,
+                progress: false,
+            };
+        // Stopped after one of two iterations: the directory keeps its checkpoint.
+        let first = train(&request(experiment.clone(), 1, 1)).unwrap();
+        assert_eq!(first.iterations, 1);
+        std::fs::remove_file(dir.join(DONE_JSON)).unwrap();
+        let stored = std::fs::read_to_string(dir.join(CONFIG_TOML)).unwrap();
+
+        let mut other = experiment.clone();
+        other.hyper.weight_scale = Some(10.0);
+        let err = train(&request(other, 2, 1)).unwrap_err();
+        match &err {
+            BenchError::ResumeMismatch { rows, detail, .. } => {
+                assert_eq!(rows, &["weight_scale".to_string()], "{err}");
+                assert!(detail.contains("1.0") && detail.contains("10.0"), "{err}");
+            }
+            e => panic!("expected a mismatch, got {e}"),
+        }
+        assert_eq!(
+            std::fs::read_to_string(dir.join(CONFIG_TOML)).unwrap(),
+            stored
+        );
+
+        let resumed = train(&request(experiment, 2, 2)).unwrap();
+        assert_eq!(resumed.iterations, 2);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
