@@ -48,7 +48,6 @@ use burn::tensor::{Device, Tensor};
 use envs::{Controller, StepOutcome, VecEnv};
 use rand::Rng;
 
-use crate::checkpoint::{State, StateReader};
 use crate::common::{
     check_params, check_value, explained_variance, gather_rows, inference_copy,
     normalize_advantages, secs,
@@ -60,7 +59,7 @@ use crate::nn::{Activation, Mlp, Parameters};
 use crate::normalize::{RewardScaler, RunningMeanStd};
 use crate::optim::Adam;
 use crate::policy::{Critic, MIN_STD, POLICY_OUTPUT_GAIN, softplus_inv};
-use crate::ppo::{check_step_env, eval_rounds, fit_critic, load_normalizers, push_normalizers};
+use crate::ppo::{check_step_env, eval_rounds, fit_critic};
 use crate::rng::{Stream, derive_seed, fill_standard_normal, permutation, stream_rng};
 use crate::tensor::{leaf, scalar, tensor2, to_f64_vec, train_device};
 
@@ -1023,32 +1022,7 @@ impl Ndp {
         )
     }
 
-    /// Everything needed to continue this run bit-identically.
-    pub fn export_state(&self) -> State {
-        let mut s = State::default();
-        s.push_params(&self.policy);
-        s.push_params(&self.critic);
-        s.push_adam("adam.policy", &self.policy_opt, &self.policy);
-        s.push_adam("adam.critic", &self.critic_opt, &self.critic);
-        push_normalizers(&mut s, &self.obs_norm, &self.reward_scaler);
-        s.push_int("iteration", self.iteration);
-        s.push_int("env_steps", self.env_steps);
-        s.push_int("episodes", self.episodes);
-        s
-    }
-
-    /// Restores a state written by [`Self::export_state`] for the same configuration.
-    pub fn import_state(&mut self, r: &StateReader<'_>) -> Result<()> {
-        r.load_params(&mut self.policy)?;
-        r.load_params(&mut self.critic)?;
-        r.load_adam("adam.policy", &mut self.policy_opt, &self.policy)?;
-        r.load_adam("adam.critic", &mut self.critic_opt, &self.critic)?;
-        load_normalizers(r, &mut self.obs_norm, &mut self.reward_scaler, self.obs_dim)?;
-        self.iteration = r.int("iteration")?;
-        self.env_steps = r.int("env_steps")?;
-        self.episodes = r.int("episodes")?;
-        Ok(())
-    }
+    crate::ppo::step_learner_state!();
 }
 
 /// GAE over segments (see the module docs): segment s of copy `copy[s]` has `len[s]`

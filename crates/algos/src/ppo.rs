@@ -79,6 +79,51 @@ struct Rollout {
     stats: EpisodeStats,
 }
 
+/// `export_state` / `import_state` of a step-based learner (PPO, NDP): its policy and
+/// critic parameters, their Adam moments, the observation normaliser and reward scaler,
+/// and the iteration, step and episode counters. The learner has fields of these names
+/// (`policy`, `critic`, `policy_opt`, `critic_opt`, `obs_norm`, `reward_scaler`,
+/// `obs_dim`, `iteration`, `env_steps`, `episodes`).
+macro_rules! step_learner_state {
+    () => {
+        /// Everything needed to continue this run bit-identically.
+        pub fn export_state(&self) -> $crate::checkpoint::State {
+            let mut s = $crate::checkpoint::State::default();
+            s.push_params(&self.policy);
+            s.push_params(&self.critic);
+            s.push_adam("adam.policy", &self.policy_opt, &self.policy);
+            s.push_adam("adam.critic", &self.critic_opt, &self.critic);
+            $crate::ppo::push_normalizers(&mut s, &self.obs_norm, &self.reward_scaler);
+            s.push_int("iteration", self.iteration);
+            s.push_int("env_steps", self.env_steps);
+            s.push_int("episodes", self.episodes);
+            s
+        }
+
+        /// Restores a state written by [`Self::export_state`] for the same configuration.
+        pub fn import_state(
+            &mut self,
+            r: &$crate::checkpoint::StateReader<'_>,
+        ) -> $crate::Result<()> {
+            r.load_params(&mut self.policy)?;
+            r.load_params(&mut self.critic)?;
+            r.load_adam("adam.policy", &mut self.policy_opt, &self.policy)?;
+            r.load_adam("adam.critic", &mut self.critic_opt, &self.critic)?;
+            $crate::ppo::load_normalizers(
+                r,
+                &mut self.obs_norm,
+                &mut self.reward_scaler,
+                self.obs_dim,
+            )?;
+            self.iteration = r.int("iteration")?;
+            self.env_steps = r.int("env_steps")?;
+            self.episodes = r.int("episodes")?;
+            Ok(())
+        }
+    };
+}
+pub(crate) use step_learner_state;
+
 impl Ppo {
     /// A fresh learner for a task with `obs_dim` observations and `act_dim` actions.
     pub fn new(cfg: PpoConfig, obs_dim: usize, act_dim: usize, seed: u64) -> Result<Self> {
@@ -423,32 +468,7 @@ impl Ppo {
         )
     }
 
-    /// Everything needed to continue this run bit-identically.
-    pub fn export_state(&self) -> State {
-        let mut s = State::default();
-        s.push_params(&self.policy);
-        s.push_params(&self.critic);
-        s.push_adam("adam.policy", &self.policy_opt, &self.policy);
-        s.push_adam("adam.critic", &self.critic_opt, &self.critic);
-        push_normalizers(&mut s, &self.obs_norm, &self.reward_scaler);
-        s.push_int("iteration", self.iteration);
-        s.push_int("env_steps", self.env_steps);
-        s.push_int("episodes", self.episodes);
-        s
-    }
-
-    /// Restores a state written by [`Self::export_state`] for the same configuration.
-    pub fn import_state(&mut self, r: &StateReader<'_>) -> Result<()> {
-        r.load_params(&mut self.policy)?;
-        r.load_params(&mut self.critic)?;
-        r.load_adam("adam.policy", &mut self.policy_opt, &self.policy)?;
-        r.load_adam("adam.critic", &mut self.critic_opt, &self.critic)?;
-        load_normalizers(r, &mut self.obs_norm, &mut self.reward_scaler, self.obs_dim)?;
-        self.iteration = r.int("iteration")?;
-        self.env_steps = r.int("env_steps")?;
-        self.episodes = r.int("episodes")?;
-        Ok(())
-    }
+    step_learner_state!();
 }
 
 /// Checks a step-based environment batch against a learner's dimensions.
