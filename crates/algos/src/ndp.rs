@@ -15,7 +15,8 @@
 //! - The mean action of step t of the segment is the task's tracking controller
 //!   ([`envs::Controller`], joint PD with the black-box gains) applied to the DMP's state
 //!   at the end of that step, (y(t+1), z(t+1)/D), and the current controlled state
-//!   (q_t, q̇_t): μ_t = P (y − q_t) + D_g (z/D − q̇_t). The controller's clip to [−1, 1] is
+//!   (q_t, q̇_t): μ_t = P (y − q_t) + D_g (z/D − q̇_t) (for a pass-through entry of the
+//!   controller, such as Meta-World's gripper command, μ_t = y). The controller's clip to [−1, 1] is
 //!   left to the task (every task clips its actions), so the mean stays differentiable.
 //!   Actions are μ_t + σ ε with a learned state-independent σ.
 //!
@@ -362,10 +363,18 @@ impl NdpHead {
         let dof = self.controller.num_dof();
         let (p, d): (Vec<f64>, Vec<f64>) =
             (0..rows).map(|r| self.controller.gains_of(r % dof)).unzip();
+        // The measured state enters with the controller's feedback weight (0 for a
+        // pass-through entry such as Meta-World's gripper command).
+        let weighted = |x: &[f64]| -> Vec<f64> {
+            x.iter()
+                .enumerate()
+                .map(|(i, v)| self.controller.feedback_of((i / t) % dof) * v)
+                .collect()
+        };
         let p = tensor2(&p, rows, 1, &device);
         let d = tensor2(&d, rows, 1, &device);
-        let q = tensor2(pos, rows, t, &device);
-        let qd = tensor2(vel, rows, t, &device);
+        let q = tensor2(&weighted(pos), rows, t, &device);
+        let qd = tensor2(&weighted(vel), rows, t, &device);
         (des_pos - q) * p + (des_vel - qd) * d
     }
 }
@@ -606,9 +615,10 @@ impl Ndp {
             let j = acting.step[k].expect("every copy is inside a segment");
             for d in 0..dof {
                 let (p, dg) = self.head.controller.gains_of(d);
+                let f = self.head.controller.feedback_of(d);
                 let i = d * t + j;
-                means[k * dof + d] = p * (acting.des_pos[k][i] - pos[k * dof + d])
-                    + dg * (acting.des_vel[k][i] - vel[k * dof + d]);
+                means[k * dof + d] = p * (acting.des_pos[k][i] - f * pos[k * dof + d])
+                    + dg * (acting.des_vel[k][i] - f * vel[k * dof + d]);
             }
         }
     }

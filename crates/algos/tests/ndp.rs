@@ -228,7 +228,11 @@ fn policy_desired_states_are_movprims_ndp_dmp() {
     );
     let head = NdpHead::new(
         DmpIntegrator::new(N, T, L, ALPHA, AX),
-        Controller::EndEffectorDelta { dof, gain: 1.0 },
+        Controller::EndEffectorDelta {
+            dof,
+            gain: 1.0,
+            pass_through: 0,
+        },
         env_dt,
     );
     let obs: Vec<f64> = (0..batch * obs_dim)
@@ -275,6 +279,58 @@ fn policy_desired_states_are_movprims_ndp_dmp() {
         moved > 100.0 * F32_TOL,
         "forcing moved the DMP by only {moved:e}"
     );
+}
+
+/// The head's mean actions are the task's controller before its clip, entry by entry:
+/// proportional-derivative on tracked entries, the desired value itself on a
+/// pass-through entry (Meta-World's gripper).
+#[test]
+fn mean_actions_follow_the_controller_including_pass_through_entries() {
+    let dev = infer_device();
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let (dof, batch) = (3, 2);
+    let rows = batch * dof;
+    let controller = Controller::EndEffectorDelta {
+        dof,
+        gain: 2.0,
+        pass_through: 1,
+    };
+    let head = NdpHead::new(
+        DmpIntegrator::new(N, T, L, ALPHA, AX),
+        controller.clone(),
+        0.02,
+    );
+    let draw = |rng: &mut ChaCha8Rng| -> Vec<f64> {
+        (0..rows * T).map(|_| rng.random_range(-0.2..0.2)).collect()
+    };
+    let (des_pos, des_vel, pos, vel) = (
+        draw(&mut rng),
+        draw(&mut rng),
+        draw(&mut rng),
+        draw(&mut rng),
+    );
+    let mean = to_f64_vec(&head.mean_actions(
+        tensor2(&des_pos, rows, T, &dev),
+        tensor2(&des_vel, rows, T, &dev),
+        &pos,
+        &vel,
+    ));
+    let mut worst = 0.0f64;
+    for r in 0..rows {
+        for t in 0..T {
+            let at = |x: &[f64]| -> Vec<f64> {
+                let b = r / dof;
+                (0..dof).map(|d| x[(b * dof + d) * T + t]).collect()
+            };
+            let mut a = vec![0.0; dof];
+            controller.apply(&at(&des_pos), &at(&des_vel), &at(&pos), &at(&vel), &mut a);
+            worst = worst.max((mean[r * T + t] - a[r % dof]).abs());
+        }
+    }
+    assert!(worst < F32_TOL, "largest difference {worst:e}");
+    // The pass-through entry ignores the measured state.
+    let r = dof - 1;
+    assert!((mean[r * T] - des_pos[r * T]).abs() < F32_TOL);
 }
 
 /// The test's own f64 transcription of `ndp.md` and movprim's agree to rounding, so the

@@ -102,12 +102,18 @@ pub enum Controller {
         gains: PdGains,
     },
     /// End-effector position deltas, `a = clip(gain (x_d − x), −1, 1)` per Cartesian
-    /// axis (velocities unused), for tasks whose actions move the end effector.
+    /// axis (velocities unused), for tasks whose actions move the end effector. The last
+    /// `pass_through` entries are commands rather than positions (Meta-World's gripper):
+    /// their action is the desired value itself, `a = clip(x_d, −1, 1)`, as on the
+    /// task's black-box side.
     EndEffectorDelta {
-        /// Number of controlled Cartesian coordinates.
+        /// Number of controlled coordinates, pass-through entries included.
         dof: usize,
-        /// Action units per metre of position error.
+        /// Action units per unit of position error.
         gain: f64,
+        /// How many of the last entries pass their desired value through.
+        #[serde(default)]
+        pass_through: usize,
     },
 }
 
@@ -120,12 +126,31 @@ impl Controller {
         }
     }
 
-    /// Proportional and derivative gain of degree of freedom `i`, before the clip.
+    /// Whether entry `i` passes its desired value through (no feedback on the state).
+    pub fn passes_through(&self, i: usize) -> bool {
+        match self {
+            Controller::JointPd { .. } => false,
+            Controller::EndEffectorDelta {
+                dof, pass_through, ..
+            } => i + pass_through >= *dof,
+        }
+    }
+
+    /// Proportional and derivative gain of degree of freedom `i`, before the clip
+    /// (1 and 0 for a pass-through entry).
     pub fn gains_of(&self, i: usize) -> (f64, f64) {
         match self {
             Controller::JointPd { gains } => (gains.p[i], gains.d[i]),
+            Controller::EndEffectorDelta { .. } if self.passes_through(i) => (1.0, 0.0),
             Controller::EndEffectorDelta { gain, .. } => (*gain, 0.0),
         }
+    }
+
+    /// Weight of the measured state in entry `i`'s error: 1 for tracked entries, 0 for
+    /// pass-through ones, so that every entry's action is
+    /// `P (x_d − f x) + D (ẋ_d − f ẋ)` with `(P, D) = gains_of(i)`, `f = feedback_of(i)`.
+    pub fn feedback_of(&self, i: usize) -> f64 {
+        if self.passes_through(i) { 0.0 } else { 1.0 }
     }
 
     /// The action for one copy: every argument has length [`Self::num_dof`] (the action
@@ -140,7 +165,8 @@ impl Controller {
     ) {
         for i in 0..self.num_dof() {
             let (p, d) = self.gains_of(i);
-            let a = p * (des_pos[i] - pos[i]) + d * (des_vel[i] - vel[i]);
+            let f = self.feedback_of(i);
+            let a = p * (des_pos[i] - f * pos[i]) + d * (des_vel[i] - f * vel[i]);
             action[i] = a.clamp(-1.0, 1.0);
         }
     }

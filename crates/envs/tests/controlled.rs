@@ -86,7 +86,11 @@ fn joint_pd_controller_equals_the_tasks_track() {
 
 #[test]
 fn end_effector_controller_is_a_clipped_proportional_step() {
-    let c = Controller::EndEffectorDelta { dof: 3, gain: 10.0 };
+    let c = Controller::EndEffectorDelta {
+        dof: 3,
+        gain: 10.0,
+        pass_through: 0,
+    };
     let mut a = vec![0.0; 3];
     c.apply(
         &[0.05, -0.2, 0.0],
@@ -99,6 +103,43 @@ fn end_effector_controller_is_a_clipped_proportional_step() {
     for (x, y) in a.iter().zip(expect) {
         assert!((x - y).abs() < TOL, "{a:?} vs {expect:?}");
     }
+}
+
+/// The last `pass_through` entries act with their desired value (clipped), whatever the
+/// measured state; the others stay proportional steps. Left out of a config, the count
+/// is 0.
+#[test]
+fn pass_through_entries_act_with_their_desired_value() {
+    let c = Controller::EndEffectorDelta {
+        dof: 4,
+        gain: 10.0,
+        pass_through: 1,
+    };
+    let (des, pos) = ([0.05, -0.2, 0.0, 0.7], [0.0, 0.0, 0.01, 0.3]);
+    let mut a = vec![0.0; 4];
+    c.apply(&des, &[9.0; 4], &pos, &[5.0; 4], &mut a);
+    let expect = [0.5, -1.0, -0.1, 0.7];
+    for (x, y) in a.iter().zip(expect) {
+        assert!((x - y).abs() < TOL, "{a:?} vs {expect:?}");
+    }
+    c.apply(&[0.0, 0.0, 0.0, -3.0], &[0.0; 4], &pos, &[0.0; 4], &mut a);
+    assert_eq!(a[3], -1.0, "a pass-through command is clipped too");
+    assert_eq!(
+        (0..4).map(|i| c.passes_through(i)).collect::<Vec<_>>(),
+        [false, false, false, true]
+    );
+    assert_eq!((c.gains_of(3), c.feedback_of(3)), ((1.0, 0.0), 0.0));
+    assert_eq!((c.gains_of(0), c.feedback_of(0)), ((10.0, 0.0), 1.0));
+    let parsed: Controller =
+        serde_json::from_str(r#"{"end_effector_delta": {"dof": 3, "gain": 2.0}}"#).unwrap();
+    assert_eq!(
+        parsed,
+        Controller::EndEffectorDelta {
+            dof: 3,
+            gain: 2.0,
+            pass_through: 0
+        }
+    );
 }
 
 /// A step-based task that does not say how it is controlled.

@@ -304,7 +304,11 @@ fn the_step_based_form_names_the_end_effector_controller() {
     let mut v = envs::make_vec_env("metaworld_push", 2).unwrap();
     assert_eq!(
         v.controller(),
-        Some(envs::api::Controller::EndEffectorDelta { dof: 4, gain: 1.0 })
+        Some(envs::api::Controller::EndEffectorDelta {
+            dof: 4,
+            gain: 1.0,
+            pass_through: 1
+        })
     );
     let mut obs = vec![0.0; 2 * OBS_DIM];
     v.reset_all(3, &mut obs).unwrap();

@@ -935,12 +935,13 @@ impl EpisodicTask for MetaWorld {
     }
 
     /// The step-based form's controller (for NDP): the end-effector delta with gain 1 per
-    /// centimetre on all four entries. The shared controller type has no pass-through
-    /// entry, so the gripper command becomes `g_d − r_close` there instead of `g_d`.
+    /// centimetre on the three positions, and the gripper command passed through, as on
+    /// the black-box side (`track`).
     fn step_controller(_config: &MetaWorldConfig) -> crate::api::Controller {
         crate::api::Controller::EndEffectorDelta {
             dof: ACT_DIM,
             gain: 1.0,
+            pass_through: 1,
         }
     }
 
