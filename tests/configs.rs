@@ -114,3 +114,24 @@ fn unknown_fields_and_bad_values_are_rejected() {
     let missing = text.replace("eps_cov = 0.0005\n", "");
     assert!(ExperimentConfig::parse(&missing).is_err());
 }
+
+/// The weight-scale-10 variant of Table 3's black-box columns differs from the table's
+/// files only in `weight_scale` (and the title), and `reproduce` finds exactly those two
+/// methods in it.
+#[test]
+fn the_weight_scale_variant_changes_only_the_weight_scale() {
+    let variant = workspace_root().join("configs/variants/weight-scale-10");
+    let configs = table_configs(&variant, 3).unwrap();
+    let methods: Vec<Method> = configs.iter().map(|(_, c)| c.method).collect();
+    assert_eq!(methods, [Method::BbrlPpo, Method::BbrlTrpl]);
+    for (path, config) in configs {
+        let base = load(3, config.method.slug());
+        assert_eq!(base.hyper.weight_scale, Some(1.0));
+        assert_eq!(config.hyper.weight_scale, Some(10.0), "{}", path.display());
+        let mut same = config.clone();
+        same.hyper.weight_scale = base.hyper.weight_scale;
+        same.title = base.title.clone();
+        assert_eq!(same, base, "{}", path.display());
+        assert!(config.title.ends_with("weight scale 10"), "{}", config.title);
+    }
+}
