@@ -90,9 +90,21 @@ pub mod model_files {
     pub const METAWORLD_FAUCET: &str = "metaworld/sawyer_xyz/sawyer_faucet.xml";
     /// Meta-World coffee machine with a mug (`coffee-button-v3`).
     pub const METAWORLD_COFFEE: &str = "metaworld/sawyer_xyz/sawyer_coffee.xml";
+    /// Meta-World push-back (`push-back-v3`).
+    pub const METAWORLD_PUSH_BACK: &str = "metaworld/sawyer_xyz/sawyer_push_back_v3.xml";
+    /// Meta-World sweep (`sweep-v3`).
+    pub const METAWORLD_SWEEP: &str = "metaworld/sawyer_xyz/sawyer_sweep_v3.xml";
+    /// Meta-World soccer ball and goal (`soccer-v3`).
+    pub const METAWORLD_SOCCER: &str = "metaworld/sawyer_xyz/sawyer_soccer.xml";
+    /// Meta-World stick and thermos (`stick-push-v3`, `stick-pull-v3`).
+    pub const METAWORLD_STICK: &str = "metaworld/sawyer_xyz/sawyer_stick_obj.xml";
+    /// Meta-World basketball and hoop (`basketball-v3`).
+    pub const METAWORLD_BASKETBALL: &str = "metaworld/sawyer_xyz/sawyer_basketball.xml";
+    /// Meta-World two bins and a cube (`bin-picking-v3`).
+    pub const METAWORLD_BIN_PICKING: &str = "metaworld/sawyer_xyz/sawyer_bin_picking.xml";
     /// Every Meta-World model file the project uses (drawer-open, window-close,
     /// door-close and plate-slide-back share the drawer, window, door and plate models).
-    pub const METAWORLD_ALL: [&str; 23] = [
+    pub const METAWORLD_ALL: [&str; 29] = [
         METAWORLD_PICK_OUT_OF_HOLE,
         METAWORLD_TABLE_WITH_HOLE,
         METAWORLD_DIAL,
@@ -116,6 +128,12 @@ pub mod model_files {
         METAWORLD_BUTTON_PRESS,
         METAWORLD_WINDOW,
         METAWORLD_PEG_INSERT_SIDE,
+        METAWORLD_PUSH_BACK,
+        METAWORLD_SWEEP,
+        METAWORLD_SOCCER,
+        METAWORLD_STICK,
+        METAWORLD_BASKETBALL,
+        METAWORLD_BIN_PICKING,
     ];
     /// Every model file of the other task families.
     pub const ALL: [&str; 5] = [BOX_PUSHING, REACHER_5, HOPPER_JUMP, BEER_PONG, TABLE_TENNIS];

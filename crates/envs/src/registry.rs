@@ -4,12 +4,13 @@
 //! `box_pushing_temporal_spatial_sparse`, `reacher5d_dense`, `reacher5d_sparse`,
 //! `hopper_jump`, `beer_pong`, `table_tennis_4d`, the eight Meta-World ML1 tasks of
 //! Table 3 `metaworld_{reach, push, pick_place, door_open, drawer_close, button_press,
-//! window_open, peg_insert_side}` and twenty-three more (`metaworld_{reach_wall, push_wall,
+//! window_open, peg_insert_side}` and thirty-three more (`metaworld_{reach_wall, push_wall,
 //! pick_place_wall, drawer_open, window_close, button_press_wall, button_press_topdown,
 //! button_press_topdown_wall, door_close, plate_slide, handle_press, handle_press_side,
 //! plate_slide_side, plate_slide_back, plate_slide_back_side, handle_pull,
 //! handle_pull_side, coffee_button, faucet_open, faucet_close, dial_turn,
-//! hand_insert, pick_out_of_hole}`); the black-box
+//! hand_insert, pick_out_of_hole, push_back, sweep, sweep_into, soccer, coffee_push,
+//! coffee_pull, stick_push, stick_pull, basketball, bin_picking}`); the black-box
 //! forms carry the suffix `_bb`. Most families
 //! use the same configuration in both forms; hopper jump pays its step-based reward in
 //! `hopper_jump` and its episodic (non-Markovian) reward in `hopper_jump_bb`, and beer
@@ -232,6 +233,26 @@ static ENTRIES: &[Entry] = entries! {
         assets::model_files::METAWORLD_TABLE_WITH_HOLE, metaworld(MetaWorldTask::HandInsert);
     "metaworld_pick_out_of_hole", "metaworld_pick_out_of_hole_bb",
         assets::model_files::METAWORLD_PICK_OUT_OF_HOLE, metaworld(MetaWorldTask::PickOutOfHole);
+    "metaworld_push_back", "metaworld_push_back_bb", assets::model_files::METAWORLD_PUSH_BACK,
+        metaworld(MetaWorldTask::PushBack);
+    "metaworld_sweep", "metaworld_sweep_bb", assets::model_files::METAWORLD_SWEEP,
+        metaworld(MetaWorldTask::Sweep);
+    "metaworld_sweep_into", "metaworld_sweep_into_bb",
+        assets::model_files::METAWORLD_TABLE_WITH_HOLE, metaworld(MetaWorldTask::SweepInto);
+    "metaworld_soccer", "metaworld_soccer_bb", assets::model_files::METAWORLD_SOCCER,
+        metaworld(MetaWorldTask::Soccer);
+    "metaworld_coffee_push", "metaworld_coffee_push_bb", assets::model_files::METAWORLD_COFFEE,
+        metaworld(MetaWorldTask::CoffeePush);
+    "metaworld_coffee_pull", "metaworld_coffee_pull_bb", assets::model_files::METAWORLD_COFFEE,
+        metaworld(MetaWorldTask::CoffeePull);
+    "metaworld_stick_push", "metaworld_stick_push_bb", assets::model_files::METAWORLD_STICK,
+        metaworld(MetaWorldTask::StickPush);
+    "metaworld_stick_pull", "metaworld_stick_pull_bb", assets::model_files::METAWORLD_STICK,
+        metaworld(MetaWorldTask::StickPull);
+    "metaworld_basketball", "metaworld_basketball_bb", assets::model_files::METAWORLD_BASKETBALL,
+        metaworld(MetaWorldTask::Basketball);
+    "metaworld_bin_picking", "metaworld_bin_picking_bb",
+        assets::model_files::METAWORLD_BIN_PICKING, metaworld(MetaWorldTask::BinPicking);
 };
 
 fn entry(name: &str) -> Result<&'static Entry, EnvError> {

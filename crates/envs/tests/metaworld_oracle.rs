@@ -839,3 +839,192 @@ fn pick_out_of_hole_oracle() {
         puck(env, obs, m, true)
     });
 }
+
+/// Grasp an object at `grip_z` above its observed position (from above, fingers open),
+/// close, then drag it along the table so that the grasp point goes to `dest(goal)`.
+fn grasp_and_drag(
+    env: &MetaWorld,
+    obs: &[f64],
+    m: &mut Memory,
+    grip_z: f64,
+    dest: fn([f64; 3]) -> [f64; 3],
+) -> [f64; 4] {
+    let v = View(obs);
+    let tcp = env.tcp();
+    let grasp = add(v.obj(), [0.0, 0.0, grip_z]);
+    match m.phase {
+        0 => {
+            if xy_dist(tcp, grasp) < 0.008 {
+                m.phase = 1;
+            }
+            toward(tcp, add(grasp, [0.0, 0.0, 0.1]), -1.0)
+        }
+        1 => {
+            if (tcp[2] - grasp[2]).abs() < 0.008 {
+                m.phase = 2;
+            }
+            toward(tcp, grasp, -1.0)
+        }
+        2 => {
+            m.count += 1;
+            if m.count > 15 {
+                m.phase = 3;
+                m.offset = grasp;
+            }
+            toward(tcp, grasp, 1.0)
+        }
+        _ => {
+            // At the grasp's height, fixed when the fingers closed.
+            let goal = dest(v.goal());
+            toward(tcp, [goal[0], goal[1], m.offset[2]], 1.0)
+        }
+    }
+}
+
+/// The block is grasped and dragged back (−y) onto the goal.
+#[test]
+fn push_back_oracle() {
+    check(MetaWorldTask::PushBack, |env, obs, m| {
+        grasp_and_drag(env, obs, m, 0.0, |g| g)
+    });
+}
+
+/// The block is grasped and dragged along +x to the goal at the table's edge.
+#[test]
+fn sweep_oracle() {
+    check(MetaWorldTask::Sweep, |env, obs, m| {
+        grasp_and_drag(env, obs, m, 0.02, |g| g)
+    });
+}
+
+/// The block (its centre 0.07 m up on this table) is grasped and dragged over the hole
+/// (only its xy distance counts).
+#[test]
+fn sweep_into_oracle() {
+    check(MetaWorldTask::SweepInto, |env, obs, m| {
+        grasp_and_drag(env, obs, m, 0.0, |g| g)
+    });
+}
+
+/// The ball is pushed along the line from it to the goal: the closed fingers go down
+/// 0.06 m behind it, then keep aiming 0.08 m through its centre, slowly, so the ball
+/// rolls on into the net where the goal's frame stops the hand.
+#[test]
+fn soccer_oracle() {
+    check(MetaWorldTask::Soccer, |env, obs, m| {
+        let tcp = env.tcp();
+        let v = View(obs);
+        let ball = v.obj();
+        let goal = v.goal();
+        let d = xy_dist(goal, ball).max(1e-9);
+        let dir = [(goal[0] - ball[0]) / d, (goal[1] - ball[1]) / d, 0.0];
+        let along = |k: f64| [ball[0] + k * dir[0], ball[1] + k * dir[1], ball[2]];
+        match m.phase {
+            0 => {
+                let behind = along(-0.06);
+                if xy_dist(tcp, behind) < 0.01 {
+                    m.phase = 1;
+                }
+                toward(tcp, add(behind, [0.0, 0.0, 0.1]), 1.0)
+            }
+            1 => {
+                let behind = along(-0.06);
+                if (tcp[2] - behind[2]).abs() < 0.01 {
+                    m.phase = 2;
+                }
+                toward(tcp, behind, 1.0)
+            }
+            _ => {
+                // Slowly (at most 2 mm per step), or the ball is kicked off the line.
+                let a = toward(tcp, along(0.08), 1.0);
+                let n = (a[0] * a[0] + a[1] * a[1]).sqrt().max(1e-9);
+                let k = (0.2 / n).min(1.0);
+                [a[0] * k, a[1] * k, a[2], 1.0]
+            }
+        }
+    });
+}
+
+/// The mug (a cylinder 0.066 m high on the table) is grasped 0.035 m up and dragged in
+/// under the machine's spout.
+#[test]
+fn coffee_push_oracle() {
+    check(MetaWorldTask::CoffeePush, |env, obs, m| {
+        grasp_and_drag(env, obs, m, 0.035, |g| g)
+    });
+}
+
+/// The mug is grasped under the spout and dragged out to the goal.
+#[test]
+fn coffee_pull_oracle() {
+    check(MetaWorldTask::CoffeePull, |env, obs, m| {
+        grasp_and_drag(env, obs, m, 0.035, |g| g)
+    });
+}
+
+/// Grasp the stick 0.02 m behind its centre (`grip_x`), lift it to `height`, line it up
+/// with `aim` in y, then move it along +x to `aim`'s x (the caller's last phase takes over
+/// from phase 5).
+fn stick_to(env: &MetaWorld, obs: &[f64], m: &mut Memory, height: f64, aim: [f64; 3]) -> [f64; 4] {
+    let tcp = env.tcp();
+    let grasp = add(View(obs).obj(), [-0.02, 0.0, 0.0]);
+    match m.phase {
+        0 => {
+            if xy_dist(tcp, grasp) < 0.008 {
+                m.phase = 1;
+            }
+            toward(tcp, add(grasp, [0.0, 0.0, 0.1]), -1.0)
+        }
+        1 => {
+            if (tcp[2] - grasp[2]).abs() < 0.008 {
+                m.phase = 2;
+            }
+            toward(tcp, grasp, -1.0)
+        }
+        2 => {
+            m.count += 1;
+            if m.count > 15 {
+                m.phase = 3;
+            }
+            toward(tcp, grasp, 1.0)
+        }
+        3 => {
+            // Up, and in y in front of the aim point, still short of it in x.
+            let to = [tcp[0].min(aim[0] - 0.15), aim[1], height];
+            if norm(sub(tcp, to)) < 0.01 {
+                m.phase = 4;
+            }
+            toward(tcp, to, 1.0)
+        }
+        _ => {
+            let to = [aim[0], aim[1], height];
+            if (tcp[0] - to[0]).abs() < 0.01 {
+                m.phase = 5;
+            }
+            toward(tcp, to, 1.0)
+        }
+    }
+}
+
+/// The second object's point, observed at 11..14 (the thermos).
+fn second(obs: &[f64]) -> [f64; 3] {
+    [obs[11], obs[12], obs[13]]
+}
+
+/// Hold the stick 0.06 m up (its tip 0.07 m ahead of the fingers), line it up with the
+/// thermos in y and drive it along +x towards the point 0.12 m short of the thermos' point:
+/// the tip meets the thermos' side and, as the aim moves with the thermos, keeps pushing
+/// it along +x (once at the aim, towards the goal).
+#[test]
+fn stick_push_oracle() {
+    check(MetaWorldTask::StickPush, |env, obs, m| {
+        let thermos = second(obs);
+        let goal = View(obs).goal();
+        let a = stick_to(env, obs, m, 0.06, [thermos[0] - 0.12, thermos[1], 0.06]);
+        if m.phase < 5 {
+            return a;
+        }
+        let tcp = env.tcp();
+        toward(tcp, [goal[0] - 0.05, goal[1], 0.06], 1.0)
+    });
+}

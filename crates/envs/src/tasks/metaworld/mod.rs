@@ -229,6 +229,13 @@ struct Ids {
     /// Extra sites: peg head and the hole box corners ×4 (peg-insert-side); hole and
     /// button start (buttons); the goal (handle-press).
     sites: [usize; 5],
+    /// A second object's position (observation 11..14): the stick tasks' thermos point.
+    obj2: Option<Resolved>,
+    /// qpos / qvel address of a second object's joints (the thermos' two slides).
+    obj2_qpos: usize,
+    obj2_qvel: usize,
+    /// Geoms whose contacts a task reads: main object, left pad, right pad (stick-push).
+    geoms: [usize; 3],
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -247,6 +254,7 @@ enum ResolvedQuat {
     BodyQuat(usize),
     Zero,
     Fixed([f64; 4]),
+    BodyMat(usize),
 }
 
 /// A Meta-World task (step-based and episodic side).
@@ -340,7 +348,11 @@ impl MetaWorld {
     }
 
     fn obj_pos(&self) -> [f64; 3] {
-        match self.ids.obj_pos {
+        self.resolved_pos(self.ids.obj_pos)
+    }
+
+    fn resolved_pos(&self, source: Resolved) -> [f64; 3] {
+        match source {
             Resolved::Body(b, off) => {
                 let p = self.sim.body_pos(b);
                 [p[0] + off[0], p[1] + off[1], p[2] + off[2]]
@@ -366,6 +378,7 @@ impl MetaWorld {
             ResolvedQuat::BodyQuat(b) => d.xquat()[b],
             ResolvedQuat::Zero => [0.0; 4],
             ResolvedQuat::Fixed(q) => q,
+            ResolvedQuat::BodyMat(b) => mat_to_quat_xyzw(&d.xmat()[b]),
         }
     }
 
@@ -381,6 +394,9 @@ impl MetaWorld {
         f[3] = (crate::math::dist3(r, l) / GRIPPER_NORM).clamp(0.0, 1.0);
         f[4..7].copy_from_slice(&self.obj_pos());
         f[7..11].copy_from_slice(&self.obj_quat());
+        if let Some(second) = self.ids.obj2 {
+            f[11..14].copy_from_slice(&self.resolved_pos(second));
+        }
         f
     }
 
@@ -414,6 +430,15 @@ impl MetaWorld {
                 for k in 0..4 {
                     s.hole_boxes[k] = self.sim.site_pos(self.ids.sites[k + 1]);
                 }
+            }
+            MetaWorldTask::StickPush => {
+                s.obj2 = [frame[11], frame[12], frame[13]];
+                let [obj, left, right] = self.ids.geoms;
+                s.touching = self.sim.has_contact(obj, left) || self.sim.has_contact(obj, right);
+            }
+            MetaWorldTask::StickPull => {
+                s.obj2 = [frame[11], frame[12], frame[13]];
+                s.stick_end = self.sim.site_pos(self.ids.sites[1]);
             }
             _ => {}
         }
@@ -490,6 +515,7 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
         QuatSource::BodyQuat(b) => ResolvedQuat::BodyQuat(sim.body_id(b)?),
         QuatSource::Zero => ResolvedQuat::Zero,
         QuatSource::Fixed(q) => ResolvedQuat::Fixed(q),
+        QuatSource::BodyMat(b) => ResolvedQuat::BodyMat(sim.body_id(b)?),
     };
     let joint_of_body = |body: &str| -> Result<(usize, usize), EnvError> {
         let b = sim.body_id(body)?;
@@ -515,6 +541,8 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
         Ok((q, model.jnt_dofadr()[id] as usize))
     };
     use MetaWorldTask::*;
+    let mut obj2 = None;
+    let (mut obj2_qpos, mut obj2_qvel, mut geoms) = (0, 0, [0; 3]);
     let ((obj_qpos, obj_qvel), fixture, sites) = match task {
         Reach | Push | PickPlace | ReachWall | PushWall | PickPlaceWall | HandInsert
         | PickOutOfHole => (joint("objjoint")?, None, [0; 5]),
@@ -581,6 +609,51 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
                 sim.site_id("top_left_corner_collision_box_2")?,
             ],
         ),
+        PushBack | Sweep | SweepInto | BinPicking => (joint_of_body("obj")?, None, [0; 5]),
+        Soccer => (
+            joint_of_body("soccer_ball")?,
+            Some(sim.body_id("goal_whole")?),
+            [0; 5],
+        ),
+        CoffeePush | CoffeePull => (
+            joint_of_body("obj")?,
+            Some(sim.body_id("coffee_machine")?),
+            [0; 5],
+        ),
+        Basketball => (
+            joint_of_body("bsktball")?,
+            Some(sim.body_id("basket_goal")?),
+            [sim.site_id("goal")?, 0, 0, 0, 0],
+        ),
+        StickPush | StickPull => {
+            let insertion = sim.site_id("insertion")?;
+            // Stick-push observes the thermos 0.09 m behind its insertion point.
+            obj2 = Some(if task == StickPush {
+                Resolved::SiteOffset(insertion, [0.0, 0.09, 0.0])
+            } else {
+                Resolved::Site(insertion)
+            });
+            (obj2_qpos, obj2_qvel) = joint("obj_slidex")?;
+            let (y, vy) = joint("obj_slidey")?;
+            if (y, vy) != (obj2_qpos + 1, obj2_qvel + 1) {
+                return Err(EnvError::ModelMismatch {
+                    model: tspec.model_file.to_string(),
+                    what: "qpos address of obj_slidey",
+                    expected: obj2_qpos + 1,
+                    got: y,
+                });
+            }
+            geoms = [
+                sim.geom_id("objGeom")?,
+                sim.geom_id("leftpad_geom")?,
+                sim.geom_id("rightpad_geom")?,
+            ];
+            (
+                joint_of_body("stick")?,
+                None,
+                [insertion, sim.site_id("stick_end")?, 0, 0, 0],
+            )
+        }
     };
     Ok(Ids {
         mocap: mocap as usize,
@@ -598,6 +671,10 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
         obj_qvel,
         fixture,
         sites,
+        obj2,
+        obj2_qpos,
+        obj2_qvel,
+        geoms,
     })
 }
 
@@ -700,6 +777,10 @@ impl Env for MetaWorld {
         if let Some(body) = self.ids.fixture {
             let pos = match self.task {
                 MetaWorldTask::PegInsertSide | MetaWorldTask::PlateSlide => c3(3),
+                MetaWorldTask::Soccer | MetaWorldTask::Basketball => c3(3),
+                // The machine 0.22 m behind the mug's goal (push) or start (pull).
+                MetaWorldTask::CoffeePush => add3(c3(3), [0.0, 0.22, 0.0]),
+                MetaWorldTask::CoffeePull => add3(c3(0), [0.0, 0.22, 0.0]),
                 _ => c3(0),
             };
             self.sim.set_body_pos(body, pos)?;
@@ -815,6 +896,61 @@ impl Env for MetaWorld {
                 e.target = add3(c3(3), [0.03, 0.0, 0.13]);
                 self.place_free_object(e.obj_init);
             }
+            PushBack => {
+                // As push: the block keeps the height it has settled at, the goal too.
+                let z = self.obj_pos()[2];
+                e.obj_init = [context[0], context[1], z];
+                e.target = [context[3], context[4], z];
+                self.place_free_object(e.obj_init);
+            }
+            Sweep => {
+                e.obj_init = [context[0], context[1], tasks::SWEEP_START_Z];
+                e.target = [tasks::SWEEP_GOAL[0], context[1], tasks::SWEEP_GOAL[2]];
+                self.place_free_object(e.obj_init);
+            }
+            SweepInto => {
+                // The goal is the hole's fixed point; the random goal only enters the
+                // resampling. The block keeps its settled height.
+                e.obj_init = [context[0], context[1], self.obj_pos()[2]];
+                e.target = tasks::SWEEP_INTO_GOAL;
+                self.place_free_object(e.obj_init);
+            }
+            Soccer => {
+                e.obj_init = [context[0], context[1], tasks::SOCCER_START_Z];
+                e.target = c3(3);
+                self.place_free_object(e.obj_init);
+            }
+            CoffeePush | CoffeePull => {
+                e.obj_init = c3(0);
+                e.target = c3(3);
+                // Position only; velocity entries 9..15 zeroed as the reference does.
+                let qa = self.ids.obj_qpos;
+                let d = self.sim.data_mut();
+                d.qpos_mut()[qa..qa + 3].copy_from_slice(&c3(0));
+                d.qvel_mut()[9..15].fill(0.0);
+            }
+            Basketball => {
+                e.obj_init = [context[0], context[1], tasks::BASKETBALL_START_Z];
+                self.place_free_object(e.obj_init);
+            }
+            BinPicking => {
+                e.obj_init = [context[0], context[1], self.obj_pos()[2]];
+                self.place_free_object(e.obj_init);
+            }
+            StickPush | StickPull => {
+                e.obj_init = [context[0], context[1], tasks::STICK_START_Z];
+                self.place_free_object(e.obj_init);
+                // The thermos' slides: at (0, 0) (push) or pulled out by 0.09 m (pull).
+                let slides = if self.task == StickPush {
+                    [0.0, 0.0]
+                } else {
+                    [0.0, 0.09]
+                };
+                let (qa, va) = (self.ids.obj2_qpos, self.ids.obj2_qvel);
+                let d = self.sim.data_mut();
+                d.qpos_mut()[qa..qa + 2].copy_from_slice(&slides);
+                d.qvel_mut()[va..va + 2].fill(0.0);
+            }
         }
         self.sim.forward();
         match self.task {
@@ -840,6 +976,20 @@ impl Env for MetaWorld {
                 e.target = self.sim.site_pos(self.ids.sites[0]);
                 e.button_travel =
                     (e.target[axis] - self.sim.site_pos(self.ids.sites[1])[axis]).abs();
+            }
+            // The hoop's goal site, after the basket is in place.
+            Basketball => e.target = self.sim.site_pos(self.ids.sites[0]),
+            BinPicking => e.target = self.sim.body_pos(self.sim.body_id("bin_goal")?),
+            StickPush | StickPull => {
+                // The thermos body's origin; the goal at the insertion point's height
+                // (push) or the stick's (pull).
+                e.aux_init = self.sim.body_pos(self.sim.body_id("object")?);
+                let z = if self.task == StickPush {
+                    self.sim.site_pos(self.ids.sites[0])[2]
+                } else {
+                    tasks::STICK_START_Z
+                };
+                e.target = [context[3], context[4], z];
             }
             _ => {}
         }

@@ -220,6 +220,46 @@ pub fn pick_place_caging_reward(s: &CagingState, init_left_pad: f64, init_right_
     (both + caging) / 2.0
 }
 
+/// The block-pushing tasks' own caging reward (push-back, sweep, sweep-into, soccer
+/// override the shared one): signed pad offsets `obj_y − right_y` and `left_y − obj_y`
+/// against `(obj_radius, 0.05)` (caging) and `(obj_radius, grip_margin)` (gripping),
+/// margins from the pads' positions after the hand reset, the xz term as in
+/// [`gripper_caging_reward`] with `xz_thresh`; gripping counts once caging > 0.95, and the
+/// result is `(caging + gripping) / 2` (the gripper command does not enter).
+pub fn push_caging_reward(
+    s: &CagingState,
+    init_left_pad: f64,
+    init_right_pad: f64,
+    obj_radius: f64,
+    grip_margin: f64,
+    xz_thresh: f64,
+) -> f64 {
+    const PAD: f64 = 0.05;
+    let right_margin = ((s.obj[1] - init_right_pad).abs() - PAD).abs();
+    let left_margin = ((s.obj[1] - init_left_pad).abs() - PAD).abs();
+    let right_dy = s.obj[1] - s.right_pad[1];
+    let left_dy = s.left_pad[1] - s.obj[1];
+    let tol = |x: f64, hi: f64, m: f64| tolerance(x, (obj_radius, hi), m, Sigmoid::LongTail);
+    let caging_y = hamacher_product(
+        tol(right_dy, PAD, right_margin),
+        tol(left_dy, PAD, left_margin),
+    );
+    let gripping_y = hamacher_product(
+        tol(right_dy, grip_margin, right_margin),
+        tol(left_dy, grip_margin, left_margin),
+    );
+    let xz_margin = norm_xz(s.obj_init, s.init_tcp) - xz_thresh;
+    let caging_xz = tolerance(
+        norm_xz(s.tcp, s.obj),
+        (0.0, xz_thresh),
+        xz_margin,
+        Sigmoid::LongTail,
+    );
+    let caging = hamacher_product(caging_y, caging_xz);
+    let gripping = if caging > 0.95 { gripping_y } else { 0.0 };
+    (caging + gripping) / 2.0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -387,5 +427,36 @@ mod tests {
         };
         let v = pick_place_caging_reward(&swapped, 0.63, 0.57);
         assert!(v < 0.1, "{v}");
+    }
+
+    #[test]
+    fn push_caging_pays_the_gripping_bound_not_the_command() {
+        // Pads 0.03 on either side of the block, TCP on it: caging 1.
+        let s = caging_state();
+        let v = push_caging_reward(&s, 0.63, 0.57, 0.02, 0.03, 0.01);
+        assert!((v - 1.0).abs() < TOL, "{v}");
+        // The command does not enter.
+        let open = CagingState { grip: -1.0, ..s };
+        assert_eq!(push_caging_reward(&open, 0.63, 0.57, 0.02, 0.03, 0.01), v);
+        // Gripping bound 0.025: each pad 0.005 beyond it with margin |0.03 − 0.05| = 0.02,
+        // d = 0.25 → 1/(9/16 + 1) = 0.64 each; gripping = H(0.64, 0.64).
+        let g = 0.64f64;
+        let h = g * g / (2.0 * g - g * g);
+        let v = push_caging_reward(&s, 0.63, 0.57, 0.02, 0.025, 0.01);
+        assert!(
+            (v - (1.0 + h) / 2.0).abs() < TOL,
+            "{v} vs {}",
+            (1.0 + h) / 2.0
+        );
+        // TCP 0.1 above the block: caging < 0.95, no gripping term; the xz term is the
+        // long tail at d = (0.1 − 0.01)/(0.18 − 0.01).
+        let high = CagingState {
+            tcp: [0.0, 0.6, 0.12],
+            ..s
+        };
+        let d = 0.09 / 0.17;
+        let want = 1.0 / (9.0 * d * d + 1.0) / 2.0;
+        let v = push_caging_reward(&high, 0.63, 0.57, 0.02, 0.03, 0.01);
+        assert!((v - want).abs() < TOL, "{v} vs {want}");
     }
 }

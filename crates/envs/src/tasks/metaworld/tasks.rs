@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::reward::{
     CagingDensity, CagingParams, CagingState, Sigmoid, gripper_caging_reward, hamacher_product,
-    pick_place_caging_reward, rect_prism_tolerance, tolerance,
+    pick_place_caging_reward, push_caging_reward, rect_prism_tolerance, tolerance,
 };
 use crate::assets::model_files;
 use crate::math::dist3;
@@ -78,6 +78,26 @@ pub enum MetaWorldTask {
     HandInsert,
     /// `pick-out-of-hole-v3`: lift a block out of a hole to a goal in the air.
     PickOutOfHole,
+    /// `push-back-v3`: push a block back towards the robot (along −y) to a goal.
+    PushBack,
+    /// `sweep-v3`: sweep a block along +x to the table's edge.
+    Sweep,
+    /// `sweep-into-v3`: sweep a block into a hole in the table.
+    SweepInto,
+    /// `soccer-v3`: push a ball into a goal.
+    Soccer,
+    /// `coffee-push-v3`: push a mug into the coffee machine (along +y).
+    CoffeePush,
+    /// `coffee-pull-v3`: pull a mug out of the coffee machine (along −y).
+    CoffeePull,
+    /// `stick-push-v3`: grasp a stick and push a thermos with it.
+    StickPush,
+    /// `stick-pull-v3`: grasp a stick, hook it into a thermos' handle and pull.
+    StickPull,
+    /// `basketball-v3`: grasp a ball and carry it above a hoop.
+    Basketball,
+    /// `bin-picking-v3`: carry a cube from one bin into another.
+    BinPicking,
 }
 
 /// Where a task reads its object's position (the observation's object block).
@@ -111,6 +131,8 @@ pub enum QuatSource {
     Zero,
     /// A constant the reference reports (x y z w order in the observation).
     Fixed([f64; 4]),
+    /// From a body's rotation matrix (`xmat`).
+    BodyMat(&'static str),
 }
 
 /// The constant description of one task.
@@ -178,7 +200,7 @@ impl MetaWorldTask {
     ];
 
     /// Every task, in registry order.
-    pub const ALL: [MetaWorldTask; 31] = [
+    pub const ALL: [MetaWorldTask; 41] = [
         MetaWorldTask::Reach,
         MetaWorldTask::Push,
         MetaWorldTask::PickPlace,
@@ -210,6 +232,16 @@ impl MetaWorldTask {
         MetaWorldTask::DialTurn,
         MetaWorldTask::HandInsert,
         MetaWorldTask::PickOutOfHole,
+        MetaWorldTask::PushBack,
+        MetaWorldTask::Sweep,
+        MetaWorldTask::SweepInto,
+        MetaWorldTask::Soccer,
+        MetaWorldTask::CoffeePush,
+        MetaWorldTask::CoffeePull,
+        MetaWorldTask::StickPush,
+        MetaWorldTask::StickPull,
+        MetaWorldTask::Basketball,
+        MetaWorldTask::BinPicking,
     ];
 
     /// The task's constant description.
@@ -576,6 +608,124 @@ impl MetaWorldTask {
                 obj_quat: QuatSource::GeomMat("puck"),
                 ..base
             },
+            PushBack => TaskSpec {
+                name: "metaworld_push_back",
+                model_file: model_files::METAWORLD_PUSH_BACK,
+                hand_init: HAND_MID_F32,
+                rand_low: &[-0.1, 0.8, 0.02, -0.1, 0.6, 0.0199],
+                rand_high: &[0.1, 0.85, 0.02, 0.1, 0.7, 0.0201],
+                goal_low: [-0.1, 0.6, 0.0199],
+                goal_high: [0.1, 0.7, 0.0201],
+                min_xy_separation: 0.15,
+                obj_pos: PosSource::Geom("objGeom"),
+                ..base
+            },
+            Sweep => TaskSpec {
+                name: "metaworld_sweep",
+                model_file: model_files::METAWORLD_SWEEP,
+                rand_low: &[-0.1, 0.6, 0.02],
+                rand_high: &[0.1, 0.7, 0.02],
+                goal_low: [0.49, 0.6, 0.0],
+                goal_high: [0.51, 0.7, 0.02],
+                obj_quat: QuatSource::BodyQuat("obj"),
+                ..base
+            },
+            SweepInto => TaskSpec {
+                name: "metaworld_sweep_into",
+                model_file: model_files::METAWORLD_TABLE_WITH_HOLE,
+                rand_low: &[-0.1, 0.6, 0.02, -0.001, 0.8399, 0.0199],
+                rand_high: &[0.1, 0.7, 0.02, 0.001, 0.8401, 0.0201],
+                goal_low: [-0.001, 0.8399, 0.0199],
+                goal_high: [0.001, 0.8401, 0.0201],
+                min_xy_separation: 0.15,
+                ..base
+            },
+            Soccer => TaskSpec {
+                name: "metaworld_soccer",
+                model_file: model_files::METAWORLD_SOCCER,
+                rand_low: &[-0.1, 0.6, 0.03, -0.1, 0.8, 0.0],
+                rand_high: &[0.1, 0.7, 0.03, 0.1, 0.9, 0.0],
+                goal_low: [-0.1, 0.8, 0.0],
+                goal_high: [0.1, 0.9, 0.0],
+                min_xy_separation: 0.15,
+                obj_pos: PosSource::Body("soccer_ball", [0.0; 3]),
+                obj_quat: QuatSource::BodyMat("soccer_ball"),
+                ..base
+            },
+            CoffeePush => TaskSpec {
+                name: "metaworld_coffee_push",
+                model_file: model_files::METAWORLD_COFFEE,
+                hand_init: [0.0, 0.4, 0.2],
+                rand_low: &[-0.1, 0.55, -0.001, -0.05, 0.7, -0.001],
+                rand_high: &[0.1, 0.65, 0.001, 0.05, 0.75, 0.001],
+                goal_low: [-0.05, 0.7, -0.001],
+                goal_high: [0.05, 0.75, 0.001],
+                min_xy_separation: 0.15,
+                obj_quat: QuatSource::GeomMat("mug"),
+                ..base
+            },
+            CoffeePull => TaskSpec {
+                name: "metaworld_coffee_pull",
+                model_file: model_files::METAWORLD_COFFEE,
+                hand_init: [0.0, 0.4, 0.2],
+                rand_low: &[-0.05, 0.7, -0.001, -0.1, 0.55, -0.001],
+                rand_high: &[0.05, 0.75, 0.001, 0.1, 0.65, 0.001],
+                goal_low: [-0.1, 0.55, -0.001],
+                goal_high: [0.1, 0.65, 0.001],
+                min_xy_separation: 0.15,
+                obj_quat: QuatSource::GeomMat("mug"),
+                ..base
+            },
+            StickPush => TaskSpec {
+                name: "metaworld_stick_push",
+                model_file: model_files::METAWORLD_STICK,
+                rand_low: &[-0.08, 0.58, 0.0, 0.399, 0.55, 0.1319],
+                rand_high: &[-0.03, 0.62, 0.001, 0.401, 0.6, 0.1321],
+                goal_low: [0.399, 0.55, 0.1319],
+                goal_high: [0.401, 0.6, 0.1321],
+                min_xy_separation: 0.1,
+                obj_pos: PosSource::Body("stick", [0.0; 3]),
+                obj_quat: QuatSource::BodyMat("stick"),
+                ..base
+            },
+            StickPull => TaskSpec {
+                name: "metaworld_stick_pull",
+                model_file: model_files::METAWORLD_STICK,
+                mocap_low: [-0.5, 0.35, 0.05],
+                rand_low: &[-0.1, 0.55, 0.0, 0.35, 0.45, 0.0199],
+                rand_high: &[0.0, 0.65, 0.001, 0.45, 0.55, 0.0201],
+                goal_low: [0.35, 0.45, 0.0199],
+                goal_high: [0.45, 0.55, 0.0201],
+                min_xy_separation: 0.1,
+                obj_pos: PosSource::Body("stick", [0.0; 3]),
+                obj_quat: QuatSource::BodyMat("stick"),
+                ..base
+            },
+            Basketball => TaskSpec {
+                name: "metaworld_basketball",
+                model_file: model_files::METAWORLD_BASKETBALL,
+                hand_init: HAND_MID_F32,
+                rand_low: &[-0.1, 0.6, 0.0299, -0.1, 0.85, 0.0],
+                rand_high: &[0.1, 0.7, 0.0301, 0.1, 0.9 + 1e-7, 0.0],
+                // The hoop's goal site: the basket box + (0, −0.083, 0.25 ± 0.0001).
+                goal_low: [-0.1, 0.85 - 0.083, 0.2499],
+                goal_high: [0.1, 0.9 + 1e-7 - 0.083, 0.2501],
+                min_xy_separation: 0.15,
+                obj_pos: PosSource::Body("bsktball", [0.0; 3]),
+                obj_quat: QuatSource::BodyQuat("bsktball"),
+                ..base
+            },
+            BinPicking => TaskSpec {
+                name: "metaworld_bin_picking",
+                model_file: model_files::METAWORLD_BIN_PICKING,
+                mocap_low: [-0.5, 0.4, 0.07],
+                rand_low: &[-0.21, 0.65, 0.02, 0.1199, 0.699, -0.001],
+                rand_high: &[-0.03, 0.75, 0.02, 0.1201, 0.701, 0.001],
+                goal_low: [0.1199, 0.699, -0.001],
+                goal_high: [0.1201, 0.701, 0.001],
+                obj_quat: QuatSource::BodyQuat("obj"),
+                ..base
+            },
         }
     }
 
@@ -610,6 +760,14 @@ pub struct MwState {
     /// Corners of the two collision boxes around the hole (peg-insert-side only): bottom
     /// right 1, top left 1, bottom right 2, top left 2.
     pub hole_boxes: [[f64; 3]; 4],
+    /// The second object's position as observed (observation 11..14; the stick tasks'
+    /// thermos point), else 0.
+    pub obj2: [f64; 3],
+    /// The stick's end site (stick-pull only).
+    pub stick_end: [f64; 3],
+    /// A pad touches the main object (from the contacts of the last substep; stick-push
+    /// only).
+    pub touching: bool,
 }
 
 /// What the rewards read that is fixed at reset (m).
@@ -704,6 +862,15 @@ pub fn evaluate(task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
         MetaWorldTask::DialTurn => dial_turn(s, e),
         MetaWorldTask::HandInsert => hand_insert(s, e),
         MetaWorldTask::PickOutOfHole => pick_out_of_hole(s, e),
+        MetaWorldTask::PushBack => push_back(s, e),
+        MetaWorldTask::Sweep => sweep(s, e, SWEEP_CAGING),
+        MetaWorldTask::SweepInto => sweep(s, e, SWEEP_INTO_CAGING),
+        MetaWorldTask::Soccer => soccer(s, e),
+        MetaWorldTask::CoffeePush | MetaWorldTask::CoffeePull => coffee_push_pull(s, e),
+        MetaWorldTask::StickPush => stick_push(s, e),
+        MetaWorldTask::StickPull => stick_pull(s, e),
+        MetaWorldTask::Basketball => basketball(s, e),
+        MetaWorldTask::BinPicking => bin_picking(s, e),
     }
 }
 
@@ -1663,6 +1830,472 @@ pub fn handle_press(s: &MwState, e: &MwEpisode) -> MwEval {
     }
 }
 
+/// Sweep's block start height (m; the reference's initial z).
+pub const SWEEP_START_Z: f64 = 0.02;
+/// Sweep's goal at the table's edge; its y is the block's start y (m).
+pub const SWEEP_GOAL: [f64; 3] = [0.5, 0.65, 0.01];
+/// Sweep-into's goal: the hole (m).
+pub const SWEEP_INTO_GOAL: [f64; 3] = [0.0, 0.84, 0.02];
+/// Soccer's ball start height (m).
+pub const SOCCER_START_Z: f64 = 0.03;
+/// Basketball's ball start height (m; float32 in the reference).
+pub const BASKETBALL_START_Z: f64 = 0.03_f32 as f64;
+/// The stick's start height (m).
+pub const STICK_START_Z: f64 = 0.02;
+
+/// The block-pushing caging reward's constants of one task (see
+/// [`push_caging_reward`]): object radius, gripping bound and xz threshold (m), and
+/// whether the goal takes the object's current height (sweep-into).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SweepParams {
+    /// The object's radius: the lower bound of the pads' offsets (m).
+    pub obj_radius: f64,
+    /// The upper bound of the pads' offsets for the gripping term (m).
+    pub grip_margin: f64,
+    /// The xz threshold of the TCP–object term (m).
+    pub xz_thresh: f64,
+    /// The goal's z is replaced by the object's (sweep-into: only xy counts).
+    pub flat_target: bool,
+}
+
+/// Push-back's caging constants: object radius 0.007, gripping bound r + 0.003, xz 0.01.
+pub const PUSH_BACK_CAGING: SweepParams = SweepParams {
+    obj_radius: 0.007,
+    grip_margin: 0.01,
+    xz_thresh: 0.01,
+    flat_target: false,
+};
+/// Sweep's: object radius 0.02, gripping bound r + 0.01, xz 0.005.
+pub const SWEEP_CAGING: SweepParams = SweepParams {
+    obj_radius: 0.02,
+    grip_margin: 0.03,
+    xz_thresh: 0.005,
+    flat_target: false,
+};
+/// Sweep-into's: object radius 0.02, gripping bound r + 0.005, xz 0.01, flat goal.
+pub const SWEEP_INTO_CAGING: SweepParams = SweepParams {
+    obj_radius: 0.02,
+    grip_margin: 0.025,
+    xz_thresh: 0.01,
+    flat_target: true,
+};
+/// Soccer's: object radius 0.013, gripping bound r + 0.01, xz 0.005.
+pub const SOCCER_CAGING: SweepParams = SweepParams {
+    obj_radius: 0.013,
+    grip_margin: 0.023,
+    xz_thresh: 0.005,
+    flat_target: false,
+};
+
+fn push_caging(s: &MwState, e: &MwEpisode, p: SweepParams) -> f64 {
+    push_caging_reward(
+        &caging_state(s, e),
+        e.init_left_pad[1],
+        e.init_right_pad[1],
+        p.obj_radius,
+        p.grip_margin,
+        p.xz_thresh,
+    )
+}
+
+/// Push-back's and soccer's success radius (m).
+pub const PUSH_BACK_SUCCESS: f64 = 0.07;
+
+/// Push-back: `H(caging, in_place)` with the block-pushing caging reward (radius 0.007),
+/// `+1 + 5 · in_place` with the TCP within 0.01 of the block, the gripper opening in
+/// (0, 0.55) and the block 0.01 closer to the goal than at reset; 10 within 0.05; success
+/// at ≤ 0.07.
+pub fn push_back(s: &MwState, e: &MwEpisode) -> MwEval {
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let obj_to_target = dist3(s.obj, e.target);
+    let init = dist3(e.obj_init, e.target);
+    let in_place = tolerance(obj_to_target, (0.0, TARGET_RADIUS), init, Sigmoid::LongTail);
+    let grasped = push_caging(s, e, PUSH_BACK_CAGING);
+    let mut reward = hamacher_product(grasped, in_place);
+    if tcp_to_obj < 0.01
+        && 0.0 < s.gripper_opening
+        && s.gripper_opening < 0.55
+        && init - obj_to_target > 0.01
+    {
+        reward += 1.0 + 5.0 * in_place;
+    }
+    if obj_to_target < TARGET_RADIUS {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= PUSH_BACK_SUCCESS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: grasped,
+        in_place,
+    }
+}
+
+/// Sweep and sweep-into: `2 · caging + 6 · H(caging, in_place)` with the block-pushing
+/// caging reward, 10 within 0.05 of the goal (also the success). Sweep-into's goal takes
+/// the block's current height (only the xy distance counts), also in the in-place margin.
+pub fn sweep(s: &MwState, e: &MwEpisode, p: SweepParams) -> MwEval {
+    let target = if p.flat_target {
+        [e.target[0], e.target[1], s.obj[2]]
+    } else {
+        e.target
+    };
+    let obj_to_target = dist3(s.obj, target);
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let in_place = tolerance(
+        obj_to_target,
+        (0.0, TARGET_RADIUS),
+        dist3(e.obj_init, target),
+        Sigmoid::LongTail,
+    );
+    let grasped = push_caging(s, e, p);
+    let mut reward = 2.0 * grasped + 6.0 * hamacher_product(grasped, in_place);
+    if obj_to_target < TARGET_RADIUS {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= TARGET_RADIUS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: grasped,
+        in_place,
+    }
+}
+
+/// Soccer: `3 · caging + 6.5 · in_place`; in place on the ball–goal distance with x
+/// scaled by 3 in (0, 0.07), margin the (scaled) distance the ball has moved from its
+/// start (the reference's margin, 0 at reset), reduced by `2 (y − y_line) / (1 − y_line)`
+/// once the ball is past the line 0.1 m in front of the goal more than 0.1 m beside it;
+/// 10 at a scaled distance < 0.07; success at an unscaled distance ≤ 0.07.
+pub fn soccer(s: &MwState, e: &MwEpisode) -> MwEval {
+    const SCALE: [f64; 3] = [3.0, 1.0, 1.0];
+    let scaled = scaled_dist(s.obj, e.target, SCALE);
+    let moved = scaled_dist(s.obj, e.obj_init, SCALE);
+    let mut in_place = tolerance(scaled, (0.0, PUSH_BACK_SUCCESS), moved, Sigmoid::LongTail);
+    let goal_line = e.target[1] - 0.1;
+    if s.obj[1] > goal_line && (s.obj[0] - e.target[0]).abs() > 0.1 {
+        in_place = (in_place - 2.0 * ((s.obj[1] - goal_line) / (1.0 - goal_line))).clamp(0.0, 1.0);
+    }
+    let grasped = push_caging(s, e, SOCCER_CAGING);
+    let mut reward = 3.0 * grasped + 6.5 * in_place;
+    if scaled < PUSH_BACK_SUCCESS {
+        reward = 10.0;
+    }
+    let obj_to_target = dist3(s.obj, e.target);
+    MwEval {
+        reward,
+        success: obj_to_target <= PUSH_BACK_SUCCESS,
+        obj_to_target,
+        tcp_to_obj: dist3(s.obj, s.tcp),
+        grasp_reward: grasped,
+        in_place,
+    }
+}
+
+/// Coffee-push and -pull: `H(caging, in_place)` (caging medium density: object radius
+/// 0.02, pads 0.05, reach 0.04, xz 0.05, effort 0.7; in place on the mug–goal distance
+/// with x and y scaled by 2 in (0, 0.05)), `+1 + 5 · in_place` with the TCP within 0.04
+/// of the mug and the gripper open, 10 at a scaled distance < 0.05; success at an
+/// unscaled distance ≤ 0.07.
+pub fn coffee_push_pull(s: &MwState, e: &MwEpisode) -> MwEval {
+    const SCALE: [f64; 3] = [2.0, 2.0, 1.0];
+    let scaled = scaled_dist(s.obj, e.target, SCALE);
+    let in_place = tolerance(
+        scaled,
+        (0.0, TARGET_RADIUS),
+        scaled_dist(e.obj_init, e.target, SCALE),
+        Sigmoid::LongTail,
+    );
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let grasped = gripper_caging_reward(
+        &CagingParams {
+            obj_radius: 0.02,
+            pad_success_thresh: 0.05,
+            object_reach_radius: 0.04,
+            xz_thresh: 0.05,
+            desired_gripper_effort: 0.7,
+            density: CagingDensity::Medium,
+        },
+        &caging_state(s, e),
+    );
+    let mut reward = hamacher_product(grasped, in_place);
+    if tcp_to_obj < 0.04 && s.gripper_opening > 0.0 {
+        reward += 1.0 + 5.0 * in_place;
+    }
+    if scaled < TARGET_RADIUS {
+        reward = 10.0;
+    }
+    let obj_to_target = dist3(s.obj, e.target);
+    MwEval {
+        reward,
+        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: grasped,
+        in_place,
+    }
+}
+
+/// The stick tasks' radius round the goal (m): stick-push's in-place terms and both
+/// tasks' success.
+pub const STICK_RADIUS: f64 = 0.12;
+/// Where stick-push's reward takes the stick's point (m, from the stick body's origin).
+pub const STICK_PUSH_OFFSET: [f64; 3] = [0.015, 0.0, 0.0];
+
+/// Stick-push: the stick point (the stick + (0.015, 0, 0)) caged (high density, object
+/// radius 0.04, pads 0.05, xz 0.01, the stick's start as the object's), or, once it is
+/// lifted (> 0.01 above its start) within 0.02 of the TCP with the gripper open, `2 + 5 ·
+/// stick_in_place + 3 · container_in_place` (both in (0, 0.12), margins from the starts
+/// − 0.12; the container is the thermos point, observation 11..14, its start in
+/// `aux_init`), 10 once the container is within 0.12 of the goal. Success: container
+/// within 0.12 and the stick grasped (a pad touches it, gripper open, lifted).
+pub fn stick_push(s: &MwState, e: &MwEpisode) -> MwEval {
+    let stick = add3(s.obj, STICK_PUSH_OFFSET);
+    let tcp_to_stick = dist3(stick, s.tcp);
+    let stick_in_place = tolerance(
+        dist3(stick, e.target),
+        (0.0, STICK_RADIUS),
+        dist3(e.obj_init, e.target) - STICK_RADIUS,
+        Sigmoid::LongTail,
+    );
+    let container_to_target = dist3(s.obj2, e.target);
+    let container_in_place = tolerance(
+        container_to_target,
+        (0.0, STICK_RADIUS),
+        dist3(e.aux_init, e.target) - STICK_RADIUS,
+        Sigmoid::LongTail,
+    );
+    let mut grasped = gripper_caging_reward(
+        &CagingParams {
+            obj_radius: 0.04,
+            pad_success_thresh: 0.05,
+            object_reach_radius: 0.01,
+            xz_thresh: 0.01,
+            desired_gripper_effort: 1.0,
+            density: CagingDensity::High,
+        },
+        &CagingState {
+            obj: stick,
+            ..caging_state(s, e)
+        },
+    );
+    let mut reward = grasped;
+    if tcp_to_stick < 0.02 && s.gripper_opening > 0.0 && stick[2] - 0.01 > e.obj_init[2] {
+        grasped = 1.0;
+        reward = 2.0 + 5.0 * stick_in_place + 3.0 * container_in_place;
+        if container_to_target <= STICK_RADIUS {
+            reward = 10.0;
+        }
+    }
+    let held = s.touching && s.gripper_opening > 0.0 && s.obj[2] - 0.01 > e.obj_init[2];
+    MwEval {
+        reward,
+        success: held && container_to_target <= STICK_RADIUS,
+        obj_to_target: container_to_target,
+        tcp_to_obj: tcp_to_stick,
+        grasp_reward: grasped,
+        in_place: stick_in_place,
+    }
+}
+
+/// Whether the stick's end is in the handle: beyond it in x, within 0.04 in y and 0.06
+/// in z.
+pub fn stick_is_inserted(handle: [f64; 3], end: [f64; 3]) -> bool {
+    end[0] >= handle[0] && (end[1] - handle[1]).abs() <= 0.04 && (end[2] - handle[2]).abs() <= 0.06
+}
+
+/// Stick-pull: the stick caged (high density, object radius 0.014, pads 0.05, xz 0.01,
+/// the stick's start as the object's), set to 1 once lifted (> 0.01) within 0.02 of the
+/// TCP with the gripper open; `H(grasp, stick_in_place)` (the stick to the container =
+/// handle + (0.05, 0, 0), z scaled by 2, margin from the starts with the thermos body's
+/// start `aux_init` + (0.05, 0, 0)), grasped `+1 + 5 · stick_in_place`, inserted
+/// instead `+1 + 5 + 2 · in_place(stick, goal) + in_place(container, goal)` (margins
+/// from the stick's and the thermos body's starts), 10 once the handle is within 0.12
+/// of the goal. Success: handle within 0.12 of the goal with the stick inserted.
+pub fn stick_pull(s: &MwState, e: &MwEpisode) -> MwEval {
+    const R: f64 = 0.05;
+    const SCALE: [f64; 3] = [1.0, 1.0, 2.0];
+    let shift = [0.05, 0.0, 0.0];
+    let stick = s.obj;
+    let handle = s.obj2;
+    let container = add3(handle, shift);
+    let container_init = add3(e.aux_init, shift);
+    let tcp_to_stick = dist3(stick, s.tcp);
+    let handle_to_target = dist3(handle, e.target);
+    let stick_in_place = tolerance(
+        scaled_dist(stick, container, SCALE),
+        (0.0, R),
+        scaled_dist(e.obj_init, container_init, SCALE),
+        Sigmoid::LongTail,
+    );
+    let stick_in_place_2 = tolerance(
+        dist3(stick, e.target),
+        (0.0, R),
+        dist3(e.obj_init, e.target),
+        Sigmoid::LongTail,
+    );
+    let container_in_place = tolerance(
+        dist3(container, e.target),
+        (0.0, R),
+        dist3(e.aux_init, e.target),
+        Sigmoid::LongTail,
+    );
+    let caged = gripper_caging_reward(
+        &CagingParams {
+            obj_radius: 0.014,
+            pad_success_thresh: 0.05,
+            object_reach_radius: 0.01,
+            xz_thresh: 0.01,
+            desired_gripper_effort: 1.0,
+            density: CagingDensity::High,
+        },
+        &caging_state(s, e),
+    );
+    let grasp = tcp_to_stick < 0.02 && s.gripper_opening > 0.0 && stick[2] - 0.01 > e.obj_init[2];
+    let grasped = if grasp { 1.0 } else { caged };
+    let both = hamacher_product(grasped, stick_in_place);
+    let inserted = stick_is_inserted(handle, s.stick_end);
+    let mut reward = both;
+    if grasp {
+        reward = 1.0 + both + 5.0 * stick_in_place;
+        if inserted {
+            reward = 1.0 + both + 5.0 + 2.0 * stick_in_place_2 + container_in_place;
+            if handle_to_target <= STICK_RADIUS {
+                reward = 10.0;
+            }
+        }
+    }
+    MwEval {
+        reward,
+        success: handle_to_target <= STICK_RADIUS && inserted,
+        obj_to_target: handle_to_target,
+        tcp_to_obj: tcp_to_stick,
+        grasp_reward: grasped,
+        in_place: stick_in_place,
+    }
+}
+
+/// Basketball's in-place and success radius (m).
+pub const BASKETBALL_RADIUS: f64 = 0.08;
+/// The height the ball is wanted at above the hoop (m).
+pub const BASKETBALL_TARGET_Z: f64 = 0.3;
+
+/// Basketball: the goal's height replaced by 0.3, the ball–goal distance with z scaled by
+/// 2; `H(grasp, in_place)` (in (0, 0.08); caging high density, object radius 0.025, pads
+/// 0.06, xz 0.005; the grasp 1 once the ball is lifted (> 0.01) within 0.035 of the TCP
+/// with the gripper open, which also adds `1 + 5 · in_place`), 10 at a scaled distance
+/// < 0.08 (success at ≤ 0.08).
+pub fn basketball(s: &MwState, e: &MwEpisode) -> MwEval {
+    const SCALE: [f64; 3] = [1.0, 1.0, 2.0];
+    let target = [e.target[0], e.target[1], BASKETBALL_TARGET_Z];
+    let obj_to_target = scaled_dist(s.obj, target, SCALE);
+    let in_place = tolerance(
+        obj_to_target,
+        (0.0, BASKETBALL_RADIUS),
+        scaled_dist(e.obj_init, target, SCALE),
+        Sigmoid::LongTail,
+    );
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let lifted = tcp_to_obj < 0.035 && s.gripper_opening > 0.0 && s.obj[2] - 0.01 > e.obj_init[2];
+    let grasped = if lifted {
+        1.0
+    } else {
+        gripper_caging_reward(
+            &CagingParams {
+                obj_radius: 0.025,
+                pad_success_thresh: 0.06,
+                object_reach_radius: 0.01,
+                xz_thresh: 0.005,
+                desired_gripper_effort: 1.0,
+                density: CagingDensity::High,
+            },
+            &caging_state(s, e),
+        )
+    };
+    let mut reward = hamacher_product(grasped, in_place);
+    if lifted {
+        reward += 1.0 + 5.0 * in_place;
+    }
+    if obj_to_target < BASKETBALL_RADIUS {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= BASKETBALL_RADIUS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: grasped,
+        in_place,
+    }
+}
+
+/// Bin-picking: `H(caging, in_place)` (caging high density, object radius 0.015, pads
+/// 0.05, xz 0.01, effort 0.7; in place in (0, 0.05), margin the cube's distance to the
+/// goal at reset), `+1 + 5 · H(above_floor, in_place)` once grasped (hand within 0.04 of
+/// the cube, the cube lifted > 0.02, gripper opening ≥ 0.43); `above_floor` keeps the
+/// hand above two funnels round the cube's start and the goal bin; 10 within 0.05 (also
+/// the success).
+pub fn bin_picking(s: &MwState, e: &MwEpisode) -> MwEval {
+    let obj_to_target = dist3(s.obj, e.target);
+    let in_place = tolerance(
+        obj_to_target,
+        (0.0, TARGET_RADIUS),
+        dist3(e.obj_init, e.target),
+        Sigmoid::LongTail,
+    );
+    const THRESHOLD: f64 = 0.03;
+    let funnel = |c: [f64; 3]| {
+        let r = ((s.hand[0] - c[0]).powi(2) + (s.hand[1] - c[1]).powi(2)).sqrt();
+        if r > THRESHOLD {
+            0.02 * (r - THRESHOLD).ln() + 0.2
+        } else {
+            0.0
+        }
+    };
+    let floor = funnel(e.obj_init).min(funnel(e.target));
+    let above_floor = if s.hand[2] >= floor {
+        1.0
+    } else {
+        tolerance(
+            (floor - s.hand[2]).max(0.0),
+            (0.0, 0.01),
+            0.05,
+            Sigmoid::LongTail,
+        )
+    };
+    let grasped = gripper_caging_reward(
+        &CagingParams {
+            obj_radius: 0.015,
+            pad_success_thresh: 0.05,
+            object_reach_radius: 0.01,
+            xz_thresh: 0.01,
+            desired_gripper_effort: 0.7,
+            density: CagingDensity::High,
+        },
+        &caging_state(s, e),
+    );
+    let mut reward = hamacher_product(grasped, in_place);
+    let near = dist3(s.obj, s.hand) < 0.04;
+    let pinched = s.gripper_opening < 0.43;
+    let lifted = s.obj[2] - 0.02 > e.obj_init[2];
+    if near && lifted && !pinched {
+        reward += 1.0 + 5.0 * hamacher_product(above_floor, in_place);
+    }
+    if obj_to_target < TARGET_RADIUS {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= TARGET_RADIUS,
+        obj_to_target,
+        tcp_to_obj: dist3(s.obj, s.tcp),
+        grasp_reward: grasped,
+        in_place,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -2516,5 +3149,202 @@ mod tests {
         };
         let r = pick_out_of_hole(&done, &e);
         assert!(r.success && r.reward < 10.0, "0.06: success, not 10: {r:?}");
+    }
+
+    #[test]
+    fn push_back_pays_the_bonus_only_with_a_half_open_gripper_and_progress() {
+        let e = MwEpisode {
+            target: [0.0, 0.65, 0.02],
+            obj_init: [0.0, 0.85, 0.02],
+            ..episode()
+        };
+        // 0.1 from the goal (margin 0.2): in place lt(0.05 / 0.2); TCP on the block.
+        let s = |opening: f64, y: f64| MwState {
+            obj: [0.0, y, 0.02],
+            tcp: [0.0, y, 0.02],
+            left_pad: [0.0, y + 0.03, 0.02],
+            right_pad: [0.0, y - 0.03, 0.02],
+            gripper_opening: opening,
+            ..MwState::default()
+        };
+        let wide = push_back(&s(0.6, 0.75), &e);
+        let half = push_back(&s(0.3, 0.75), &e);
+        let in_place = lt(0.25);
+        assert!((wide.in_place - in_place).abs() < 1e-12, "{wide:?}");
+        assert!(
+            (wide.reward - hamacher_product(wide.grasp_reward, in_place)).abs() < 1e-12,
+            "{wide:?}"
+        );
+        assert!(
+            (half.reward - wide.reward - 1.0 - 5.0 * in_place).abs() < 1e-12,
+            "{half:?} {wide:?}"
+        );
+        // No progress yet (the block at its start): no bonus.
+        let start = push_back(&s(0.3, 0.85), &e);
+        assert!(start.reward < 1.0, "{start:?}");
+        // 0.06 from the goal: success, not yet 10; 0.04: 10.
+        let r = push_back(&s(0.6, 0.71), &e);
+        assert!(r.success && r.reward < 10.0, "{r:?}");
+        assert_eq!(push_back(&s(0.6, 0.69), &e).reward, 10.0);
+    }
+
+    #[test]
+    fn sweep_rewards_match_hand_values_and_sweep_into_ignores_the_height() {
+        let e = MwEpisode {
+            target: [0.5, 0.65, 0.01],
+            obj_init: [0.0, 0.65, 0.02],
+            ..episode()
+        };
+        let s = MwState {
+            obj: [0.3, 0.65, 0.02],
+            tcp: [0.3, 0.65, 0.02],
+            ..MwState::default()
+        };
+        let r = sweep(&s, &e, SWEEP_CAGING);
+        let d = (0.2f64.powi(2) + 0.01f64.powi(2)).sqrt();
+        let m = (0.5f64.powi(2) + 0.01f64.powi(2)).sqrt();
+        let in_place = lt((d - 0.05) / m);
+        let g = r.grasp_reward;
+        assert!((r.in_place - in_place).abs() < 1e-12, "{r:?}");
+        assert!(
+            (r.reward - 2.0 * g - 6.0 * hamacher_product(g, in_place)).abs() < 1e-12,
+            "{r:?}"
+        );
+        // 0.0412 from the goal: 10 and success.
+        let near = MwState {
+            obj: [0.46, 0.65, 0.02],
+            ..s
+        };
+        let r = sweep(&near, &e, SWEEP_CAGING);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
+        // Sweep-into: the goal takes the block's height; 0.04 away in y counts as 0.04.
+        let into = MwEpisode {
+            target: SWEEP_INTO_GOAL,
+            obj_init: [0.0, 0.65, 0.07],
+            ..episode()
+        };
+        let over = MwState {
+            obj: [0.0, 0.8, 0.07],
+            tcp: [0.0, 0.8, 0.07],
+            ..MwState::default()
+        };
+        let r = evaluate(MetaWorldTask::SweepInto, &over, &into);
+        assert!((r.obj_to_target - 0.04).abs() < 1e-12 && r.success, "{r:?}");
+        let on = MwState {
+            obj: [0.0, 0.74, 0.07],
+            ..over
+        };
+        let r = evaluate(MetaWorldTask::SweepInto, &on, &into);
+        assert!((r.in_place - lt(0.05 / 0.19)).abs() < 1e-12, "{r:?}");
+        assert!(!r.success);
+    }
+
+    #[test]
+    fn soccer_scales_x_and_damps_balls_beside_the_goal() {
+        let e = MwEpisode {
+            target: [0.0, 0.85, 0.0],
+            obj_init: [0.0, 0.65, 0.03],
+            ..episode()
+        };
+        let at = |x: f64, y: f64| MwState {
+            obj: [x, y, 0.03],
+            tcp: [0.0, 0.5, 0.2],
+            ..MwState::default()
+        };
+        // In front of the goal line: margin the scaled distance moved.
+        let r = soccer(&at(0.02, 0.75), &e);
+        let scaled = (0.06f64.powi(2) + 0.1f64.powi(2) + 0.03f64.powi(2)).sqrt();
+        let moved = (0.06f64.powi(2) + 0.1f64.powi(2)).sqrt();
+        let in_place = lt((scaled - 0.07) / moved);
+        assert!((r.in_place - in_place).abs() < 1e-12, "{r:?}");
+        assert!(
+            (r.reward - 3.0 * r.grasp_reward - 6.5 * in_place).abs() < 1e-12,
+            "{r:?}"
+        );
+        // Past the line (y 0.76 > 0.75) and 0.11 beside the goal: minus 2 · 0.01 / 0.25.
+        let r = soccer(&at(0.11, 0.76), &e);
+        let scaled = (0.33f64.powi(2) + 0.09f64.powi(2) + 0.03f64.powi(2)).sqrt();
+        let moved = (0.33f64.powi(2) + 0.11f64.powi(2)).sqrt();
+        let want = lt((scaled - 0.07) / moved) - 0.08;
+        assert!(
+            want > 0.0 && (r.in_place - want).abs() < 1e-12,
+            "{r:?} vs {want}"
+        );
+        // Success on the unscaled distance; 10 on the scaled one.
+        let r = soccer(&at(0.03, 0.83), &e);
+        assert!(r.success && r.reward < 10.0, "{r:?}");
+        let r = soccer(&at(0.0, 0.8), &e);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
+    }
+
+    #[test]
+    fn coffee_push_and_pull_scale_x_and_y_by_two() {
+        let e = MwEpisode {
+            target: [0.0, 0.75, 0.0],
+            obj_init: [0.0, 0.6, 0.0],
+            ..episode()
+        };
+        let s = |opening: f64| MwState {
+            obj: [0.03, 0.72, 0.0],
+            tcp: [0.03, 0.72, 0.03],
+            gripper_opening: opening,
+            ..MwState::default()
+        };
+        // Scaled distance ‖(0.06, −0.06, 0)‖ (margin 0.3), unscaled 0.0424: success, not 10.
+        let closed = coffee_push_pull(&s(0.0), &e);
+        let open = coffee_push_pull(&s(0.5), &e);
+        let in_place = lt((0.0072f64.sqrt() - 0.05) / 0.3);
+        assert!((closed.in_place - in_place).abs() < 1e-12, "{closed:?}");
+        assert!(closed.success && closed.reward < 10.0, "{closed:?}");
+        assert!(
+            (open.reward - closed.reward - 1.0 - 5.0 * in_place).abs() < 1e-12,
+            "{open:?} {closed:?}"
+        );
+        for task in [MetaWorldTask::CoffeePush, MetaWorldTask::CoffeePull] {
+            let near = MwState {
+                obj: [0.01, 0.73, 0.0],
+                ..s(0.0)
+            };
+            let r = evaluate(task, &near, &e);
+            assert!(r.success && r.reward == 10.0, "{task:?}: {r:?}");
+        }
+    }
+
+    #[test]
+    fn stick_push_needs_the_lifted_stick_and_a_touch_for_success() {
+        let e = MwEpisode {
+            target: [0.4, 0.6, 0.132],
+            obj_init: [-0.05, 0.6, 0.02],
+            aux_init: [0.2, 0.6, 0.0],
+            ..episode()
+        };
+        // Stick lifted to 0.06, the TCP on its point (+0.015 in x), gripper open.
+        let held = |container_x: f64, touching: bool| MwState {
+            obj: [0.1, 0.6, 0.06],
+            tcp: [0.115, 0.6, 0.06],
+            gripper_opening: 0.5,
+            obj2: [container_x, 0.6, 0.132],
+            touching,
+            ..MwState::default()
+        };
+        let r = stick_push(&held(0.25, true), &e);
+        let stick_d = (0.285f64.powi(2) + 0.072f64.powi(2)).sqrt();
+        let stick_m = (0.45f64.powi(2) + 0.112f64.powi(2)).sqrt() - 0.12;
+        let cont_m = (0.2f64.powi(2) + 0.132f64.powi(2)).sqrt() - 0.12;
+        let want = 2.0 + 5.0 * lt((stick_d - 0.12) / stick_m) + 3.0 * lt(0.03 / cont_m);
+        assert!((r.reward - want).abs() < 1e-12, "{r:?} vs {want}");
+        assert!(!r.success && r.grasp_reward == 1.0, "{r:?}");
+        // Container 0.1 from the goal: 10; success only with a pad touching the stick.
+        let r = stick_push(&held(0.3, false), &e);
+        assert!(r.reward == 10.0 && !r.success, "{r:?}");
+        assert!(stick_push(&held(0.3, true), &e).success);
+        // On the table (not lifted): the caging reward only, no success.
+        let low = MwState {
+            obj: [0.1, 0.6, 0.025],
+            tcp: [0.115, 0.6, 0.025],
+            ..held(0.3, true)
+        };
+        let r = stick_push(&low, &e);
+        assert!(r.reward < 1.0 && !r.success, "{r:?}");
     }
 }
