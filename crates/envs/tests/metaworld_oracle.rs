@@ -1028,3 +1028,109 @@ fn stick_push_oracle() {
         toward(tcp, [goal[0] - 0.05, goal[1], 0.06], 1.0)
     });
 }
+
+/// Grasp the ball as pick-place's puck, lift it to 0.35 m, carry it over the hoop's goal
+/// site and lower it to 0.3 m (the height the task wants it at).
+#[test]
+fn basketball_oracle() {
+    check(MetaWorldTask::Basketball, |env, obs, m| {
+        let tcp = env.tcp();
+        let goal = View(obs).goal();
+        if m.phase < 3 {
+            return puck(env, obs, m, true);
+        }
+        match m.phase {
+            3 => {
+                if tcp[2] > 0.33 {
+                    m.phase = 4;
+                }
+                toward(tcp, [tcp[0], tcp[1], 0.35], 1.0)
+            }
+            4 => {
+                let above = [goal[0], goal[1], 0.35];
+                if xy_dist(tcp, above) < 0.01 {
+                    m.phase = 5;
+                }
+                toward(tcp, above, 1.0)
+            }
+            _ => toward(tcp, [goal[0], goal[1], 0.3], 1.0),
+        }
+    });
+}
+
+/// The start bin's centre in y (m).
+const BIN_START_Y: f64 = 0.7;
+
+/// Grasp the cube in the start bin from above, lift it clear of the bins' walls (0.06 m
+/// high), carry it over the goal bin and lower it to its floor.
+#[test]
+fn bin_picking_oracle() {
+    check(MetaWorldTask::BinPicking, |env, obs, m| {
+        let tcp = env.tcp();
+        let v = View(obs);
+        // Within 0.035 m of the start bin's centre line in y: the open fingers (along y)
+        // would otherwise catch the bin's wall next to a cube that lies at it.
+        let obj = v.obj();
+        let cube = [obj[0], obj[1].min(BIN_START_Y + 0.035), obj[2]];
+        let goal = v.goal();
+        match m.phase {
+            0 => {
+                if xy_dist(tcp, cube) < 0.008 {
+                    m.phase = 1;
+                }
+                toward(tcp, add(cube, [0.0, 0.0, 0.12]), -1.0)
+            }
+            1 => {
+                if (tcp[2] - cube[2]).abs() < 0.008 {
+                    m.phase = 2;
+                }
+                toward(tcp, cube, -1.0)
+            }
+            2 => {
+                m.count += 1;
+                if m.count > 15 {
+                    m.phase = 3;
+                }
+                toward(tcp, cube, 1.0)
+            }
+            3 => {
+                if tcp[2] > 0.14 {
+                    m.phase = 4;
+                }
+                toward(tcp, [tcp[0], tcp[1], 0.15], 1.0)
+            }
+            4 => {
+                let above = [goal[0], goal[1], 0.15];
+                if xy_dist(tcp, above) < 0.01 {
+                    m.phase = 5;
+                }
+                toward(tcp, above, 1.0)
+            }
+            _ => toward(tcp, [goal[0], goal[1], 0.03], 1.0),
+        }
+    });
+}
+
+/// Grasp the stick, lift it to the handle's height (0.132 m), line it up with the
+/// insertion point in y, slide it in along +x until its end is 0.04 m past the handle,
+/// then drag the thermos (the fingers push the handle's upper bar along +x, the stick pulls
+/// its outer bar along −y) until the handle is over the goal.
+#[test]
+fn stick_pull_oracle() {
+    check(MetaWorldTask::StickPull, |env, obs, m| {
+        let handle = second(obs);
+        let goal = View(obs).goal();
+        let end = env
+            .sim()
+            .site_pos(env.sim().site_id("stick_end").expect("stick end site"));
+        let tcp = env.tcp();
+        // The stick's end leads the TCP by this much once grasped.
+        let lead = end[0] - tcp[0];
+        if m.phase < 5 {
+            let aim = [handle[0] + 0.04 - lead.max(0.0), handle[1], handle[2]];
+            return stick_to(env, obs, m, handle[2], aim);
+        }
+        let to = [goal[0] + (tcp[0] - handle[0]), goal[1], handle[2]];
+        toward(tcp, to, 1.0)
+    });
+}

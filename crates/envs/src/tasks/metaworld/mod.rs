@@ -940,7 +940,9 @@ impl Env for MetaWorld {
             StickPush | StickPull => {
                 e.obj_init = [context[0], context[1], tasks::STICK_START_Z];
                 self.place_free_object(e.obj_init);
-                // The thermos' slides: at (0, 0) (push) or pulled out by 0.09 m (pull).
+                // The thermos' slides: at (0, 0) (push) or pulled out by 0.09 m (pull);
+                // as in the reference only the y slide's velocity is zeroed (its slice
+                // 16..18 of the 17 velocities).
                 let slides = if self.task == StickPush {
                     [0.0, 0.0]
                 } else {
@@ -949,7 +951,7 @@ impl Env for MetaWorld {
                 let (qa, va) = (self.ids.obj2_qpos, self.ids.obj2_qvel);
                 let d = self.sim.data_mut();
                 d.qpos_mut()[qa..qa + 2].copy_from_slice(&slides);
-                d.qvel_mut()[va..va + 2].fill(0.0);
+                d.qvel_mut()[va + 1] = 0.0;
             }
         }
         self.sim.forward();

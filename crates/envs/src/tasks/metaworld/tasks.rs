@@ -3347,4 +3347,109 @@ mod tests {
         let r = stick_push(&low, &e);
         assert!(r.reward < 1.0 && !r.success, "{r:?}");
     }
+
+    #[test]
+    fn stick_pull_pays_for_the_insertion_and_succeeds_only_inserted() {
+        let e = MwEpisode {
+            target: [0.4, 0.5, 0.02],
+            obj_init: [-0.05, 0.6, 0.02],
+            aux_init: [0.2, 0.69, 0.0],
+            ..episode()
+        };
+        // Grasped and lifted to the handle's height, the end short of the handle.
+        let s = |end_x: f64| MwState {
+            obj: [0.1, 0.6, 0.132],
+            tcp: [0.1, 0.6, 0.132],
+            gripper_opening: 0.5,
+            obj2: [0.2, 0.6, 0.132],
+            stick_end: [end_x, 0.6, 0.132],
+            ..MwState::default()
+        };
+        let sip = lt((0.15 - 0.05) / 0.0997f64.sqrt());
+        let r = stick_pull(&s(0.15), &e);
+        assert!((r.in_place - sip).abs() < 1e-12, "{r:?}");
+        assert!((r.reward - 1.0 - 6.0 * sip).abs() < 1e-12, "{r:?}");
+        assert!(!r.success);
+        // Inserted (end beyond the handle in x): 1 + H + 5 + 2 · sip₂ + container.
+        let n = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let sip2 = lt((n([-0.3, 0.1, 0.112]) - 0.05) / n([-0.45, 0.1, 0.0]));
+        let cip = lt((n([-0.15, 0.1, 0.112]) - 0.05) / n([-0.2, 0.19, -0.02]));
+        let r = stick_pull(&s(0.23), &e);
+        let want = 1.0 + sip + 5.0 + 2.0 * sip2 + cip;
+        assert!((r.reward - want).abs() < 1e-12, "{r:?} vs {want}");
+        // Handle 0.114 from the goal (0.112 of it in z): success and 10 with the stick in;
+        // with its end short of the handle no success.
+        let there = |end_x: f64| MwState {
+            obj2: [0.4, 0.52, 0.132],
+            stick_end: [end_x, 0.52, 0.132],
+            ..s(0.0)
+        };
+        let r = stick_pull(&there(0.43), &e);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
+        assert!(!stick_pull(&there(0.39), &e).success);
+        assert!(stick_is_inserted([0.2, 0.6, 0.132], [0.2, 0.639, 0.073]));
+        assert!(!stick_is_inserted([0.2, 0.6, 0.132], [0.2, 0.641, 0.132]));
+    }
+
+    #[test]
+    fn basketball_wants_the_ball_at_point_three_with_z_doubled() {
+        let e = MwEpisode {
+            target: [0.0, 0.8, 0.25],
+            obj_init: [0.0, 0.65, 0.03],
+            ..episode()
+        };
+        let held = |y: f64, z: f64| MwState {
+            obj: [0.0, y, z],
+            tcp: [0.0, y, z],
+            gripper_opening: 0.5,
+            ..MwState::default()
+        };
+        let r = basketball(&held(0.7, 0.2), &e);
+        let ip = lt((0.05f64.sqrt() - 0.08) / 0.3141f64.sqrt());
+        assert!((r.in_place - ip).abs() < 1e-12, "{r:?}");
+        assert!((r.reward - 1.0 - 6.0 * ip).abs() < 1e-12 && r.grasp_reward == 1.0);
+        let r = basketball(&held(0.78, 0.32), &e);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
+        // 0.06 above the wanted height counts 0.12.
+        let r = basketball(&held(0.8, 0.36), &e);
+        assert!(
+            !r.success && (r.obj_to_target - 0.12).abs() < 1e-12,
+            "{r:?}"
+        );
+    }
+
+    #[test]
+    fn bin_picking_pays_the_grasp_bonus_above_its_two_funnels() {
+        let e = MwEpisode {
+            target: [0.12, 0.7, 0.0],
+            obj_init: [-0.12, 0.7, 0.03],
+            ..episode()
+        };
+        let s = |opening: f64| MwState {
+            hand: [0.0, 0.7, 0.1],
+            obj: [0.0, 0.7, 0.08],
+            tcp: [0.0, 0.7, 0.08],
+            gripper_opening: opening,
+            ..MwState::default()
+        };
+        let held = bin_picking(&s(0.5), &e);
+        let pinched = bin_picking(&s(0.3), &e);
+        let margin = (0.24f64.powi(2) + 0.03f64.powi(2)).sqrt();
+        let ip = lt(((0.12f64.powi(2) + 0.08f64.powi(2)).sqrt() - 0.05) / margin);
+        // Both funnels 0.12 away: floor 0.02 ln(0.09) + 0.2 above the hand's 0.1.
+        let floor = 0.02 * 0.09f64.ln() + 0.2;
+        let above = lt((floor - 0.1 - 0.01) / 0.05);
+        assert!((held.in_place - ip).abs() < 1e-12, "{held:?}");
+        let want = 1.0 + 5.0 * hamacher_product(above, ip);
+        assert!(
+            (held.reward - pinched.reward - want).abs() < 1e-12,
+            "{held:?} {pinched:?}"
+        );
+        let done = MwState {
+            obj: [0.12, 0.7, 0.045],
+            ..s(0.5)
+        };
+        let r = bin_picking(&done, &e);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
+    }
 }
