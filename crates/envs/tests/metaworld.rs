@@ -318,3 +318,67 @@ fn the_step_based_form_names_the_end_effector_controller() {
     }
     assert!(vel.iter().all(|&x| x == 0.0));
 }
+
+/// Placement at reset of push-back … bin-picking, against the reference's layout.
+#[test]
+fn the_later_tasks_place_objects_and_goals_as_the_reference() {
+    use envs::math::dist3;
+    let mut obs = vec![0.0; OBS_DIM];
+    for seed in 0..20 {
+        // Sweep: the goal at the table's edge, at the block's start y.
+        let mut e = env(MetaWorldTask::Sweep);
+        e.reset_with_seed(seed, &mut obs).unwrap();
+        let c = e.context().to_vec();
+        assert_eq!(e.goal(), [0.5, c[1], 0.01]);
+        // Sweep-into: the goal is the hole's fixed point; the random goal (within 0.001
+        // of it) only enters the resampling, so the block starts at least 0.15 − √2 ·
+        // 0.001 from it in xy.
+        let mut e = env(MetaWorldTask::SweepInto);
+        e.reset_with_seed(seed, &mut obs).unwrap();
+        let g = e.goal();
+        assert_eq!(g, tasks::SWEEP_INTO_GOAL);
+        let start = e.episode().obj_init;
+        let xy = ((start[0] - g[0]).powi(2) + (start[1] - g[1]).powi(2)).sqrt();
+        assert!(xy >= 0.15 - 0.0015, "seed {seed}: {xy}");
+        // Coffee: the machine 0.22 m behind the mug's goal (push) or start (pull).
+        for (task, k) in [
+            (MetaWorldTask::CoffeePush, 3),
+            (MetaWorldTask::CoffeePull, 0),
+        ] {
+            let mut e = env(task);
+            e.reset_with_seed(seed, &mut obs).unwrap();
+            let c = e.context().to_vec();
+            let machine = e.sim().body_pos(e.sim().body_id("coffee_machine").unwrap());
+            let want = [c[k], c[k + 1] + 0.22, c[k + 2]];
+            assert!(
+                dist3(machine, want) < TOL,
+                "{task:?}: {machine:?} vs {want:?}"
+            );
+            assert!(dist3([obs[4], obs[5], obs[6]], [c[0], c[1], c[2]]) < TOL);
+        }
+        // Basketball: the goal is the hoop's site, 0.083 m in front of the backboard and
+        // 0.25 m up.
+        let mut e = env(MetaWorldTask::Basketball);
+        e.reset_with_seed(seed, &mut obs).unwrap();
+        let c = e.context().to_vec();
+        let want = [c[3], c[4] - 0.083, c[5] + 0.25];
+        assert!(dist3(e.goal(), want) < 1e-9, "{:?} vs {want:?}", e.goal());
+        // Bin-picking: the goal bin's origin.
+        let mut e = env(MetaWorldTask::BinPicking);
+        e.reset_with_seed(seed, &mut obs).unwrap();
+        assert_eq!(e.goal(), [0.12, 0.7, 0.0]);
+        // Stick tasks: the thermos point in observation 11..14; its quaternion slots zero.
+        for task in [MetaWorldTask::StickPush, MetaWorldTask::StickPull] {
+            let mut e = env(task);
+            e.reset_with_seed(seed, &mut obs).unwrap();
+            let thermos = [obs[11], obs[12], obs[13]];
+            assert!(
+                dist3(thermos, [0.2, 0.6, 0.132]) < 1e-9,
+                "{task:?}: {thermos:?}"
+            );
+            assert!(obs[14..18].iter().all(|&q| q == 0.0));
+            let c = e.context().to_vec();
+            assert_eq!(e.episode().obj_init, [c[0], c[1], tasks::STICK_START_Z]);
+        }
+    }
+}

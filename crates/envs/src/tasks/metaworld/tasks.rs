@@ -3270,6 +3270,9 @@ mod tests {
             want > 0.0 && (r.in_place - want).abs() < 1e-12,
             "{r:?} vs {want}"
         );
+        // At its start the ball has not moved: margin 0, the in-place term is a step (0
+        // outside the radius), as the reference's margin gives.
+        assert_eq!(soccer(&at(0.0, 0.65), &e).in_place, 0.0);
         // Success on the unscaled distance; 10 on the scaled one.
         let r = soccer(&at(0.03, 0.83), &e);
         assert!(r.success && r.reward < 10.0, "{r:?}");
