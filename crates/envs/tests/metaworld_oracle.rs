@@ -906,9 +906,10 @@ fn sweep_into_oracle() {
     });
 }
 
-/// The ball is pushed along the line from it to the goal: the closed fingers go down
-/// 0.06 m behind it, then keep aiming 0.08 m through its centre, slowly, so the ball
-/// rolls on into the net where the goal's frame stops the hand.
+/// The ball rolls almost without resistance, and a diagonal push sends it onto a post of
+/// the goal: grasp it, carry it to 0.12 m in front of the goal's mouth (which faces −y),
+/// let go, come down 0.06 m behind it and push it slowly (at most 2 mm per step) along +y
+/// with the closed fingers' flat side, so it rolls in.
 #[test]
 fn soccer_oracle() {
     check(MetaWorldTask::Soccer, |env, obs, m| {
@@ -916,27 +917,49 @@ fn soccer_oracle() {
         let v = View(obs);
         let ball = v.obj();
         let goal = v.goal();
-        let d = xy_dist(goal, ball).max(1e-9);
-        let dir = [(goal[0] - ball[0]) / d, (goal[1] - ball[1]) / d, 0.0];
-        let along = |k: f64| [ball[0] + k * dir[0], ball[1] + k * dir[1], ball[2]];
+        let front = [goal[0], goal[1] - 0.12, ball[2]];
+        if m.phase < 3 {
+            return grasp_and_drag(env, obs, m, 0.0, |g| g);
+        }
         match m.phase {
-            0 => {
-                let behind = along(-0.06);
-                if xy_dist(tcp, behind) < 0.01 {
-                    m.phase = 1;
+            3 => {
+                let to = [front[0], front[1], m.offset[2]];
+                if xy_dist(tcp, to) < 0.005 {
+                    m.phase = 4;
+                    m.count = 0;
                 }
-                toward(tcp, add(behind, [0.0, 0.0, 0.1]), 1.0)
+                toward(tcp, to, 1.0)
             }
-            1 => {
-                let behind = along(-0.06);
+            4 => {
+                m.count += 1;
+                if m.count > 10 {
+                    m.phase = 5;
+                }
+                toward(tcp, tcp, -1.0)
+            }
+            5 => {
+                let up = [tcp[0], tcp[1], ball[2] + 0.08];
+                if (tcp[2] - up[2]).abs() < 0.01 {
+                    m.phase = 6;
+                }
+                toward(tcp, up, -1.0)
+            }
+            6 => {
+                let above = [ball[0], ball[1] - 0.06, ball[2] + 0.08];
+                if xy_dist(tcp, above) < 0.005 {
+                    m.phase = 7;
+                }
+                toward(tcp, above, 1.0)
+            }
+            7 => {
+                let behind = [ball[0], ball[1] - 0.06, ball[2]];
                 if (tcp[2] - behind[2]).abs() < 0.01 {
-                    m.phase = 2;
+                    m.phase = 8;
                 }
                 toward(tcp, behind, 1.0)
             }
             _ => {
-                // Slowly (at most 2 mm per step), or the ball is kicked off the line.
-                let a = toward(tcp, along(0.08), 1.0);
+                let a = toward(tcp, [goal[0], goal[1] + 0.05, ball[2]], 1.0);
                 let n = (a[0] * a[0] + a[1] * a[1]).sqrt().max(1e-9);
                 let k = (0.2 / n).min(1.0);
                 [a[0] * k, a[1] * k, a[2], 1.0]

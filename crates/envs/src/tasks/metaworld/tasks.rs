@@ -786,7 +786,8 @@ pub struct MwEpisode {
     /// Right pad position after the hand reset.
     pub init_right_pad: [f64; 3],
     /// Peg head before the peg is placed (peg-insert-side), or the window handle after the
-    /// window is placed (window-open).
+    /// window is placed (window-open), or the thermos body's origin after placement (the
+    /// stick tasks).
     pub aux_init: [f64; 3],
     /// Button travel from its start to the goal in y (button-press).
     pub button_travel: f64,
