@@ -839,3 +839,321 @@ fn pick_out_of_hole_oracle() {
         puck(env, obs, m, true)
     });
 }
+
+/// Grasp an object at `grip_z` above its observed position (from above, fingers open),
+/// close, then drag it along the table so that the grasp point goes to `dest(goal)`.
+fn grasp_and_drag(
+    env: &MetaWorld,
+    obs: &[f64],
+    m: &mut Memory,
+    grip_z: f64,
+    dest: fn([f64; 3]) -> [f64; 3],
+) -> [f64; 4] {
+    let v = View(obs);
+    let tcp = env.tcp();
+    let grasp = add(v.obj(), [0.0, 0.0, grip_z]);
+    match m.phase {
+        0 => {
+            if xy_dist(tcp, grasp) < 0.008 {
+                m.phase = 1;
+            }
+            toward(tcp, add(grasp, [0.0, 0.0, 0.1]), -1.0)
+        }
+        1 => {
+            if (tcp[2] - grasp[2]).abs() < 0.008 {
+                m.phase = 2;
+            }
+            toward(tcp, grasp, -1.0)
+        }
+        2 => {
+            m.count += 1;
+            if m.count > 15 {
+                m.phase = 3;
+                m.offset = grasp;
+            }
+            toward(tcp, grasp, 1.0)
+        }
+        _ => {
+            // At the grasp's height, fixed when the fingers closed.
+            let goal = dest(v.goal());
+            toward(tcp, [goal[0], goal[1], m.offset[2]], 1.0)
+        }
+    }
+}
+
+/// The block is grasped and dragged back (−y) onto the goal.
+#[test]
+fn push_back_oracle() {
+    check(MetaWorldTask::PushBack, |env, obs, m| {
+        grasp_and_drag(env, obs, m, 0.0, |g| g)
+    });
+}
+
+/// The block is grasped and dragged along +x to the goal at the table's edge.
+#[test]
+fn sweep_oracle() {
+    check(MetaWorldTask::Sweep, |env, obs, m| {
+        grasp_and_drag(env, obs, m, 0.02, |g| g)
+    });
+}
+
+/// The block (its centre 0.07 m up on this table) is grasped and dragged over the hole
+/// (only its xy distance counts).
+#[test]
+fn sweep_into_oracle() {
+    check(MetaWorldTask::SweepInto, |env, obs, m| {
+        grasp_and_drag(env, obs, m, 0.0, |g| g)
+    });
+}
+
+/// The ball rolls almost without resistance, and a diagonal push sends it onto a post of
+/// the goal: grasp it, carry it to 0.12 m in front of the goal's mouth (which faces −y),
+/// let go, come down 0.06 m behind it and push it slowly (at most 2 mm per step) along +y
+/// with the closed fingers' flat side, so it rolls in.
+#[test]
+fn soccer_oracle() {
+    check(MetaWorldTask::Soccer, |env, obs, m| {
+        let tcp = env.tcp();
+        let v = View(obs);
+        let ball = v.obj();
+        let goal = v.goal();
+        let front = [goal[0], goal[1] - 0.12, ball[2]];
+        if m.phase < 3 {
+            return grasp_and_drag(env, obs, m, 0.0, |g| g);
+        }
+        match m.phase {
+            3 => {
+                let to = [front[0], front[1], m.offset[2]];
+                if xy_dist(tcp, to) < 0.005 {
+                    m.phase = 4;
+                    m.count = 0;
+                }
+                toward(tcp, to, 1.0)
+            }
+            4 => {
+                m.count += 1;
+                if m.count > 10 {
+                    m.phase = 5;
+                }
+                toward(tcp, tcp, -1.0)
+            }
+            5 => {
+                let up = [tcp[0], tcp[1], ball[2] + 0.08];
+                if (tcp[2] - up[2]).abs() < 0.01 {
+                    m.phase = 6;
+                }
+                toward(tcp, up, -1.0)
+            }
+            6 => {
+                let above = [ball[0], ball[1] - 0.06, ball[2] + 0.08];
+                if xy_dist(tcp, above) < 0.005 {
+                    m.phase = 7;
+                }
+                toward(tcp, above, 1.0)
+            }
+            7 => {
+                let behind = [ball[0], ball[1] - 0.06, ball[2]];
+                if (tcp[2] - behind[2]).abs() < 0.01 {
+                    m.phase = 8;
+                }
+                toward(tcp, behind, 1.0)
+            }
+            _ => {
+                let a = toward(tcp, [goal[0], goal[1] + 0.05, ball[2]], 1.0);
+                let n = (a[0] * a[0] + a[1] * a[1]).sqrt().max(1e-9);
+                let k = (0.2 / n).min(1.0);
+                [a[0] * k, a[1] * k, a[2], 1.0]
+            }
+        }
+    });
+}
+
+/// The mug (a cylinder 0.066 m high on the table) is grasped 0.035 m up and dragged in
+/// under the machine's spout.
+#[test]
+fn coffee_push_oracle() {
+    check(MetaWorldTask::CoffeePush, |env, obs, m| {
+        grasp_and_drag(env, obs, m, 0.035, |g| g)
+    });
+}
+
+/// The mug is grasped under the spout and dragged out to the goal.
+#[test]
+fn coffee_pull_oracle() {
+    check(MetaWorldTask::CoffeePull, |env, obs, m| {
+        grasp_and_drag(env, obs, m, 0.035, |g| g)
+    });
+}
+
+/// Grasp the stick 0.02 m behind its centre (`grip_x`), lift it to `height`, line it up
+/// with `aim` in y, then move it along +x to `aim`'s x (the caller's last phase takes over
+/// from phase 5).
+fn stick_to(env: &MetaWorld, obs: &[f64], m: &mut Memory, height: f64, aim: [f64; 3]) -> [f64; 4] {
+    let tcp = env.tcp();
+    let grasp = add(View(obs).obj(), [-0.02, 0.0, 0.0]);
+    match m.phase {
+        0 => {
+            if xy_dist(tcp, grasp) < 0.008 {
+                m.phase = 1;
+            }
+            toward(tcp, add(grasp, [0.0, 0.0, 0.1]), -1.0)
+        }
+        1 => {
+            if (tcp[2] - grasp[2]).abs() < 0.008 {
+                m.phase = 2;
+            }
+            toward(tcp, grasp, -1.0)
+        }
+        2 => {
+            m.count += 1;
+            if m.count > 15 {
+                m.phase = 3;
+            }
+            toward(tcp, grasp, 1.0)
+        }
+        3 => {
+            // Up, and in y in front of the aim point, still short of it in x.
+            let to = [tcp[0].min(aim[0] - 0.15), aim[1], height];
+            if norm(sub(tcp, to)) < 0.01 {
+                m.phase = 4;
+            }
+            toward(tcp, to, 1.0)
+        }
+        _ => {
+            let to = [aim[0], aim[1], height];
+            if (tcp[0] - to[0]).abs() < 0.01 {
+                m.phase = 5;
+            }
+            toward(tcp, to, 1.0)
+        }
+    }
+}
+
+/// The second object's point, observed at 11..14 (the thermos).
+fn second(obs: &[f64]) -> [f64; 3] {
+    [obs[11], obs[12], obs[13]]
+}
+
+/// Hold the stick 0.06 m up (its tip 0.07 m ahead of the fingers), line it up with the
+/// thermos in y and drive it along +x towards the point 0.12 m short of the thermos' point:
+/// the tip meets the thermos' side and, as the aim moves with the thermos, keeps pushing
+/// it along +x (once at the aim, towards the goal).
+#[test]
+fn stick_push_oracle() {
+    check(MetaWorldTask::StickPush, |env, obs, m| {
+        let thermos = second(obs);
+        let goal = View(obs).goal();
+        let a = stick_to(env, obs, m, 0.06, [thermos[0] - 0.12, thermos[1], 0.06]);
+        if m.phase < 5 {
+            return a;
+        }
+        let tcp = env.tcp();
+        toward(tcp, [goal[0] - 0.05, goal[1], 0.06], 1.0)
+    });
+}
+
+/// Grasp the ball as pick-place's puck, lift it to 0.35 m, carry it over the hoop's goal
+/// site and lower it to 0.3 m (the height the task wants it at).
+#[test]
+fn basketball_oracle() {
+    check(MetaWorldTask::Basketball, |env, obs, m| {
+        let tcp = env.tcp();
+        let goal = View(obs).goal();
+        if m.phase < 3 {
+            return puck(env, obs, m, true);
+        }
+        match m.phase {
+            3 => {
+                if tcp[2] > 0.33 {
+                    m.phase = 4;
+                }
+                toward(tcp, [tcp[0], tcp[1], 0.35], 1.0)
+            }
+            4 => {
+                let above = [goal[0], goal[1], 0.35];
+                if xy_dist(tcp, above) < 0.01 {
+                    m.phase = 5;
+                }
+                toward(tcp, above, 1.0)
+            }
+            _ => toward(tcp, [goal[0], goal[1], 0.3], 1.0),
+        }
+    });
+}
+
+/// The start bin's centre in y (m).
+const BIN_START_Y: f64 = 0.7;
+
+/// Grasp the cube in the start bin from above, lift it clear of the bins' walls (0.06 m
+/// high), carry it over the goal bin and lower it to its floor.
+#[test]
+fn bin_picking_oracle() {
+    check(MetaWorldTask::BinPicking, |env, obs, m| {
+        let tcp = env.tcp();
+        let v = View(obs);
+        // Within 0.035 m of the start bin's centre line in y: the open fingers (along y)
+        // would otherwise catch the bin's wall next to a cube that lies at it.
+        let obj = v.obj();
+        let cube = [obj[0], obj[1].min(BIN_START_Y + 0.035), obj[2]];
+        let goal = v.goal();
+        match m.phase {
+            0 => {
+                if xy_dist(tcp, cube) < 0.008 {
+                    m.phase = 1;
+                }
+                toward(tcp, add(cube, [0.0, 0.0, 0.12]), -1.0)
+            }
+            1 => {
+                if (tcp[2] - cube[2]).abs() < 0.008 {
+                    m.phase = 2;
+                }
+                toward(tcp, cube, -1.0)
+            }
+            2 => {
+                m.count += 1;
+                if m.count > 15 {
+                    m.phase = 3;
+                }
+                toward(tcp, cube, 1.0)
+            }
+            3 => {
+                if tcp[2] > 0.14 {
+                    m.phase = 4;
+                }
+                toward(tcp, [tcp[0], tcp[1], 0.15], 1.0)
+            }
+            4 => {
+                let above = [goal[0], goal[1], 0.15];
+                if xy_dist(tcp, above) < 0.01 {
+                    m.phase = 5;
+                }
+                toward(tcp, above, 1.0)
+            }
+            _ => toward(tcp, [goal[0], goal[1], 0.03], 1.0),
+        }
+    });
+}
+
+/// Grasp the stick, lift it to the handle's height (0.132 m), line it up with the
+/// insertion point in y, slide it in along +x until its end is 0.04 m past the handle,
+/// then drag the thermos (the fingers push the handle's upper bar along +x, the stick pulls
+/// its outer bar along −y) until the handle is over the goal.
+#[test]
+fn stick_pull_oracle() {
+    check(MetaWorldTask::StickPull, |env, obs, m| {
+        let handle = second(obs);
+        let goal = View(obs).goal();
+        let end = env
+            .sim()
+            .site_pos(env.sim().site_id("stick_end").expect("stick end site"));
+        let tcp = env.tcp();
+        // The stick's end leads the TCP by this much once grasped.
+        let lead = end[0] - tcp[0];
+        if m.phase < 5 {
+            let aim = [handle[0] + 0.04 - lead.max(0.0), handle[1], handle[2]];
+            return stick_to(env, obs, m, handle[2], aim);
+        }
+        let to = [goal[0] + (tcp[0] - handle[0]), goal[1], handle[2]];
+        toward(tcp, to, 1.0)
+    });
+}
