@@ -90,9 +90,13 @@ pub mod model_files {
     pub const METAWORLD_FAUCET: &str = "metaworld/sawyer_xyz/sawyer_faucet.xml";
     /// Meta-World coffee machine with a mug (`coffee-button-v3`).
     pub const METAWORLD_COFFEE: &str = "metaworld/sawyer_xyz/sawyer_coffee.xml";
+    /// Meta-World door with a lock bar (`door-lock-v3`, `door-unlock-v3`).
+    pub const METAWORLD_DOOR_LOCK: &str = "metaworld/sawyer_xyz/sawyer_door_lock.xml";
+    /// Meta-World box with a loose lid (`box-close-v3`).
+    pub const METAWORLD_BOX: &str = "metaworld/sawyer_xyz/sawyer_box.xml";
     /// Every Meta-World model file the project uses (drawer-open, window-close,
     /// door-close and plate-slide-back share the drawer, window, door and plate models).
-    pub const METAWORLD_ALL: [&str; 23] = [
+    pub const METAWORLD_ALL: [&str; 25] = [
         METAWORLD_PICK_OUT_OF_HOLE,
         METAWORLD_TABLE_WITH_HOLE,
         METAWORLD_DIAL,
@@ -116,6 +120,8 @@ pub mod model_files {
         METAWORLD_BUTTON_PRESS,
         METAWORLD_WINDOW,
         METAWORLD_PEG_INSERT_SIDE,
+        METAWORLD_DOOR_LOCK,
+        METAWORLD_BOX,
     ];
     /// Every model file of the other task families.
     pub const ALL: [&str; 5] = [BOX_PUSHING, REACHER_5, HOPPER_JUMP, BEER_PONG, TABLE_TENNIS];

@@ -9,7 +9,8 @@
 //! button_press_topdown_wall, door_close, plate_slide, handle_press, handle_press_side,
 //! plate_slide_side, plate_slide_back, plate_slide_back_side, handle_pull,
 //! handle_pull_side, coffee_button, faucet_open, faucet_close, dial_turn,
-//! hand_insert, pick_out_of_hole}`); the black-box
+//! hand_insert, pick_out_of_hole}`), and `metaworld_{door_lock, door_unlock, box_close}`;
+//! the black-box
 //! forms carry the suffix `_bb`. Most families
 //! use the same configuration in both forms; hopper jump pays its step-based reward in
 //! `hopper_jump` and its episodic (non-Markovian) reward in `hopper_jump_bb`, and beer
@@ -232,6 +233,12 @@ static ENTRIES: &[Entry] = entries! {
         assets::model_files::METAWORLD_TABLE_WITH_HOLE, metaworld(MetaWorldTask::HandInsert);
     "metaworld_pick_out_of_hole", "metaworld_pick_out_of_hole_bb",
         assets::model_files::METAWORLD_PICK_OUT_OF_HOLE, metaworld(MetaWorldTask::PickOutOfHole);
+    "metaworld_door_lock", "metaworld_door_lock_bb", assets::model_files::METAWORLD_DOOR_LOCK,
+        metaworld(MetaWorldTask::DoorLock);
+    "metaworld_door_unlock", "metaworld_door_unlock_bb", assets::model_files::METAWORLD_DOOR_LOCK,
+        metaworld(MetaWorldTask::DoorUnlock);
+    "metaworld_box_close", "metaworld_box_close_bb", assets::model_files::METAWORLD_BOX,
+        metaworld(MetaWorldTask::BoxClose);
 };
 
 fn entry(name: &str) -> Result<&'static Entry, EnvError> {

@@ -8,11 +8,11 @@ use envs::{EpisodeJob, StepOutcome, TaskKind};
 use rand::SeedableRng;
 
 /// Registered names per kind: box pushing (3), reacher (2), hopper jump (1), beer pong
-/// (1), table tennis (1), Meta-World (31).
-const NUM_FAMILIES_AND_VARIANTS: usize = 39;
+/// (1), table tennis (1), Meta-World (34).
+const NUM_FAMILIES_AND_VARIANTS: usize = 42;
 /// The Meta-World names are checked in this many groups, one `#[test]` each, so the
 /// harness runs them in parallel.
-const METAWORLD_GROUPS: usize = 4;
+const METAWORLD_GROUPS: usize = 5;
 /// The step-based names of the other families likewise.
 const OTHER_GROUPS: usize = 3;
 
@@ -256,6 +256,11 @@ fn every_step_based_metaworld_task_keeps_the_contract_group_3() {
 }
 
 #[test]
+fn every_step_based_metaworld_task_keeps_the_contract_group_4() {
+    step_based_contract(&names_of(TaskKind::StepBased, Part::MetaWorld(4)));
+}
+
+#[test]
 fn every_black_box_metaworld_task_keeps_the_contract_group_0() {
     black_box_contract(&names_of(TaskKind::BlackBox, Part::MetaWorld(0)));
 }
@@ -273,6 +278,11 @@ fn every_black_box_metaworld_task_keeps_the_contract_group_2() {
 #[test]
 fn every_black_box_metaworld_task_keeps_the_contract_group_3() {
     black_box_contract(&names_of(TaskKind::BlackBox, Part::MetaWorld(3)));
+}
+
+#[test]
+fn every_black_box_metaworld_task_keeps_the_contract_group_4() {
+    black_box_contract(&names_of(TaskKind::BlackBox, Part::MetaWorld(4)));
 }
 
 /// The groups cover every registered name exactly once.

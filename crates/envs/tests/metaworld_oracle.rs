@@ -839,3 +839,122 @@ fn pick_out_of_hole_oracle() {
         puck(env, obs, m, true)
     });
 }
+
+/// Push the door's lock bar down about its hinge (axis y, at the `lock_link` body, 0.118 m
+/// in front of and 0.061 m above the door body; the angle θ turns the bar's +x end
+/// downwards): the closed fingers come in from the front, 0.05 m above the point 0.07 m
+/// out along the level bar, then keep pushing towards a point ahead on the arc.
+#[test]
+fn door_lock_oracle() {
+    check(MetaWorldTask::DoorLock, |env, _, m| {
+        const R: f64 = 0.07;
+        let tcp = env.tcp();
+        let hinge = env.episode().obj_init;
+        let theta = env.object_joint();
+        // The point `back` behind the bar at angle `th`, against its motion.
+        let on_bar = |th: f64, back: f64| {
+            [
+                hinge[0] + R * th.cos() - back * th.sin(),
+                hinge[1] - 0.024,
+                hinge[2] - R * th.sin() + back * th.cos(),
+            ]
+        };
+        let start = on_bar(theta, 0.05);
+        match m.phase {
+            0 => {
+                let front = [start[0], hinge[1] - 0.15, start[2]];
+                if norm(sub(tcp, front)) < 0.01 {
+                    m.phase = 1;
+                }
+                toward(tcp, front, 1.0)
+            }
+            1 => {
+                if norm(sub(tcp, start)) < 0.01 {
+                    m.phase = 2;
+                }
+                toward(tcp, start, 1.0)
+            }
+            _ => toward(tcp, on_bar(theta + 0.35, 0.01), 1.0),
+        }
+    });
+}
+
+/// The lock bar hangs down from its hinge (0.09 m long) and the door panel keeps the
+/// fingers 0.04 m in front of the hinge, so the hand itself pushes: the hand body comes
+/// in low (0.12 m under the hinge, 0.06 m in front of it, 0.05 m in −x of the bar) and
+/// sweeps along +x under the hinge; the bar's lower end rides up on it.
+#[test]
+fn door_unlock_oracle() {
+    check(MetaWorldTask::DoorUnlock, |env, obs, m| {
+        let hand = [obs[0], obs[1], obs[2]];
+        let hinge = env.episode().obj_init;
+        let start = [hinge[0] - 0.05, hinge[1] - 0.06, hinge[2] - 0.12];
+        match m.phase {
+            0 => {
+                let front = [start[0], hinge[1] - 0.15, start[2]];
+                if norm(sub(hand, front)) < 0.01 {
+                    m.phase = 1;
+                }
+                toward(hand, front, 1.0)
+            }
+            1 => {
+                if norm(sub(hand, start)) < 0.01 {
+                    m.phase = 2;
+                }
+                toward(hand, start, 1.0)
+            }
+            _ => toward(hand, [hinge[0] + 0.1, start[1], start[2] + 0.01], 1.0),
+        }
+    });
+}
+
+/// The lid's handle is a bar along x, 0.082 m above the lid's body (the observed object):
+/// grasp it across (the fingers close along y), lift the lid clear of the box's walls,
+/// carry it over the box and lower it until its body reaches the goal.
+#[test]
+fn box_close_oracle() {
+    check(MetaWorldTask::BoxClose, |env, obs, m| {
+        let tcp = env.tcp();
+        let v = View(obs);
+        let lid = v.obj();
+        let handle = add(lid, [0.0, 0.0, 0.082]);
+        let grip_at = add(handle, [0.0, 0.0, -0.02]);
+        let goal = v.goal();
+        match m.phase {
+            0 => {
+                if xy_dist(tcp, handle) < 0.008 {
+                    m.phase = 1;
+                }
+                toward(tcp, add(handle, [0.0, 0.0, 0.1]), -1.0)
+            }
+            1 => {
+                if (tcp[2] - grip_at[2]).abs() < 0.008 {
+                    m.phase = 2;
+                }
+                toward(tcp, grip_at, -1.0)
+            }
+            2 => {
+                m.count += 1;
+                if m.count > 15 {
+                    m.phase = 3;
+                    m.offset = sub(tcp, lid);
+                }
+                toward(tcp, grip_at, 1.0)
+            }
+            3 => {
+                if lid[2] > 0.2 {
+                    m.phase = 4;
+                }
+                toward(tcp, [tcp[0], tcp[1], 0.35], 1.0)
+            }
+            4 => {
+                let above = add(add(goal, m.offset), [0.0, 0.0, 0.1]);
+                if xy_dist(tcp, above) < 0.01 {
+                    m.phase = 5;
+                }
+                toward(tcp, above, 1.0)
+            }
+            _ => toward(tcp, add(goal, m.offset), 1.0),
+        }
+    });
+}

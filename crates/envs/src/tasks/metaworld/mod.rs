@@ -81,6 +81,10 @@ pub const GRIPPER_NORM: f64 = 0.1;
 /// Door-close's initial hinge angle (rad): open by 90°, the reference's rounded value.
 #[allow(clippy::approx_constant)]
 pub const DOOR_CLOSE_START_ANGLE: f64 = -1.5708;
+/// Door-unlock's initial lock hinge angle (rad): the bar hanging down, the reference's
+/// rounded quarter turn (the hinge's upper limit is 1.57).
+#[allow(clippy::approx_constant)]
+pub const UNLOCK_START_ANGLE: f64 = 1.5708;
 /// Longest random vector (context) of the tasks here.
 pub const MAX_CONTEXT_DIM: usize = 6;
 
@@ -334,7 +338,9 @@ impl MetaWorld {
             | MetaWorldTask::HandlePullSide
             | MetaWorldTask::FaucetOpen
             | MetaWorldTask::FaucetClose
-            | MetaWorldTask::DialTurn => self.sim.data().qpos()[self.ids.obj_qpos],
+            | MetaWorldTask::DialTurn
+            | MetaWorldTask::DoorLock
+            | MetaWorldTask::DoorUnlock => self.sim.data().qpos()[self.ids.obj_qpos],
             _ => 0.0,
         }
     }
@@ -415,6 +421,7 @@ impl MetaWorld {
                     s.hole_boxes[k] = self.sim.site_pos(self.ids.sites[k + 1]);
                 }
             }
+            MetaWorldTask::BoxClose => s.obj_quat = [frame[7], frame[8], frame[9], frame[10]],
             _ => {}
         }
         s
@@ -563,6 +570,16 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
             [sim.site_id("goalPull")?, 0, 0, 0, 0],
         ),
         DoorOpen | DoorClose => (joint("doorjoint")?, Some(sim.body_id("door")?), [0; 5]),
+        DoorLock | DoorUnlock => (
+            joint_of_body("lock_link")?,
+            Some(sim.body_id("door")?),
+            [0; 5],
+        ),
+        BoxClose => (
+            joint_of_body("boxbodytop")?,
+            Some(sim.body_id("boxbody")?),
+            [0; 5],
+        ),
         DrawerClose => (joint("goal_slidey")?, Some(sim.body_id("drawer")?), [0; 5]),
         ButtonPress | ButtonPressWall | ButtonPressTopdown | ButtonPressTopdownWall => (
             joint("btnbox_joint")?,
@@ -700,6 +717,8 @@ impl Env for MetaWorld {
         if let Some(body) = self.ids.fixture {
             let pos = match self.task {
                 MetaWorldTask::PegInsertSide | MetaWorldTask::PlateSlide => c3(3),
+                // The box under the goal, at its model height 0.
+                MetaWorldTask::BoxClose => [context[3], context[4], 0.0],
                 _ => c3(0),
             };
             self.sim.set_body_pos(body, pos)?;
@@ -813,6 +832,26 @@ impl Env for MetaWorld {
                 e.obj_init = c3(0);
                 e.aux_init = self.sim.site_pos(self.ids.sites[0]);
                 e.target = add3(c3(3), [0.03, 0.0, 0.13]);
+                self.place_free_object(e.obj_init);
+            }
+            DoorLock => {
+                // The lock bar level (hinge at its reset value 0); the goal 0.1 m below
+                // and 0.04 m in front of the bar's hinge.
+                let lock = self.sim.body_pos(self.sim.body_id("lock_link")?);
+                e.obj_init = lock;
+                e.target = add3(lock, [0.0, -0.04, -0.1]);
+            }
+            DoorUnlock => {
+                // The lock bar hanging down (hinge at 1.5708, at rest).
+                let lock = self.sim.body_pos(self.sim.body_id("lock_link")?);
+                e.obj_init = lock;
+                e.target = add3(lock, [0.1, -0.04, 0.0]);
+                self.set_object_joint(UNLOCK_START_ANGLE, true);
+            }
+            BoxClose => {
+                // The lid at the context's xy on the table (orientation as in the model).
+                e.obj_init = c3(0);
+                e.target = c3(3);
                 self.place_free_object(e.obj_init);
             }
         }

@@ -78,6 +78,12 @@ pub enum MetaWorldTask {
     HandInsert,
     /// `pick-out-of-hole-v3`: lift a block out of a hole to a goal in the air.
     PickOutOfHole,
+    /// `door-lock-v3`: turn the door's lock bar down (about y) by a quarter turn.
+    DoorLock,
+    /// `door-unlock-v3`: turn the door's lock bar from hanging down back up to level.
+    DoorUnlock,
+    /// `box-close-v3`: lift a lid by its handle and put it on a box.
+    BoxClose,
 }
 
 /// Where a task reads its object's position (the observation's object block).
@@ -178,7 +184,7 @@ impl MetaWorldTask {
     ];
 
     /// Every task, in registry order.
-    pub const ALL: [MetaWorldTask; 31] = [
+    pub const ALL: [MetaWorldTask; 34] = [
         MetaWorldTask::Reach,
         MetaWorldTask::Push,
         MetaWorldTask::PickPlace,
@@ -210,6 +216,9 @@ impl MetaWorldTask {
         MetaWorldTask::DialTurn,
         MetaWorldTask::HandInsert,
         MetaWorldTask::PickOutOfHole,
+        MetaWorldTask::DoorLock,
+        MetaWorldTask::DoorUnlock,
+        MetaWorldTask::BoxClose,
     ];
 
     /// The task's constant description.
@@ -576,6 +585,48 @@ impl MetaWorldTask {
                 obj_quat: QuatSource::GeomMat("puck"),
                 ..base
             },
+            DoorLock | DoorUnlock => TaskSpec {
+                name: if self == DoorLock {
+                    "metaworld_door_lock"
+                } else {
+                    "metaworld_door_unlock"
+                },
+                model_file: model_files::METAWORLD_DOOR_LOCK,
+                hand_init: HAND_MID_F32,
+                mocap_low: FAUCET_HAND_LOW,
+                rand_low: &[-0.1, 0.8, 0.15],
+                rand_high: &[0.1, 0.85, 0.15],
+                goal_low: if self == DoorLock {
+                    FAUCET_HAND_LOW
+                } else {
+                    [0.0, 0.64, 0.21]
+                },
+                goal_high: if self == DoorLock {
+                    HAND_HIGH
+                } else {
+                    [0.2, 0.7, 0.2111]
+                },
+                obj_pos: PosSource::Site(if self == DoorLock {
+                    "lockStartLock"
+                } else {
+                    "lockStartUnlock"
+                }),
+                obj_quat: QuatSource::BodyQuat("door_link"),
+                ..base
+            },
+            BoxClose => TaskSpec {
+                name: "metaworld_box_close",
+                model_file: model_files::METAWORLD_BOX,
+                hand_init: HAND_MID_F32,
+                rand_low: &[-0.05, 0.5, 0.02, -0.1, 0.7, 0.133],
+                rand_high: &[0.05, 0.55, 0.02, 0.1, 0.8, 0.133],
+                goal_low: [-0.1, 0.7, 0.133],
+                goal_high: [0.1, 0.8, 0.133],
+                min_xy_separation: 0.25,
+                obj_pos: PosSource::Body("top_link", [0.0; 3]),
+                obj_quat: QuatSource::BodyQuat("top_link"),
+                ..base
+            },
         }
     }
 
@@ -610,6 +661,8 @@ pub struct MwState {
     /// Corners of the two collision boxes around the hole (peg-insert-side only): bottom
     /// right 1, top left 1, bottom right 2, top left 2.
     pub hole_boxes: [[f64; 3]; 4],
+    /// The object's quaternion as observed (box-close's lid: w x y z as MuJoCo stores it).
+    pub obj_quat: [f64; 4],
 }
 
 /// What the rewards read that is fixed at reset (m).
@@ -704,6 +757,9 @@ pub fn evaluate(task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
         MetaWorldTask::DialTurn => dial_turn(s, e),
         MetaWorldTask::HandInsert => hand_insert(s, e),
         MetaWorldTask::PickOutOfHole => pick_out_of_hole(s, e),
+        MetaWorldTask::DoorLock => door_lock(s, e),
+        MetaWorldTask::DoorUnlock => door_unlock(s, e),
+        MetaWorldTask::BoxClose => box_close(s, e),
     }
 }
 
@@ -1663,6 +1719,119 @@ pub fn handle_press(s: &MwState, e: &MwEpisode) -> MwEval {
     }
 }
 
+/// The lock bar's travel that the door-lock rewards use as their press margin (m).
+pub const LOCK_LENGTH: f64 = 0.1;
+/// Door-lock and -unlock succeed within this of the goal (m, in z resp. x).
+pub const LOCK_SUCCESS: f64 = 0.02;
+/// Door-unlock's "shoulder" point relative to the hand (m).
+pub const UNLOCK_SHOULDER_OFFSET: [f64; 3] = [0.0, 0.055, 0.07];
+/// Door-lock's and -unlock's distance scale (the lock bar is long in x).
+pub const LOCK_SCALE: [f64; 3] = [0.25, 1.0, 0.5];
+
+/// Door-lock: `2 · H(max(opening, 0), near) + 8 · pressed`; near is a long tail of the
+/// left pad's distance to the lock's site scaled by (0.25, 1, 0.5) in (0, 0.01), margin
+/// that of the pad after the hand reset; pressed a long tail of the site's z distance to
+/// the goal in (0, 0.005), margin 0.1. Success at a z distance ≤ 0.02.
+pub fn door_lock(s: &MwState, e: &MwEpisode) -> MwEval {
+    let tcp_to_obj = scaled_dist(s.obj, s.left_pad, LOCK_SCALE);
+    let tcp_to_obj_init = scaled_dist(s.obj, e.init_left_pad, LOCK_SCALE);
+    let obj_to_target = (e.target[2] - s.obj[2]).abs();
+    let near = tolerance(tcp_to_obj, (0.0, 0.01), tcp_to_obj_init, Sigmoid::LongTail);
+    let pressed = tolerance(obj_to_target, (0.0, 0.005), LOCK_LENGTH, Sigmoid::LongTail);
+    MwEval {
+        reward: 2.0 * hamacher_product(s.gripper_opening.max(0.0), near) + 8.0 * pressed,
+        success: obj_to_target <= LOCK_SUCCESS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: near,
+        in_place: pressed,
+    }
+}
+
+/// Door-unlock: `2 · ready + 8 · pushed`; ready is a long tail of the distance from the
+/// hand's "shoulder" (hand + (0, 0.055, 0.07)) to the lock's site, scaled by (0.25, 1,
+/// 0.5), in (0, 0.02), margin the same for the TCP and the lock at reset; pushed a long
+/// tail of the site's x distance to the goal in (0, 0.005), margin 0.1. Success at an x
+/// distance ≤ 0.02.
+pub fn door_unlock(s: &MwState, e: &MwEpisode) -> MwEval {
+    let shoulder = scaled_dist(add3(s.hand, UNLOCK_SHOULDER_OFFSET), s.obj, LOCK_SCALE);
+    let shoulder_init = scaled_dist(
+        add3(e.init_tcp, UNLOCK_SHOULDER_OFFSET),
+        e.obj_init,
+        LOCK_SCALE,
+    );
+    let ready = tolerance(shoulder, (0.0, 0.02), shoulder_init, Sigmoid::LongTail);
+    let obj_to_target = (e.target[0] - s.obj[0]).abs();
+    let pushed = tolerance(obj_to_target, (0.0, 0.005), LOCK_LENGTH, Sigmoid::LongTail);
+    MwEval {
+        reward: 2.0 * ready + 8.0 * pushed,
+        success: obj_to_target <= LOCK_SUCCESS,
+        obj_to_target,
+        tcp_to_obj: shoulder,
+        grasp_reward: ready,
+        in_place: pushed,
+    }
+}
+
+/// The lid's upright quaternion (w x y z) as box-close's reward states it.
+pub const LID_UPRIGHT_QUAT: [f64; 4] = [0.707, 0.0, 0.0, 0.707];
+/// Box-close succeeds when the lid is closer than this to the goal (m).
+pub const BOX_CLOSE_SUCCESS: f64 = 0.08;
+
+/// Box-close: `(2 · H(grab, ready) + 8 · lifted) · upright`, with 10 in place of the sum
+/// once the lid is within 0.08 of the goal (the success). grab = (a₃ + 1) / 2; ready =
+/// H(above the floor of a funnel round the lid's handle (lid + (0, 0, 0.02)), long tail of
+/// ‖hand − handle‖ in (0, 0.02), margin 0.5); lifted = 0.2 once the handle is above
+/// 0.04, plus 0.8 · long tail of ‖(goal − handle) ⊙ (1, 1, 3)‖ in (0, 0.05), margin 0.25;
+/// upright = max(1 − ‖q − (0.707, 0, 0, 0.707)‖ / 0.2, 0) of the lid's quaternion q.
+pub fn box_close(s: &MwState, e: &MwEpisode) -> MwEval {
+    let grab = ((s.grip.clamp(-1.0, 1.0) + 1.0) / 2.0).clamp(0.0, 1.0);
+    let q_err = (0..4)
+        .map(|k| (s.obj_quat[k] - LID_UPRIGHT_QUAT[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let upright = (1.0 - q_err / 0.2).max(0.0);
+    let hand = s.hand;
+    let lid = add3(s.obj, [0.0, 0.0, 0.02]);
+    const THRESHOLD: f64 = 0.02;
+    let radius = ((hand[0] - lid[0]).powi(2) + (hand[1] - lid[1]).powi(2)).sqrt();
+    let floor = if radius <= THRESHOLD {
+        0.0
+    } else {
+        0.04 * (radius - THRESHOLD).ln() + 0.4
+    };
+    let above_floor = if hand[2] >= floor {
+        1.0
+    } else {
+        tolerance(floor - hand[2], (0.0, 0.01), floor / 2.0, Sigmoid::LongTail)
+    };
+    let at_handle = tolerance(dist3(hand, lid), (0.0, 0.02), 0.5, Sigmoid::LongTail);
+    let ready = hamacher_product(above_floor, at_handle);
+    let lifted = 0.2 * f64::from(u8::from(lid[2] > 0.04))
+        + 0.8
+            * tolerance(
+                scaled_dist(e.target, lid, [1.0, 1.0, 3.0]),
+                (0.0, 0.05),
+                0.25,
+                Sigmoid::LongTail,
+            );
+    let obj_to_target = dist3(s.obj, e.target);
+    let success = obj_to_target < BOX_CLOSE_SUCCESS;
+    let reward = if success {
+        10.0
+    } else {
+        2.0 * hamacher_product(grab, ready) + 8.0 * lifted
+    };
+    MwEval {
+        reward: reward * upright,
+        success,
+        obj_to_target,
+        tcp_to_obj: dist3(hand, lid),
+        grasp_reward: grab,
+        in_place: lifted,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -2516,5 +2685,128 @@ mod tests {
         };
         let r = pick_out_of_hole(&done, &e);
         assert!(r.success && r.reward < 10.0, "0.06: success, not 10: {r:?}");
+    }
+    #[test]
+    fn door_lock_pays_the_press_in_z_and_succeeds_within_two_cm() {
+        let e = MwEpisode {
+            target: [0.1, 0.686, 0.111],
+            ..episode()
+        };
+        // The bar level, the left pad on its site, the gripper open: near = 1, H(1, 1) =
+        // 1; pressed at d = (0.11 − 0.005)/0.1.
+        let level = MwState {
+            obj: [0.185, 0.686, 0.221],
+            left_pad: [0.185, 0.686, 0.221],
+            gripper_opening: 1.0,
+            ..MwState::default()
+        };
+        let r = door_lock(&level, &e);
+        let want = 2.0 + 8.0 * lt(0.105 / 0.1);
+        assert!((r.reward - want).abs() < TOL, "{r:?} vs {want}");
+        assert!(!r.success);
+        // Turned down to 0.019 above the goal, gripper shut (no near term), the pad 0.4 m
+        // off in x (scaled: 0.1; margin: the scaled offset from the pad at reset).
+        let down = MwState {
+            obj: [0.185, 0.686, 0.13],
+            left_pad: [0.585, 0.686, 0.13],
+            gripper_opening: 0.0,
+            ..MwState::default()
+        };
+        let r = door_lock(&down, &e);
+        assert!(r.success, "{r:?}");
+        assert!((r.reward - 8.0 * lt(0.014 / 0.1)).abs() < TOL, "{r:?}");
+        let margin =
+            ((0.185f64 * 0.25).powi(2) + 0.066f64.powi(2) + (0.07f64 * 0.5).powi(2)).sqrt();
+        assert!((r.tcp_to_obj - 0.1).abs() < TOL, "{r:?}");
+        assert!(
+            (r.grasp_reward - lt((0.1 - 0.01) / margin)).abs() < TOL,
+            "{r:?}"
+        );
+        let miss = MwState {
+            obj: [0.185, 0.686, 0.132],
+            ..down
+        };
+        assert!(!door_lock(&miss, &e).success);
+    }
+
+    #[test]
+    fn door_unlock_pays_the_shoulder_and_the_push_in_x() {
+        let e = MwEpisode {
+            target: [0.2, 0.686, 0.211],
+            obj_init: [0.1, 0.726, 0.211],
+            init_tcp: [0.0, 0.6, 0.2],
+            ..episode()
+        };
+        // The shoulder (hand + (0, 0.055, 0.07)) on the lock's site: ready 1; the site
+        // 0.1 from the goal in x.
+        let obj = [0.1, 0.686, 0.121];
+        let s = MwState {
+            obj,
+            hand: [0.1, 0.631, 0.051],
+            ..MwState::default()
+        };
+        let r = door_unlock(&s, &e);
+        let want = 2.0 + 8.0 * lt(0.095 / 0.1);
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        assert!(!r.success);
+        // The hand 0.1 m lower: scaled distance 0.05, margin the scaled shoulder–lock
+        // offset at reset (−0.1, −0.071, 0.059) ⊙ (0.25, 1, 0.5); the site 0.015 from the
+        // goal: success.
+        let s = MwState {
+            obj: [0.185, 0.686, 0.2],
+            hand: [0.185, 0.631, 0.03],
+            ..MwState::default()
+        };
+        let r = door_unlock(&s, &e);
+        let margin = (0.025f64.powi(2) + 0.071f64.powi(2) + 0.0295f64.powi(2)).sqrt();
+        let want = 2.0 * lt((0.05 - 0.02) / margin) + 8.0 * lt(0.01 / 0.1);
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        assert!(r.success);
+    }
+
+    #[test]
+    fn box_close_is_scaled_by_the_lid_being_upright() {
+        let e = MwEpisode {
+            target: [0.0, 0.75, 0.133],
+            ..episode()
+        };
+        let upright = [0.707, 0.0, 0.0, 0.707];
+        // On the box, 0.07 below the goal: success, 10 · upright (1).
+        let closed = MwState {
+            obj: [0.0, 0.75, 0.063],
+            obj_quat: upright,
+            ..MwState::default()
+        };
+        let r = box_close(&closed, &e);
+        assert!(r.success && (r.reward - 10.0).abs() < TOL, "{r:?}");
+        // Not turned by 90° about z (identity): error ‖(0.293, 0, 0, −0.707)‖ > 0.2 → 0.
+        let flipped = MwState {
+            obj_quat: [1.0, 0.0, 0.0, 0.0],
+            ..closed
+        };
+        let r = box_close(&flipped, &e);
+        assert!(r.success && r.reward == 0.0, "{r:?}");
+        // Lifted 0.03 (handle point at 0.05 > 0.04), the hand on the handle point, grip
+        // closed: 2 · H(1, H(1, 1)) + 8 · (0.2 + 0.8 · lt) with the (1, 1, 3)-scaled error
+        // ‖(0, 0.25, 3 · 0.083)‖.
+        let held = MwState {
+            obj: [0.0, 0.5, 0.03],
+            hand: [0.0, 0.5, 0.05],
+            grip: 1.0,
+            obj_quat: upright,
+            ..MwState::default()
+        };
+        let r = box_close(&held, &e);
+        let err = (0.25f64.powi(2) + 0.249f64.powi(2)).sqrt();
+        let want = 2.0 + 8.0 * (0.2 + 0.8 * lt((err - 0.05) / 0.25));
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        assert!(!r.success);
+        // Tilted by 0.1 in the quaternion: upright 0.5 halves the reward.
+        let tilted = MwState {
+            obj_quat: [0.707, 0.0, 0.1, 0.707],
+            ..held
+        };
+        let r2 = box_close(&tilted, &e);
+        assert!((r2.reward - 0.5 * want).abs() < 1e-9, "{r2:?}");
     }
 }
