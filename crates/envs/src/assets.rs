@@ -94,9 +94,15 @@ pub mod model_files {
     pub const METAWORLD_DOOR_LOCK: &str = "metaworld/sawyer_xyz/sawyer_door_lock.xml";
     /// Meta-World box with a loose lid (`box-close-v3`).
     pub const METAWORLD_BOX: &str = "metaworld/sawyer_xyz/sawyer_box.xml";
+    /// Meta-World plug in a wall socket (`peg-unplug-side-v3`).
+    pub const METAWORLD_PEG_UNPLUG_SIDE: &str = "metaworld/sawyer_xyz/sawyer_peg_unplug_side.xml";
+    /// Meta-World block and shelf (`shelf-place-v3`).
+    pub const METAWORLD_SHELF_PLACE: &str = "metaworld/sawyer_xyz/sawyer_shelf_placing.xml";
+    /// Meta-World hammer, nail and block (`hammer-v3`).
+    pub const METAWORLD_HAMMER: &str = "metaworld/sawyer_xyz/sawyer_hammer.xml";
     /// Every Meta-World model file the project uses (drawer-open, window-close,
     /// door-close and plate-slide-back share the drawer, window, door and plate models).
-    pub const METAWORLD_ALL: [&str; 25] = [
+    pub const METAWORLD_ALL: [&str; 28] = [
         METAWORLD_PICK_OUT_OF_HOLE,
         METAWORLD_TABLE_WITH_HOLE,
         METAWORLD_DIAL,
@@ -122,6 +128,9 @@ pub mod model_files {
         METAWORLD_PEG_INSERT_SIDE,
         METAWORLD_DOOR_LOCK,
         METAWORLD_BOX,
+        METAWORLD_PEG_UNPLUG_SIDE,
+        METAWORLD_SHELF_PLACE,
+        METAWORLD_HAMMER,
     ];
     /// Every model file of the other task families.
     pub const ALL: [&str; 5] = [BOX_PUSHING, REACHER_5, HOPPER_JUMP, BEER_PONG, TABLE_TENNIS];

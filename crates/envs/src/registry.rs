@@ -9,7 +9,8 @@
 //! button_press_topdown_wall, door_close, plate_slide, handle_press, handle_press_side,
 //! plate_slide_side, plate_slide_back, plate_slide_back_side, handle_pull,
 //! handle_pull_side, coffee_button, faucet_open, faucet_close, dial_turn,
-//! hand_insert, pick_out_of_hole}`), and `metaworld_{door_lock, door_unlock, box_close}`;
+//! hand_insert, pick_out_of_hole}`), and `metaworld_{door_lock, door_unlock, box_close,
+//! peg_unplug_side, shelf_place, hammer}`;
 //! the black-box
 //! forms carry the suffix `_bb`. Most families
 //! use the same configuration in both forms; hopper jump pays its step-based reward in
@@ -239,6 +240,12 @@ static ENTRIES: &[Entry] = entries! {
         metaworld(MetaWorldTask::DoorUnlock);
     "metaworld_box_close", "metaworld_box_close_bb", assets::model_files::METAWORLD_BOX,
         metaworld(MetaWorldTask::BoxClose);
+    "metaworld_peg_unplug_side", "metaworld_peg_unplug_side_bb",
+        assets::model_files::METAWORLD_PEG_UNPLUG_SIDE, metaworld(MetaWorldTask::PegUnplugSide);
+    "metaworld_shelf_place", "metaworld_shelf_place_bb",
+        assets::model_files::METAWORLD_SHELF_PLACE, metaworld(MetaWorldTask::ShelfPlace);
+    "metaworld_hammer", "metaworld_hammer_bb", assets::model_files::METAWORLD_HAMMER,
+        metaworld(MetaWorldTask::Hammer);
 };
 
 fn entry(name: &str) -> Result<&'static Entry, EnvError> {

@@ -958,3 +958,115 @@ fn box_close_oracle() {
         }
     });
 }
+
+/// The plug sticks out of its socket along +x: grasp it at its observed end from above
+/// (the fingers close along y), then pull it along +x past the goal.
+#[test]
+fn peg_unplug_side_oracle() {
+    check(MetaWorldTask::PegUnplugSide, |env, obs, m| {
+        let tcp = env.tcp();
+        let v = View(obs);
+        let end = v.obj();
+        match m.phase {
+            0 => {
+                if xy_dist(tcp, end) < 0.008 {
+                    m.phase = 1;
+                }
+                toward(tcp, add(end, [0.0, 0.0, 0.1]), -1.0)
+            }
+            1 => {
+                if (tcp[2] - end[2]).abs() < 0.008 {
+                    m.phase = 2;
+                }
+                toward(tcp, end, -1.0)
+            }
+            2 => {
+                m.count += 1;
+                if m.count > 15 {
+                    m.phase = 3;
+                }
+                toward(tcp, end, 1.0)
+            }
+            _ => toward(tcp, add(v.goal(), [0.05, 0.0, 0.0]), 1.0),
+        }
+    });
+}
+
+/// As pick-place: grasp the block, lift it above the shelf's board (0.25 m), then carry it
+/// at that height into the shelf to the goal.
+#[test]
+fn shelf_place_oracle() {
+    check(MetaWorldTask::ShelfPlace, |env, obs, m| {
+        let tcp = env.tcp();
+        let goal = View(obs).goal();
+        if m.phase < 3 {
+            return puck(env, obs, m, true);
+        }
+        match m.phase {
+            3 => {
+                if tcp[2] > goal[2] + 0.02 {
+                    m.phase = 4;
+                }
+                toward(tcp, [tcp[0], tcp[1], goal[2] + 0.04], 1.0)
+            }
+            4 => {
+                let front = [goal[0], goal[1] - 0.2, goal[2] + 0.04];
+                if norm(sub(tcp, front)) < 0.02 {
+                    m.phase = 5;
+                }
+                toward(tcp, front, 1.0)
+            }
+            _ => toward(tcp, add(goal, [0.0, 0.0, 0.01]), 1.0),
+        }
+    });
+}
+
+/// The hammer lies along x with its heavy head at +0.16 m: grasp the handle across, near
+/// the head (0.09 m out, close to the centre of mass), lift it to the nail's height with
+/// the head's +y face 0.08 m in front of the nail (site `goal` − 0.11 in y is the nail's
+/// head), then press the nail in along +y.
+#[test]
+fn hammer_oracle() {
+    check(MetaWorldTask::Hammer, |env, obs, m| {
+        let tcp = env.tcp();
+        let v = View(obs);
+        let hammer = v.obj();
+        let goal = v.goal();
+        let grip_at = add(hammer, [0.09, 0.0, 0.0]);
+        match m.phase {
+            0 => {
+                if xy_dist(tcp, grip_at) < 0.008 {
+                    m.phase = 1;
+                }
+                toward(tcp, add(grip_at, [0.0, 0.0, 0.1]), -1.0)
+            }
+            1 => {
+                if (tcp[2] - grip_at[2]).abs() < 0.008 {
+                    m.phase = 2;
+                }
+                toward(tcp, grip_at, -1.0)
+            }
+            2 => {
+                m.count += 1;
+                if m.count > 15 {
+                    m.phase = 3;
+                    m.offset = sub(tcp, hammer);
+                }
+                toward(tcp, grip_at, 1.0)
+            }
+            3 => {
+                // The head's centre 0.19 m in front of the goal (its face 0.07 m ahead).
+                let ready = add([goal[0] - 0.16, goal[1] - 0.19, goal[2]], m.offset);
+                if norm(sub(tcp, ready)) < 0.01 {
+                    m.phase = 4;
+                }
+                toward(tcp, ready, 1.0)
+            }
+            _ => {
+                let mut a = toward(tcp, add([goal[0] - 0.16, goal[1], goal[2]], m.offset), 1.0);
+                a[1] = a[1].min(0.5);
+                a
+            }
+        }
+    });
+}

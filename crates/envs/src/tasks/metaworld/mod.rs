@@ -233,6 +233,10 @@ struct Ids {
     /// Extra sites: peg head and the hole box corners ×4 (peg-insert-side); hole and
     /// button start (buttons); the goal (handle-press).
     sites: [usize; 5],
+    /// The observation's second object, a body (hammer: the nail).
+    second_obj: Option<usize>,
+    /// qpos address of a second joint the reward reads (hammer: the nail's slide).
+    aux_qpos: Option<usize>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -387,6 +391,10 @@ impl MetaWorld {
         f[3] = (crate::math::dist3(r, l) / GRIPPER_NORM).clamp(0.0, 1.0);
         f[4..7].copy_from_slice(&self.obj_pos());
         f[7..11].copy_from_slice(&self.obj_quat());
+        if let Some(b) = self.ids.second_obj {
+            f[11..14].copy_from_slice(&self.sim.body_pos(b));
+            f[14..18].copy_from_slice(&self.sim.data().xquat()[b]);
+        }
         f
     }
 
@@ -422,6 +430,10 @@ impl MetaWorld {
                 }
             }
             MetaWorldTask::BoxClose => s.obj_quat = [frame[7], frame[8], frame[9], frame[10]],
+            MetaWorldTask::Hammer => {
+                s.obj_quat = [frame[7], frame[8], frame[9], frame[10]];
+                s.obj_joint = self.ids.aux_qpos.map_or(0.0, |a| self.sim.data().qpos()[a]);
+            }
             _ => {}
         }
         s
@@ -580,6 +592,9 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
             Some(sim.body_id("boxbody")?),
             [0; 5],
         ),
+        PegUnplugSide => (joint_of_body("plug1")?, Some(sim.body_id("box")?), [0; 5]),
+        ShelfPlace => (joint("objjoint")?, Some(sim.body_id("shelf")?), [0; 5]),
+        Hammer => (joint_of_body("hammerbody")?, None, [0; 5]),
         DrawerClose => (joint("goal_slidey")?, Some(sim.body_id("drawer")?), [0; 5]),
         ButtonPress | ButtonPressWall | ButtonPressTopdown | ButtonPressTopdownWall => (
             joint("btnbox_joint")?,
@@ -615,6 +630,14 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
         obj_qvel,
         fixture,
         sites,
+        second_obj: match task {
+            Hammer => Some(sim.body_id("nail_link")?),
+            _ => None,
+        },
+        aux_qpos: match task {
+            Hammer => Some(sim.joint_qpos_adr("NailSlideJoint")?),
+            _ => None,
+        },
     })
 }
 
@@ -719,6 +742,8 @@ impl Env for MetaWorld {
                 MetaWorldTask::PegInsertSide | MetaWorldTask::PlateSlide => c3(3),
                 // The box under the goal, at its model height 0.
                 MetaWorldTask::BoxClose => [context[3], context[4], 0.0],
+                // The shelf's board holds the goal 0.3 m above the shelf's origin.
+                MetaWorldTask::ShelfPlace => add3(c3(3), [0.0, 0.0, -0.3]),
                 _ => c3(0),
             };
             self.sim.set_body_pos(body, pos)?;
@@ -854,10 +879,36 @@ impl Env for MetaWorld {
                 e.target = c3(3);
                 self.place_free_object(e.obj_init);
             }
+            PegUnplugSide => {
+                // The plug in its socket (box + (0.044, 0, 0.131)), upright, its linear
+                // velocity zeroed (as the reference; the angular one is left).
+                let plug = add3(c3(0), [0.044, 0.0, 0.131]);
+                e.target = add3(plug, [tasks::UNPLUG_DIST, 0.0, 0.0]);
+                let (qa, va) = (self.ids.obj_qpos, self.ids.obj_qvel);
+                let d = self.sim.data_mut();
+                d.qpos_mut()[qa..qa + 3].copy_from_slice(&plug);
+                d.qpos_mut()[qa + 3..qa + 7].copy_from_slice(&[1.0, 0.0, 0.0, 0.0]);
+                d.qvel_mut()[va..va + 3].fill(0.0);
+            }
+            ShelfPlace => {
+                // The block at the context's xy and the height it settled at during the
+                // hand reset; the goal on the shelf's board (shelf + (0, 0, 0.3)).
+                let z = self.obj_pos()[2];
+                e.obj_init = [context[0], context[1], z];
+                e.target = c3(3);
+                self.place_free_object(e.obj_init);
+            }
+            Hammer => {
+                // The box and nail stay where the model has them; the hammer at the
+                // context (z = 0, as the reference: it settles out of the table).
+                e.obj_init = c3(0);
+                e.target = self.sim.site_pos(self.sim.site_id("goal")?);
+                self.place_free_object(e.obj_init);
+            }
         }
         self.sim.forward();
         match self.task {
-            DrawerClose => e.obj_init = self.obj_pos(),
+            DrawerClose | PegUnplugSide => e.obj_init = self.obj_pos(),
             HandlePress | HandlePressSide => {
                 e.target = self.sim.site_pos(self.ids.sites[0]);
                 e.aux_init = self.obj_pos();

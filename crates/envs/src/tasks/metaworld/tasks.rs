@@ -84,6 +84,12 @@ pub enum MetaWorldTask {
     DoorUnlock,
     /// `box-close-v3`: lift a lid by its handle and put it on a box.
     BoxClose,
+    /// `peg-unplug-side-v3`: pull a plug sideways (along +x) out of its socket.
+    PegUnplugSide,
+    /// `shelf-place-v3`: carry a block onto a shelf.
+    ShelfPlace,
+    /// `hammer-v3`: drive a nail into a block with a hammer.
+    Hammer,
 }
 
 /// Where a task reads its object's position (the observation's object block).
@@ -184,7 +190,7 @@ impl MetaWorldTask {
     ];
 
     /// Every task, in registry order.
-    pub const ALL: [MetaWorldTask; 34] = [
+    pub const ALL: [MetaWorldTask; 37] = [
         MetaWorldTask::Reach,
         MetaWorldTask::Push,
         MetaWorldTask::PickPlace,
@@ -219,6 +225,9 @@ impl MetaWorldTask {
         MetaWorldTask::DoorLock,
         MetaWorldTask::DoorUnlock,
         MetaWorldTask::BoxClose,
+        MetaWorldTask::PegUnplugSide,
+        MetaWorldTask::ShelfPlace,
+        MetaWorldTask::Hammer,
     ];
 
     /// The task's constant description.
@@ -627,6 +636,41 @@ impl MetaWorldTask {
                 obj_quat: QuatSource::BodyQuat("top_link"),
                 ..base
             },
+            PegUnplugSide => TaskSpec {
+                name: "metaworld_peg_unplug_side",
+                model_file: model_files::METAWORLD_PEG_UNPLUG_SIDE,
+                rand_low: &[-0.25, 0.6, -0.001],
+                rand_high: &[-0.15, 0.8, 0.001],
+                // The socket's box + (0.194, 0, 0.131).
+                goal_low: [-0.056, 0.6, 0.13],
+                goal_high: [0.044, 0.8, 0.132],
+                obj_pos: PosSource::Site("pegEnd"),
+                obj_quat: QuatSource::BodyQuat("plug1"),
+                ..base
+            },
+            ShelfPlace => TaskSpec {
+                name: "metaworld_shelf_place",
+                model_file: model_files::METAWORLD_SHELF_PLACE,
+                hand_init: HAND_MID_F32,
+                rand_low: &[-0.1, 0.5, 0.019, -0.1, 0.8, 0.299],
+                rand_high: &[0.1, 0.6, 0.021, 0.1, 0.9, 0.301],
+                goal_low: [-0.1, 0.8, 0.299],
+                goal_high: [0.1, 0.9, 0.301],
+                min_xy_separation: 0.1,
+                ..base
+            },
+            Hammer => TaskSpec {
+                name: "metaworld_hammer",
+                model_file: model_files::METAWORLD_HAMMER,
+                hand_init: [0.0, 0.4, 0.2],
+                rand_low: &[-0.1, 0.4, 0.0],
+                rand_high: &[0.1, 0.5, 0.0],
+                goal_low: [0.2399, 0.7399, 0.109],
+                goal_high: [0.2401, 0.7401, 0.111],
+                obj_pos: PosSource::Body("hammer", [0.0; 3]),
+                obj_quat: QuatSource::BodyQuat("hammer"),
+                ..base
+            },
         }
     }
 
@@ -661,8 +705,11 @@ pub struct MwState {
     /// Corners of the two collision boxes around the hole (peg-insert-side only): bottom
     /// right 1, top left 1, bottom right 2, top left 2.
     pub hole_boxes: [[f64; 3]; 4],
-    /// The object's quaternion as observed (box-close's lid: w x y z as MuJoCo stores it).
+    /// The object's quaternion as observed (box-close's lid, the hammer: w x y z as
+    /// MuJoCo stores it).
     pub obj_quat: [f64; 4],
+    /// A joint the reward reads (hammer: the nail's slide, m; else 0).
+    pub obj_joint: f64,
 }
 
 /// What the rewards read that is fixed at reset (m).
@@ -760,6 +807,9 @@ pub fn evaluate(task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
         MetaWorldTask::DoorLock => door_lock(s, e),
         MetaWorldTask::DoorUnlock => door_unlock(s, e),
         MetaWorldTask::BoxClose => box_close(s, e),
+        MetaWorldTask::PegUnplugSide => peg_unplug_side(s, e),
+        MetaWorldTask::ShelfPlace => shelf_place(s, e),
+        MetaWorldTask::Hammer => hammer(s, e),
     }
 }
 
@@ -1832,6 +1882,166 @@ pub fn box_close(s: &MwState, e: &MwEpisode) -> MwEval {
     }
 }
 
+/// How far peg-unplug-side's goal lies beside the plug's start (m, along +x).
+pub const UNPLUG_DIST: f64 = 0.15;
+
+/// Peg-unplug-side: `2 · caging` (high density, object radius 0.025, pad threshold 0.05,
+/// xz threshold 0.005, desired effort 0.8); once the gripper is open beyond 0.5, the plug
+/// has moved 0.015 along +x and the TCP is within 0.035 of it `1 + 2 · caging + 5 ·
+/// in_place` (in place in (0, 0.05), margin from the plug's end at reset); 10 within 0.05
+/// of the goal; success at ≤ 0.07.
+pub fn peg_unplug_side(s: &MwState, e: &MwEpisode) -> MwEval {
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let obj_to_target = dist3(s.obj, e.target);
+    let grasped = gripper_caging_reward(
+        &CagingParams {
+            obj_radius: 0.025,
+            pad_success_thresh: 0.05,
+            object_reach_radius: 0.01,
+            xz_thresh: 0.005,
+            desired_gripper_effort: 0.8,
+            density: CagingDensity::High,
+        },
+        &caging_state(s, e),
+    );
+    let in_place = tolerance(
+        obj_to_target,
+        (0.0, TARGET_RADIUS),
+        dist3(e.obj_init, e.target),
+        Sigmoid::LongTail,
+    );
+    let pulled = s.gripper_opening > 0.5 && s.obj[0] - e.obj_init[0] > 0.015;
+    let mut reward = 2.0 * grasped;
+    if pulled && tcp_to_obj < 0.035 {
+        reward = 1.0 + 2.0 * grasped + 5.0 * in_place;
+    }
+    if obj_to_target <= TARGET_RADIUS {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: grasped,
+        in_place,
+    }
+}
+
+/// Shelf-place: `H(caging, in_place)` (caging plain, object radius 0.02, pad threshold
+/// 0.05, xz threshold 0.01; in place in (0, 0.05), margin from the block's start); below
+/// the shelf's board (0 < z < 0.24) within 0.15 of the goal in x, in place is reduced by
+/// H(y progress over the 0.15 in front of the goal, (0.24 − z) / 0.24) there and set to 0
+/// behind the goal's y; lifted (> 0.01 above its start) next to the TCP (< 0.025) with the
+/// gripper open `+1 + 5 · in_place`; 10 within 0.05 of the goal; success at ≤ 0.07.
+pub fn shelf_place(s: &MwState, e: &MwEpisode) -> MwEval {
+    let obj = s.obj;
+    let target = e.target;
+    let obj_to_target = dist3(obj, target);
+    let tcp_to_obj = dist3(obj, s.tcp);
+    let mut in_place = tolerance(
+        obj_to_target,
+        (0.0, TARGET_RADIUS),
+        dist3(e.obj_init, target),
+        Sigmoid::LongTail,
+    );
+    let grasped = gripper_caging_reward(
+        &CagingParams {
+            obj_radius: 0.02,
+            pad_success_thresh: 0.05,
+            object_reach_radius: 0.01,
+            xz_thresh: 0.01,
+            desired_gripper_effort: 1.0,
+            density: CagingDensity::Plain,
+        },
+        &caging_state(s, e),
+    );
+    let mut reward = hamacher_product(grasped, in_place);
+    let below_board = 0.0 < obj[2] && obj[2] < 0.24;
+    let in_x = target[0] - 0.15 < obj[0] && obj[0] < target[0] + 0.15;
+    let front = target[1] - 3.0 * TARGET_RADIUS;
+    if below_board && in_x && front < obj[1] && obj[1] < target[1] {
+        let z_scaling = (0.24 - obj[2]) / 0.24;
+        let y_scaling = (obj[1] - front) / (3.0 * TARGET_RADIUS);
+        in_place = (in_place - hamacher_product(y_scaling, z_scaling)).clamp(0.0, 1.0);
+    }
+    if below_board && in_x && obj[1] > target[1] {
+        in_place = 0.0;
+    }
+    if tcp_to_obj < 0.025 && s.gripper_opening > 0.0 && obj[2] - 0.01 > e.obj_init[2] {
+        reward += 1.0 + 5.0 * in_place;
+    }
+    if obj_to_target < TARGET_RADIUS {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: grasped,
+        in_place,
+    }
+}
+
+/// The hammer's handle length (m): within half of it in x the handle counts as caged.
+pub const HAMMER_HANDLE_LENGTH: f64 = 0.14;
+/// Hammer succeeds once the nail's slide passed this (m; its range is 0.1).
+pub const NAIL_SUCCESS: f64 = 0.09;
+/// The hammer head's striking point relative to the hammer's body (m).
+pub const HAMMER_HEAD_OFFSET: [f64; 3] = [0.16, 0.06, 0.0];
+
+/// Hammer: `(2 · caging + 6 · in_place) · level`, 10 in its place on success if it
+/// exceeds 5. Caging (high density, object radius 0.015, pad threshold 0.02, xz threshold
+/// 0.01) of the handle point whose x is the hand's while within half the handle's length
+/// of the hammer's; in place = 0.1 once the head (hammer + (0.16, 0.06, 0)) is above 0.02
+/// plus 0.9 · long tail of ‖goal − head‖ in (0, 0.02), margin 0.2; level = max(1 − ‖q −
+/// (1, 0, 0, 0)‖ / 0.4, 0) of the hammer's quaternion. Success once the nail's slide
+/// exceeds 0.09.
+pub fn hammer(s: &MwState, e: &MwEpisode) -> MwEval {
+    let hand = s.hand;
+    let head = add3(s.obj, HAMMER_HEAD_OFFSET);
+    let mut handle = s.obj;
+    if (s.obj[0] - hand[0]).abs() < HAMMER_HANDLE_LENGTH / 2.0 {
+        handle[0] = hand[0];
+    }
+    let q_err = (0..4)
+        .map(|k| (s.obj_quat[k] - [1.0, 0.0, 0.0, 0.0][k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let level = (1.0 - q_err / 0.4).max(0.0);
+    let grab = gripper_caging_reward(
+        &CagingParams {
+            obj_radius: 0.015,
+            pad_success_thresh: 0.02,
+            object_reach_radius: 0.01,
+            xz_thresh: 0.01,
+            desired_gripper_effort: 1.0,
+            density: CagingDensity::High,
+        },
+        &CagingState {
+            obj: handle,
+            ..caging_state(s, e)
+        },
+    );
+    let to_goal = dist3(e.target, head);
+    let in_place = 0.1 * f64::from(u8::from(head[2] > 0.02))
+        + 0.9 * tolerance(to_goal, (0.0, 0.02), 0.2, Sigmoid::LongTail);
+    let mut reward = (2.0 * grab + 6.0 * in_place) * level;
+    let success = s.obj_joint > NAIL_SUCCESS;
+    if success && reward > 5.0 {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success,
+        obj_to_target: to_goal,
+        tcp_to_obj: dist3(s.tcp, handle),
+        grasp_reward: grab,
+        in_place,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -2808,5 +3018,134 @@ mod tests {
         };
         let r2 = box_close(&tilted, &e);
         assert!((r2.reward - 0.5 * want).abs() < 1e-9, "{r2:?}");
+    }
+
+    #[test]
+    fn peg_unplug_side_pays_the_pull_bonus_once_the_plug_moved() {
+        let e = MwEpisode {
+            target: [-0.05, 0.7, 0.131],
+            obj_init: [-0.16, 0.7, 0.131],
+            ..episode()
+        };
+        // Pulled 0.045 along +x, 0.065 from the goal, TCP on it, gripper open 0.6:
+        // 1 + 2 · caging + 5 · in_place (margin 0.11), and a success (≤ 0.07).
+        let pulled = MwState {
+            obj: [-0.115, 0.7, 0.131],
+            tcp: [-0.115, 0.7, 0.131],
+            gripper_opening: 0.6,
+            ..MwState::default()
+        };
+        let r = peg_unplug_side(&pulled, &e);
+        let in_place = lt(0.015 / 0.11);
+        assert!((r.in_place - in_place).abs() < 1e-9, "{r:?}");
+        let want = 1.0 + 2.0 * r.grasp_reward + 5.0 * in_place;
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        assert!(r.success);
+        // Gripper at 0.4 (not beyond 0.5): only 2 · caging.
+        let pinched = MwState {
+            gripper_opening: 0.4,
+            ..pulled
+        };
+        let r = peg_unplug_side(&pinched, &e);
+        assert!((r.reward - 2.0 * r.grasp_reward).abs() < TOL, "{r:?}");
+        let out = MwState {
+            obj: [-0.06, 0.7, 0.131],
+            ..pulled
+        };
+        let r = peg_unplug_side(&out, &e);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
+    }
+
+    #[test]
+    fn shelf_place_damps_in_place_under_the_board() {
+        let e = MwEpisode {
+            target: [0.0, 0.85, 0.3],
+            obj_init: [0.0, 0.55, 0.02],
+            ..episode()
+        };
+        let margin = 0.1684f64.sqrt();
+        let d = 0.0424f64.sqrt();
+        let in_place = lt((d - 0.05) / margin);
+        // Lifted, in front of the shelf under its board (y 0.05 into the 0.15 before the
+        // goal, z 0.12): in place − H(1/3, 1/2) = in place − 0.25 in the bonus; the product
+        // term keeps the undamped value.
+        let held = MwState {
+            obj: [0.0, 0.75, 0.12],
+            tcp: [0.0, 0.75, 0.12],
+            gripper_opening: 0.5,
+            ..MwState::default()
+        };
+        let r = shelf_place(&held, &e);
+        let want = hamacher_product(r.grasp_reward, in_place) + 1.0 + 5.0 * (in_place - 0.25);
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        assert!(!r.success);
+        // Behind the goal's y under the board: in place 0.
+        let behind = MwState {
+            obj: [0.0, 0.9, 0.12],
+            tcp: [0.0, 0.9, 0.12],
+            ..held
+        };
+        let r = shelf_place(&behind, &e);
+        assert_eq!(r.in_place, 0.0, "{r:?}");
+        let on_board = MwState {
+            obj: [0.0, 0.85, 0.27],
+            ..held
+        };
+        let r = shelf_place(&on_board, &e);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
+    }
+
+    #[test]
+    fn hammer_pays_the_head_at_the_goal_and_needs_the_nail_in() {
+        let e = MwEpisode {
+            target: [0.24, 0.74, 0.11],
+            obj_init: [0.0, 0.45, 0.0],
+            ..episode()
+        };
+        // Head (hammer + (0.16, 0.06, 0)) on the goal, level: in place 0.1 + 0.9; the hand
+        // within 0.07 of the hammer in x, so the caged point takes the hand's x (the TCP
+        // is on it).
+        let s = MwState {
+            obj: [0.08, 0.68, 0.11],
+            obj_quat: [1.0, 0.0, 0.0, 0.0],
+            hand: [0.1, 0.68, 0.16],
+            tcp: [0.1, 0.68, 0.11],
+            obj_joint: 0.08,
+            ..MwState::default()
+        };
+        let r = hammer(&s, &e);
+        assert!(
+            (r.in_place - 1.0).abs() < TOL && r.tcp_to_obj < TOL,
+            "{r:?}"
+        );
+        let want = 2.0 * r.grasp_reward + 6.0;
+        assert!((r.reward - want).abs() < TOL && !r.success, "{r:?}");
+        // The hand 0.12 off in x: the caged point stays at the hammer's x.
+        let far = MwState {
+            hand: [0.2, 0.68, 0.16],
+            ..s
+        };
+        assert!((hammer(&far, &e).tcp_to_obj - 0.02).abs() < TOL);
+        // Nail in beyond 0.09 with a reward above 5: 10.
+        let nailed = MwState {
+            obj_joint: 0.095,
+            ..s
+        };
+        let r = hammer(&nailed, &e);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
+        // Tilted (‖q − (1, 0, 0, 0)‖ = 0.1 √2): the sum scaled by 1 − 0.1 √2 / 0.4, below
+        // 5, so no 10 although the nail is in.
+        let tilted = MwState {
+            obj_quat: [0.9, 0.0, 0.1, 0.0],
+            hand: [0.3, 0.68, 0.3],
+            ..nailed
+        };
+        let r = hammer(&tilted, &e);
+        let level = 1.0 - 0.02f64.sqrt() / 0.4;
+        let want = (2.0 * r.grasp_reward + 6.0) * level;
+        assert!(
+            r.success && (r.reward - want).abs() < 1e-9 && want < 5.0,
+            "{r:?}"
+        );
     }
 }
