@@ -10,7 +10,7 @@
 //! plate_slide_side, plate_slide_back, plate_slide_back_side, handle_pull,
 //! handle_pull_side, coffee_button, faucet_open, faucet_close, dial_turn,
 //! hand_insert, pick_out_of_hole}`), and `metaworld_{door_lock, door_unlock, box_close,
-//! peg_unplug_side, shelf_place, hammer}`;
+//! peg_unplug_side, shelf_place, hammer, lever_pull}`;
 //! the black-box
 //! forms carry the suffix `_bb`. Most families
 //! use the same configuration in both forms; hopper jump pays its step-based reward in
@@ -246,6 +246,8 @@ static ENTRIES: &[Entry] = entries! {
         assets::model_files::METAWORLD_SHELF_PLACE, metaworld(MetaWorldTask::ShelfPlace);
     "metaworld_hammer", "metaworld_hammer_bb", assets::model_files::METAWORLD_HAMMER,
         metaworld(MetaWorldTask::Hammer);
+    "metaworld_lever_pull", "metaworld_lever_pull_bb", assets::model_files::METAWORLD_LEVER_PULL,
+        metaworld(MetaWorldTask::LeverPull);
 };
 
 fn entry(name: &str) -> Result<&'static Entry, EnvError> {

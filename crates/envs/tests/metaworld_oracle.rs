@@ -1070,3 +1070,55 @@ fn hammer_oracle() {
         }
     });
 }
+
+/// Lever-pull asks for the lever turned up to vertical (−θ within π/24 of π/2), while the
+/// v3 model limits its hinge (`LeverAxis`) to [0, 1.57] rad, i.e. downwards. The limit is
+/// a soft constraint (default solref/solimp) and the lever's contacts are stiffer (solimp
+/// 0.99, solref 0.01), so the hand pushing the handle up drives the hinge far past its
+/// lower limit: the hand's "shoulder" (hand + (0, 0.055, 0.07), where the reward wants it)
+/// goes under the handle from the front, then the hand rises and follows the handle's
+/// arc towards the goal above the hinge, 0.07 m under and 0.055 m in front of it.
+fn lift_lever(_env: &MetaWorld, obs: &[f64], m: &mut Memory) -> [f64; 4] {
+    let hand = [obs[0], obs[1], obs[2]];
+    let handle = View(obs).obj();
+    let under = add(handle, [0.0, -0.055, -0.07]);
+    match m.phase {
+        0 => {
+            // In front, within the hand's bounds (y ≥ 0.4).
+            let front = [under[0], (under[1] - 0.12).max(0.42), under[2]];
+            if norm(sub(hand, front)) < 0.01 {
+                m.phase = 1;
+            }
+            toward(hand, front, 1.0)
+        }
+        1 => {
+            if norm(sub(hand, under)) < 0.015 {
+                m.phase = 2;
+            }
+            toward(hand, under, 1.0)
+        }
+        _ => toward(hand, add(under, [0.0, 0.03, 0.3]), 1.0),
+    }
+}
+
+#[test]
+fn lever_pull_oracle() {
+    check(MetaWorldTask::LeverPull, lift_lever);
+}
+
+/// The lever-pull model's hinge is limited to [0, 1.57] rad (the success lies at −π/2):
+/// the oracle's success relies on MuJoCo's soft limit giving way, which this records.
+#[test]
+fn lever_pull_succeeds_beyond_the_hinge_limit() {
+    let env =
+        MetaWorld::new(&MetaWorldConfig::new(MetaWorldTask::LeverPull), 0).expect("task builds");
+    let model = env.sim().model();
+    let id = model
+        .name_to_id(mujoco_rs::prelude::MjtObjBase::mjOBJ_JOINT, "LeverAxis")
+        .expect("lever joint");
+    assert!(model.jnt_limited()[id], "the hinge is limited");
+    let [lo, hi] = model.jnt_range()[id];
+    assert!(lo == 0.0 && (hi - 1.57).abs() < 1e-12, "range {lo}..{hi}");
+    let succeeds_at = -std::f64::consts::FRAC_PI_2 + std::f64::consts::PI / 24.0;
+    assert!(succeeds_at < lo, "success needs −θ ≥ {}", -succeeds_at);
+}

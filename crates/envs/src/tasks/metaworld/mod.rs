@@ -344,7 +344,8 @@ impl MetaWorld {
             | MetaWorldTask::FaucetClose
             | MetaWorldTask::DialTurn
             | MetaWorldTask::DoorLock
-            | MetaWorldTask::DoorUnlock => self.sim.data().qpos()[self.ids.obj_qpos],
+            | MetaWorldTask::DoorUnlock
+            | MetaWorldTask::LeverPull => self.sim.data().qpos()[self.ids.obj_qpos],
             _ => 0.0,
         }
     }
@@ -434,6 +435,7 @@ impl MetaWorld {
                 s.obj_quat = [frame[7], frame[8], frame[9], frame[10]];
                 s.obj_joint = self.ids.aux_qpos.map_or(0.0, |a| self.sim.data().qpos()[a]);
             }
+            MetaWorldTask::LeverPull => s.obj_joint = self.sim.data().qpos()[self.ids.obj_qpos],
             _ => {}
         }
         s
@@ -595,6 +597,7 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
         PegUnplugSide => (joint_of_body("plug1")?, Some(sim.body_id("box")?), [0; 5]),
         ShelfPlace => (joint("objjoint")?, Some(sim.body_id("shelf")?), [0; 5]),
         Hammer => (joint_of_body("hammerbody")?, None, [0; 5]),
+        LeverPull => (joint("LeverAxis")?, Some(sim.body_id("lever")?), [0; 5]),
         DrawerClose => (joint("goal_slidey")?, Some(sim.body_id("drawer")?), [0; 5]),
         ButtonPress | ButtonPressWall | ButtonPressTopdown | ButtonPressTopdownWall => (
             joint("btnbox_joint")?,
@@ -904,6 +907,13 @@ impl Env for MetaWorld {
                 e.obj_init = c3(0);
                 e.target = self.sim.site_pos(self.sim.site_id("goal")?);
                 self.place_free_object(e.obj_init);
+            }
+            LeverPull => {
+                // The lever moved (fixture), its hinge at the reset value 0 (level, the
+                // handle towards the robot); the goal straight above the hinge.
+                e.obj_init = c3(0);
+                e.aux_init = add3(c3(0), [0.12, -tasks::LEVER_RADIUS, 0.25]);
+                e.target = add3(c3(0), [0.12, 0.0, 0.25 + tasks::LEVER_RADIUS]);
             }
         }
         self.sim.forward();

@@ -90,6 +90,9 @@ pub enum MetaWorldTask {
     ShelfPlace,
     /// `hammer-v3`: drive a nail into a block with a hammer.
     Hammer,
+    /// `lever-pull-v3`: pull a lever up to vertical (not reachable in the v3 model: its
+    /// hinge turns the lever downwards only, see the crate's Meta-World notes).
+    LeverPull,
 }
 
 /// Where a task reads its object's position (the observation's object block).
@@ -190,7 +193,7 @@ impl MetaWorldTask {
     ];
 
     /// Every task, in registry order.
-    pub const ALL: [MetaWorldTask; 37] = [
+    pub const ALL: [MetaWorldTask; 38] = [
         MetaWorldTask::Reach,
         MetaWorldTask::Push,
         MetaWorldTask::PickPlace,
@@ -228,6 +231,7 @@ impl MetaWorldTask {
         MetaWorldTask::PegUnplugSide,
         MetaWorldTask::ShelfPlace,
         MetaWorldTask::Hammer,
+        MetaWorldTask::LeverPull,
     ];
 
     /// The task's constant description.
@@ -671,6 +675,18 @@ impl MetaWorldTask {
                 obj_quat: QuatSource::BodyQuat("hammer"),
                 ..base
             },
+            LeverPull => TaskSpec {
+                name: "metaworld_lever_pull",
+                model_file: model_files::METAWORLD_LEVER_PULL,
+                hand_init: HAND_NEAR_F32,
+                mocap_low: FAUCET_HAND_LOW,
+                rand_low: &[-0.1, 0.7, 0.0],
+                rand_high: &[0.1, 0.8, 0.0],
+                goal_low: FAUCET_HAND_LOW,
+                obj_pos: PosSource::Site("leverStart"),
+                obj_quat: QuatSource::GeomMat("objGeom"),
+                ..base
+            },
         }
     }
 
@@ -708,7 +724,8 @@ pub struct MwState {
     /// The object's quaternion as observed (box-close's lid, the hammer: w x y z as
     /// MuJoCo stores it).
     pub obj_quat: [f64; 4],
-    /// A joint the reward reads (hammer: the nail's slide, m; else 0).
+    /// A joint the reward reads (hammer: the nail's slide, m; lever-pull: the lever's
+    /// hinge, rad; else 0).
     pub obj_joint: f64,
 }
 
@@ -810,6 +827,7 @@ pub fn evaluate(task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
         MetaWorldTask::PegUnplugSide => peg_unplug_side(s, e),
         MetaWorldTask::ShelfPlace => shelf_place(s, e),
         MetaWorldTask::Hammer => hammer(s, e),
+        MetaWorldTask::LeverPull => lever_pull(s, e),
     }
 }
 
@@ -2042,6 +2060,42 @@ pub fn hammer(s: &MwState, e: &MwEpisode) -> MwEval {
     }
 }
 
+/// The lever's length from its hinge to the handle (m).
+pub const LEVER_RADIUS: f64 = 0.2;
+/// Lever-pull's "shoulder" point relative to the hand (m).
+pub const LEVER_SHOULDER_OFFSET: [f64; 3] = [0.0, 0.055, 0.07];
+/// Lever-pull succeeds when −θ is within this of π/2 (rad).
+pub const LEVER_SUCCESS: f64 = std::f64::consts::PI / 24.0;
+
+/// Lever-pull: `10 · H(ready, in_place)`; ready is a long tail of the distance from the
+/// hand's "shoulder" (hand + (0, 0.055, 0.07)) to the lever's handle, scaled by (4, 1,
+/// 4), in (0, 0.02), margin the same at reset (`aux_init`: the handle at reset, lever +
+/// (0.12, −0.2, 0.25)); in place a long tail of the handle's distance to the goal (the
+/// lever + (0.12, 0, 0.45), straight up) in (0, 0.04), margin from the handle at reset.
+/// Success when −θ of the lever's hinge is within π/24 of π/2 (`obj_to_target` reports
+/// that angle error).
+pub fn lever_pull(s: &MwState, e: &MwEpisode) -> MwEval {
+    let scale = [4.0, 1.0, 4.0];
+    let shoulder = scaled_dist(add3(s.hand, LEVER_SHOULDER_OFFSET), s.obj, scale);
+    let shoulder_init = scaled_dist(add3(e.init_tcp, LEVER_SHOULDER_OFFSET), e.aux_init, scale);
+    let ready = tolerance(shoulder, (0.0, 0.02), shoulder_init, Sigmoid::LongTail);
+    let lever_error = (-s.obj_joint - std::f64::consts::FRAC_PI_2).abs();
+    let in_place = tolerance(
+        dist3(s.obj, e.target),
+        (0.0, 0.04),
+        dist3(e.aux_init, e.target),
+        Sigmoid::LongTail,
+    );
+    MwEval {
+        reward: 10.0 * hamacher_product(ready, in_place),
+        success: lever_error <= LEVER_SUCCESS,
+        obj_to_target: lever_error,
+        tcp_to_obj: shoulder,
+        grasp_reward: ready,
+        in_place,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -3147,5 +3201,50 @@ mod tests {
             r.success && (r.reward - want).abs() < 1e-9 && want < 5.0,
             "{r:?}"
         );
+    }
+
+    #[test]
+    fn lever_pull_wants_the_lever_up_and_pays_its_handle_at_the_goal() {
+        use std::f64::consts::{FRAC_PI_2, PI};
+        let e = MwEpisode {
+            target: [0.12, 0.75, 0.45],
+            aux_init: [0.12, 0.55, 0.25],
+            init_tcp: [0.0, 0.4, 0.2],
+            ..episode()
+        };
+        let shoulder_under = |obj: [f64; 3]| add3(obj, [0.0, -0.055, -0.07]);
+        // Up (−θ = π/2), the handle at the goal, the shoulder on it: 10 · H(1, 1).
+        let up = MwState {
+            obj: e.target,
+            hand: shoulder_under(e.target),
+            obj_joint: -FRAC_PI_2,
+            ..MwState::default()
+        };
+        let r = lever_pull(&up, &e);
+        assert!(r.success && (r.reward - 10.0).abs() < TOL, "{r:?}");
+        // Pressed down by π/2 (the way the hinge turns): no success, in place at the
+        // handle's 0.4 from the goal, margin ‖(0, 0.2, 0.2)‖.
+        let down_obj = [0.12, 0.75, 0.05];
+        let down = MwState {
+            obj: down_obj,
+            hand: shoulder_under(down_obj),
+            obj_joint: FRAC_PI_2,
+            ..MwState::default()
+        };
+        let r = lever_pull(&down, &e);
+        let in_place = lt((0.4 - 0.04) / 0.08f64.sqrt());
+        assert!((r.reward - 10.0 * in_place).abs() < 1e-9, "{r:?}");
+        assert!(!r.success && (r.obj_to_target - PI).abs() < TOL, "{r:?}");
+        // Within π/24 of vertical counts.
+        let nearly = MwState {
+            obj_joint: -1.45,
+            ..up
+        };
+        assert!(lever_pull(&nearly, &e).success);
+        let short = MwState {
+            obj_joint: -1.43,
+            ..up
+        };
+        assert!(!lever_pull(&short, &e).success);
     }
 }
