@@ -102,9 +102,11 @@ pub mod model_files {
     pub const METAWORLD_HAMMER: &str = "metaworld/sawyer_xyz/sawyer_hammer.xml";
     /// Meta-World lever (`lever-pull-v3`).
     pub const METAWORLD_LEVER_PULL: &str = "metaworld/sawyer_xyz/sawyer_lever_pull.xml";
+    /// Meta-World nut and peg (`disassemble-v3`, `assembly-v3`).
+    pub const METAWORLD_ASSEMBLY: &str = "metaworld/sawyer_xyz/sawyer_assembly_peg.xml";
     /// Every Meta-World model file the project uses (drawer-open, window-close,
     /// door-close and plate-slide-back share the drawer, window, door and plate models).
-    pub const METAWORLD_ALL: [&str; 29] = [
+    pub const METAWORLD_ALL: [&str; 30] = [
         METAWORLD_PICK_OUT_OF_HOLE,
         METAWORLD_TABLE_WITH_HOLE,
         METAWORLD_DIAL,
@@ -134,6 +136,7 @@ pub mod model_files {
         METAWORLD_SHELF_PLACE,
         METAWORLD_HAMMER,
         METAWORLD_LEVER_PULL,
+        METAWORLD_ASSEMBLY,
     ];
     /// Every model file of the other task families.
     pub const ALL: [&str; 5] = [BOX_PUSHING, REACHER_5, HOPPER_JUMP, BEER_PONG, TABLE_TENNIS];

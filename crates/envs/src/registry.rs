@@ -10,7 +10,7 @@
 //! plate_slide_side, plate_slide_back, plate_slide_back_side, handle_pull,
 //! handle_pull_side, coffee_button, faucet_open, faucet_close, dial_turn,
 //! hand_insert, pick_out_of_hole}`), and `metaworld_{door_lock, door_unlock, box_close,
-//! peg_unplug_side, shelf_place, hammer, lever_pull}`;
+//! peg_unplug_side, shelf_place, hammer, lever_pull, disassemble, assembly}`;
 //! the black-box
 //! forms carry the suffix `_bb`. Most families
 //! use the same configuration in both forms; hopper jump pays its step-based reward in
@@ -248,6 +248,10 @@ static ENTRIES: &[Entry] = entries! {
         metaworld(MetaWorldTask::Hammer);
     "metaworld_lever_pull", "metaworld_lever_pull_bb", assets::model_files::METAWORLD_LEVER_PULL,
         metaworld(MetaWorldTask::LeverPull);
+    "metaworld_disassemble", "metaworld_disassemble_bb", assets::model_files::METAWORLD_ASSEMBLY,
+        metaworld(MetaWorldTask::Disassemble);
+    "metaworld_assembly", "metaworld_assembly_bb", assets::model_files::METAWORLD_ASSEMBLY,
+        metaworld(MetaWorldTask::Assembly);
 };
 
 fn entry(name: &str) -> Result<&'static Entry, EnvError> {

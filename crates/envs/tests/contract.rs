@@ -8,8 +8,8 @@ use envs::{EpisodeJob, StepOutcome, TaskKind};
 use rand::SeedableRng;
 
 /// Registered names per kind: box pushing (3), reacher (2), hopper jump (1), beer pong
-/// (1), table tennis (1), Meta-World (38).
-const NUM_FAMILIES_AND_VARIANTS: usize = 46;
+/// (1), table tennis (1), Meta-World (40).
+const NUM_FAMILIES_AND_VARIANTS: usize = 48;
 /// The Meta-World names are checked in this many groups, one `#[test]` each, so the
 /// harness runs them in parallel.
 const METAWORLD_GROUPS: usize = 5;

@@ -1122,3 +1122,77 @@ fn lever_pull_succeeds_beyond_the_hinge_limit() {
     let succeeds_at = -std::f64::consts::FRAC_PI_2 + std::f64::consts::PI / 24.0;
     assert!(succeeds_at < lo, "success needs −θ ≥ {}", -succeeds_at);
 }
+
+/// Grasp the nut's handle at its end (the observed point, 0.13 m out along +x from the
+/// ring) from above, across the handle, then lift straight up: the ring slides off the
+/// peg.
+fn grasp_nut(env: &MetaWorld, obs: &[f64], m: &mut Memory) -> Option<[f64; 4]> {
+    let tcp = env.tcp();
+    let end = View(obs).obj();
+    match m.phase {
+        0 => {
+            if xy_dist(tcp, end) < 0.006 {
+                m.phase = 1;
+            }
+            Some(toward(tcp, add(end, [0.0, 0.0, 0.1]), -1.0))
+        }
+        1 => {
+            if (tcp[2] - end[2]).abs() < 0.006 {
+                m.phase = 2;
+            }
+            Some(toward(tcp, end, -1.0))
+        }
+        2 => {
+            m.count += 1;
+            if m.count > 15 {
+                m.phase = 3;
+                m.offset = sub(tcp, end);
+            }
+            Some(toward(tcp, end, 1.0))
+        }
+        _ => None,
+    }
+}
+
+#[test]
+fn disassemble_oracle() {
+    check(MetaWorldTask::Disassemble, |env, obs, m| {
+        grasp_nut(env, obs, m).unwrap_or_else(|| {
+            let tcp = env.tcp();
+            let mut a = toward(tcp, [tcp[0], tcp[1], 0.35], 1.0);
+            a[2] = a[2].min(0.5);
+            a
+        })
+    });
+}
+
+/// Grasp the nut's handle as for disassemble, lift the ring above the peg, carry it so the
+/// ring's centre (0.13 m in −x of the handle's end) is over the peg's top (the goal), then
+/// lower it over the peg.
+#[test]
+fn assembly_oracle() {
+    check(MetaWorldTask::Assembly, |env, obs, m| {
+        if let Some(a) = grasp_nut(env, obs, m) {
+            return a;
+        }
+        let tcp = env.tcp();
+        let goal = View(obs).goal();
+        let over = add(add(goal, [0.13, 0.0, 0.0]), m.offset);
+        match m.phase {
+            3 => {
+                if tcp[2] > 0.2 {
+                    m.phase = 4;
+                }
+                toward(tcp, [tcp[0], tcp[1], 0.22], 1.0)
+            }
+            4 => {
+                let above = add(over, [0.0, 0.0, 0.1]);
+                if norm(sub(tcp, above)) < 0.005 {
+                    m.phase = 5;
+                }
+                toward(tcp, above, 1.0)
+            }
+            _ => toward(tcp, add(over, [0.0, 0.0, -0.05]), 1.0),
+        }
+    });
+}

@@ -436,6 +436,10 @@ impl MetaWorld {
                 s.obj_joint = self.ids.aux_qpos.map_or(0.0, |a| self.sim.data().qpos()[a]);
             }
             MetaWorldTask::LeverPull => s.obj_joint = self.sim.data().qpos()[self.ids.obj_qpos],
+            MetaWorldTask::Disassemble | MetaWorldTask::Assembly => {
+                s.obj_quat = [frame[7], frame[8], frame[9], frame[10]];
+                s.aux = self.sim.site_pos(self.ids.sites[0]);
+            }
             _ => {}
         }
         s
@@ -598,6 +602,11 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
         ShelfPlace => (joint("objjoint")?, Some(sim.body_id("shelf")?), [0; 5]),
         Hammer => (joint_of_body("hammerbody")?, None, [0; 5]),
         LeverPull => (joint("LeverAxis")?, Some(sim.body_id("lever")?), [0; 5]),
+        Disassemble | Assembly => (
+            joint_of_body("RoundNut")?,
+            Some(sim.body_id("peg")?),
+            [sim.site_id("RoundNut")?, 0, 0, 0, 0],
+        ),
         DrawerClose => (joint("goal_slidey")?, Some(sim.body_id("drawer")?), [0; 5]),
         ButtonPress | ButtonPressWall | ButtonPressTopdown | ButtonPressTopdownWall => (
             joint("btnbox_joint")?,
@@ -747,6 +756,9 @@ impl Env for MetaWorld {
                 MetaWorldTask::BoxClose => [context[3], context[4], 0.0],
                 // The shelf's board holds the goal 0.3 m above the shelf's origin.
                 MetaWorldTask::ShelfPlace => add3(c3(3), [0.0, 0.0, -0.3]),
+                // The peg under the nut (disassemble) or under the goal (assembly).
+                MetaWorldTask::Disassemble => add3(c3(0), [0.0, 0.0, 0.03]),
+                MetaWorldTask::Assembly => add3(c3(3), [0.0, 0.0, -0.05]),
                 _ => c3(0),
             };
             self.sim.set_body_pos(body, pos)?;
@@ -914,6 +926,18 @@ impl Env for MetaWorld {
                 e.obj_init = c3(0);
                 e.aux_init = add3(c3(0), [0.12, -tasks::LEVER_RADIUS, 0.25]);
                 e.target = add3(c3(0), [0.12, 0.0, 0.25 + tasks::LEVER_RADIUS]);
+            }
+            Disassemble | Assembly => {
+                // The nut at the context (its orientation as it is); disassemble's goal
+                // 0.15 m above the nut's start (the context's goal part only separates
+                // the two), assembly's the peg's top.
+                e.obj_init = c3(0);
+                e.target = if self.task == Disassemble {
+                    add3(c3(0), [0.0, 0.0, 0.15])
+                } else {
+                    c3(3)
+                };
+                self.place_free_object(e.obj_init);
             }
         }
         self.sim.forward();
