@@ -90,8 +90,8 @@ pub enum MetaWorldTask {
     ShelfPlace,
     /// `hammer-v3`: drive a nail into a block with a hammer.
     Hammer,
-    /// `lever-pull-v3`: pull a lever up to vertical (not reachable in the v3 model: its
-    /// hinge turns the lever downwards only, see the crate's Meta-World notes).
+    /// `lever-pull-v3`: pull a lever up to vertical (the v3 model limits its hinge to
+    /// the downward quarter turn; the soft limit yields to the hand's push).
     LeverPull,
     /// `disassemble-v3`: lift a nut (a ring with a handle) off a peg.
     Disassemble,
