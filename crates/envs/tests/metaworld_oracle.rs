@@ -879,8 +879,9 @@ fn door_lock_oracle() {
     });
 }
 
-/// The lock bar hangs down from its hinge (0.09 m long) and the door panel keeps the
-/// fingers 0.04 m in front of the hinge, so the hand itself pushes: the hand body comes
+/// The lock bar hangs down from its hinge (0.09 m long) and the door (`door_link`) stops
+/// the hand while the fingertips are still 0.04 m in front of the hinge, at the bar's
+/// front face, so the hand itself pushes: the hand body comes
 /// in low (0.12 m under the hinge, 0.06 m in front of it, 0.05 m in −x of the bar) and
 /// sweeps along +x under the hinge; the bar's lower end rides up on it.
 #[test]
