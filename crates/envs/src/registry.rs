@@ -4,14 +4,15 @@
 //! `box_pushing_temporal_spatial_sparse`, `reacher5d_dense`, `reacher5d_sparse`,
 //! `hopper_jump`, `beer_pong`, `table_tennis_4d`, the eight Meta-World ML1 tasks of
 //! Table 3 `metaworld_{reach, push, pick_place, door_open, drawer_close, button_press,
-//! window_open, peg_insert_side}` and thirty-three more (`metaworld_{reach_wall, push_wall,
+//! window_open, peg_insert_side}` and forty-two more (`metaworld_{reach_wall, push_wall,
 //! pick_place_wall, drawer_open, window_close, button_press_wall, button_press_topdown,
 //! button_press_topdown_wall, door_close, plate_slide, handle_press, handle_press_side,
 //! plate_slide_side, plate_slide_back, plate_slide_back_side, handle_pull,
 //! handle_pull_side, coffee_button, faucet_open, faucet_close, dial_turn,
 //! hand_insert, pick_out_of_hole, push_back, sweep, sweep_into, soccer, coffee_push,
-//! coffee_pull, stick_push, stick_pull, basketball, bin_picking}`); the black-box
-//! forms carry the suffix `_bb`. Most families
+//! coffee_pull, stick_push, stick_pull, basketball, bin_picking, door_lock, door_unlock,
+//! box_close, peg_unplug_side, shelf_place, hammer, lever_pull, disassemble, assembly}`);
+//! the black-box forms carry the suffix `_bb`. Most families
 //! use the same configuration in both forms; hopper jump pays its step-based reward in
 //! `hopper_jump` and its episodic (non-Markovian) reward in `hopper_jump_bb`, and beer
 //! pong's step-based form releases the ball at a fixed step and simulates the rest of the
@@ -253,6 +254,24 @@ static ENTRIES: &[Entry] = entries! {
         metaworld(MetaWorldTask::Basketball);
     "metaworld_bin_picking", "metaworld_bin_picking_bb",
         assets::model_files::METAWORLD_BIN_PICKING, metaworld(MetaWorldTask::BinPicking);
+    "metaworld_door_lock", "metaworld_door_lock_bb", assets::model_files::METAWORLD_DOOR_LOCK,
+        metaworld(MetaWorldTask::DoorLock);
+    "metaworld_door_unlock", "metaworld_door_unlock_bb", assets::model_files::METAWORLD_DOOR_LOCK,
+        metaworld(MetaWorldTask::DoorUnlock);
+    "metaworld_box_close", "metaworld_box_close_bb", assets::model_files::METAWORLD_BOX,
+        metaworld(MetaWorldTask::BoxClose);
+    "metaworld_peg_unplug_side", "metaworld_peg_unplug_side_bb",
+        assets::model_files::METAWORLD_PEG_UNPLUG_SIDE, metaworld(MetaWorldTask::PegUnplugSide);
+    "metaworld_shelf_place", "metaworld_shelf_place_bb",
+        assets::model_files::METAWORLD_SHELF_PLACE, metaworld(MetaWorldTask::ShelfPlace);
+    "metaworld_hammer", "metaworld_hammer_bb", assets::model_files::METAWORLD_HAMMER,
+        metaworld(MetaWorldTask::Hammer);
+    "metaworld_lever_pull", "metaworld_lever_pull_bb", assets::model_files::METAWORLD_LEVER_PULL,
+        metaworld(MetaWorldTask::LeverPull);
+    "metaworld_disassemble", "metaworld_disassemble_bb", assets::model_files::METAWORLD_ASSEMBLY,
+        metaworld(MetaWorldTask::Disassemble);
+    "metaworld_assembly", "metaworld_assembly_bb", assets::model_files::METAWORLD_ASSEMBLY,
+        metaworld(MetaWorldTask::Assembly);
 };
 
 fn entry(name: &str) -> Result<&'static Entry, EnvError> {

@@ -8,11 +8,11 @@ use envs::{EpisodeJob, StepOutcome, TaskKind};
 use rand::SeedableRng;
 
 /// Registered names per kind: box pushing (3), reacher (2), hopper jump (1), beer pong
-/// (1), table tennis (1), Meta-World (41).
-const NUM_FAMILIES_AND_VARIANTS: usize = 49;
+/// (1), table tennis (1), Meta-World (50).
+const NUM_FAMILIES_AND_VARIANTS: usize = 58;
 /// The Meta-World names are checked in this many groups, one `#[test]` each, so the
 /// harness runs them in parallel.
-const METAWORLD_GROUPS: usize = 6;
+const METAWORLD_GROUPS: usize = 7;
 /// The step-based names of the other families likewise.
 const OTHER_GROUPS: usize = 3;
 
@@ -266,6 +266,11 @@ fn every_step_based_metaworld_task_keeps_the_contract_group_5() {
 }
 
 #[test]
+fn every_step_based_metaworld_task_keeps_the_contract_group_6() {
+    step_based_contract(&names_of(TaskKind::StepBased, Part::MetaWorld(6)));
+}
+
+#[test]
 fn every_black_box_metaworld_task_keeps_the_contract_group_0() {
     black_box_contract(&names_of(TaskKind::BlackBox, Part::MetaWorld(0)));
 }
@@ -285,7 +290,6 @@ fn every_black_box_metaworld_task_keeps_the_contract_group_3() {
     black_box_contract(&names_of(TaskKind::BlackBox, Part::MetaWorld(3)));
 }
 
-/// The groups cover every registered name exactly once.
 #[test]
 fn every_black_box_metaworld_task_keeps_the_contract_group_4() {
     black_box_contract(&names_of(TaskKind::BlackBox, Part::MetaWorld(4)));
@@ -294,6 +298,11 @@ fn every_black_box_metaworld_task_keeps_the_contract_group_4() {
 #[test]
 fn every_black_box_metaworld_task_keeps_the_contract_group_5() {
     black_box_contract(&names_of(TaskKind::BlackBox, Part::MetaWorld(5)));
+}
+
+#[test]
+fn every_black_box_metaworld_task_keeps_the_contract_group_6() {
+    black_box_contract(&names_of(TaskKind::BlackBox, Part::MetaWorld(6)));
 }
 
 #[test]

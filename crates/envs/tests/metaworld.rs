@@ -384,5 +384,13 @@ fn the_later_tasks_place_objects_and_goals_as_the_reference() {
             let c = e.context().to_vec();
             assert_eq!(e.episode().obj_init, [c[0], c[1], tasks::STICK_START_Z]);
         }
+        // Hammer: the nail's position and orientation in observation 11..18.
+        let mut e = env(MetaWorldTask::Hammer);
+        e.reset_with_seed(seed, &mut obs).unwrap();
+        let nail = e.sim().body_id("nail_link").unwrap();
+        assert_eq!([obs[11], obs[12], obs[13]], e.sim().body_pos(nail));
+        assert_eq!(&obs[14..18], &e.sim().data().xquat()[nail][..]);
+        let q = &obs[14..18];
+        assert!((q.iter().map(|x| x * x).sum::<f64>() - 1.0).abs() < 1e-9, "{q:?}");
     }
 }

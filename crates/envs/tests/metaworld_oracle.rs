@@ -1157,3 +1157,361 @@ fn stick_pull_oracle() {
         toward(tcp, to, 1.0)
     });
 }
+
+/// Push the door's lock bar down about its hinge (axis y, at the `lock_link` body, 0.118 m
+/// in front of and 0.061 m above the door body; the angle θ turns the bar's +x end
+/// downwards): the closed fingers come in from the front, 0.05 m above the point 0.07 m
+/// out along the level bar, then keep pushing towards a point ahead on the arc.
+#[test]
+fn door_lock_oracle() {
+    check(MetaWorldTask::DoorLock, |env, _, m| {
+        const R: f64 = 0.07;
+        let tcp = env.tcp();
+        let hinge = env.episode().obj_init;
+        let theta = env.object_joint();
+        // The point `back` behind the bar at angle `th`, against its motion.
+        let on_bar = |th: f64, back: f64| {
+            [
+                hinge[0] + R * th.cos() - back * th.sin(),
+                hinge[1] - 0.024,
+                hinge[2] - R * th.sin() + back * th.cos(),
+            ]
+        };
+        let start = on_bar(theta, 0.05);
+        match m.phase {
+            0 => {
+                let front = [start[0], hinge[1] - 0.15, start[2]];
+                if norm(sub(tcp, front)) < 0.01 {
+                    m.phase = 1;
+                }
+                toward(tcp, front, 1.0)
+            }
+            1 => {
+                if norm(sub(tcp, start)) < 0.01 {
+                    m.phase = 2;
+                }
+                toward(tcp, start, 1.0)
+            }
+            _ => toward(tcp, on_bar(theta + 0.35, 0.01), 1.0),
+        }
+    });
+}
+
+/// The lock bar hangs down from its hinge (0.09 m long) and the door (`door_link`) stops
+/// the hand while the fingertips are still 0.04 m in front of the hinge, at the bar's
+/// front face, so the hand itself pushes: the hand body comes
+/// in low (0.12 m under the hinge, 0.06 m in front of it, 0.05 m in −x of the bar) and
+/// sweeps along +x under the hinge; the bar's lower end rides up on it.
+#[test]
+fn door_unlock_oracle() {
+    check(MetaWorldTask::DoorUnlock, |env, obs, m| {
+        let hand = [obs[0], obs[1], obs[2]];
+        let hinge = env.episode().obj_init;
+        let start = [hinge[0] - 0.05, hinge[1] - 0.06, hinge[2] - 0.12];
+        match m.phase {
+            0 => {
+                let front = [start[0], hinge[1] - 0.15, start[2]];
+                if norm(sub(hand, front)) < 0.01 {
+                    m.phase = 1;
+                }
+                toward(hand, front, 1.0)
+            }
+            1 => {
+                if norm(sub(hand, start)) < 0.01 {
+                    m.phase = 2;
+                }
+                toward(hand, start, 1.0)
+            }
+            _ => toward(hand, [hinge[0] + 0.1, start[1], start[2] + 0.01], 1.0),
+        }
+    });
+}
+
+/// The lid's handle is a bar along x, 0.082 m above the lid's body (the observed object):
+/// grasp it across (the fingers close along y), lift the lid clear of the box's walls,
+/// carry it over the box and lower it until its body reaches the goal.
+#[test]
+fn box_close_oracle() {
+    check(MetaWorldTask::BoxClose, |env, obs, m| {
+        let tcp = env.tcp();
+        let v = View(obs);
+        let lid = v.obj();
+        let handle = add(lid, [0.0, 0.0, 0.082]);
+        let grip_at = add(handle, [0.0, 0.0, -0.02]);
+        let goal = v.goal();
+        match m.phase {
+            0 => {
+                if xy_dist(tcp, handle) < 0.008 {
+                    m.phase = 1;
+                }
+                toward(tcp, add(handle, [0.0, 0.0, 0.1]), -1.0)
+            }
+            1 => {
+                if (tcp[2] - grip_at[2]).abs() < 0.008 {
+                    m.phase = 2;
+                }
+                toward(tcp, grip_at, -1.0)
+            }
+            2 => {
+                m.count += 1;
+                if m.count > 15 {
+                    m.phase = 3;
+                    m.offset = sub(tcp, lid);
+                }
+                toward(tcp, grip_at, 1.0)
+            }
+            3 => {
+                if lid[2] > 0.2 {
+                    m.phase = 4;
+                }
+                toward(tcp, [tcp[0], tcp[1], 0.35], 1.0)
+            }
+            4 => {
+                let above = add(add(goal, m.offset), [0.0, 0.0, 0.1]);
+                if xy_dist(tcp, above) < 0.01 {
+                    m.phase = 5;
+                }
+                toward(tcp, above, 1.0)
+            }
+            _ => toward(tcp, add(goal, m.offset), 1.0),
+        }
+    });
+}
+
+/// The plug sticks out of its socket along +x: grasp it at its observed end from above
+/// (the fingers close along y), then pull it along +x past the goal.
+#[test]
+fn peg_unplug_side_oracle() {
+    check(MetaWorldTask::PegUnplugSide, |env, obs, m| {
+        let tcp = env.tcp();
+        let v = View(obs);
+        let end = v.obj();
+        match m.phase {
+            0 => {
+                if xy_dist(tcp, end) < 0.008 {
+                    m.phase = 1;
+                }
+                toward(tcp, add(end, [0.0, 0.0, 0.1]), -1.0)
+            }
+            1 => {
+                if (tcp[2] - end[2]).abs() < 0.008 {
+                    m.phase = 2;
+                }
+                toward(tcp, end, -1.0)
+            }
+            2 => {
+                m.count += 1;
+                if m.count > 15 {
+                    m.phase = 3;
+                }
+                toward(tcp, end, 1.0)
+            }
+            _ => toward(tcp, add(v.goal(), [0.05, 0.0, 0.0]), 1.0),
+        }
+    });
+}
+
+/// As pick-place: grasp the block, lift it above the shelf's board (0.25 m), then carry it
+/// at that height into the shelf to the goal.
+#[test]
+fn shelf_place_oracle() {
+    check(MetaWorldTask::ShelfPlace, |env, obs, m| {
+        let tcp = env.tcp();
+        let goal = View(obs).goal();
+        if m.phase < 3 {
+            return puck(env, obs, m, true);
+        }
+        match m.phase {
+            3 => {
+                if tcp[2] > goal[2] + 0.02 {
+                    m.phase = 4;
+                }
+                toward(tcp, [tcp[0], tcp[1], goal[2] + 0.04], 1.0)
+            }
+            4 => {
+                let front = [goal[0], goal[1] - 0.2, goal[2] + 0.04];
+                if norm(sub(tcp, front)) < 0.02 {
+                    m.phase = 5;
+                }
+                toward(tcp, front, 1.0)
+            }
+            _ => toward(tcp, add(goal, [0.0, 0.0, 0.01]), 1.0),
+        }
+    });
+}
+
+/// The hammer lies along x with its heavy head at +0.16 m: grasp the handle across, near
+/// the head (0.09 m out, close to the centre of mass), lift it to the nail's height with
+/// the head's +y face 0.08 m in front of the nail (site `goal` − 0.11 in y is the nail's
+/// head), then press the nail in along +y.
+#[test]
+fn hammer_oracle() {
+    check(MetaWorldTask::Hammer, |env, obs, m| {
+        let tcp = env.tcp();
+        let v = View(obs);
+        let hammer = v.obj();
+        let goal = v.goal();
+        let grip_at = add(hammer, [0.09, 0.0, 0.0]);
+        match m.phase {
+            0 => {
+                if xy_dist(tcp, grip_at) < 0.008 {
+                    m.phase = 1;
+                }
+                toward(tcp, add(grip_at, [0.0, 0.0, 0.1]), -1.0)
+            }
+            1 => {
+                if (tcp[2] - grip_at[2]).abs() < 0.008 {
+                    m.phase = 2;
+                }
+                toward(tcp, grip_at, -1.0)
+            }
+            2 => {
+                m.count += 1;
+                if m.count > 15 {
+                    m.phase = 3;
+                    m.offset = sub(tcp, hammer);
+                }
+                toward(tcp, grip_at, 1.0)
+            }
+            3 => {
+                // The head's centre 0.19 m in front of the goal (its face 0.07 m ahead).
+                let ready = add([goal[0] - 0.16, goal[1] - 0.19, goal[2]], m.offset);
+                if norm(sub(tcp, ready)) < 0.01 {
+                    m.phase = 4;
+                }
+                toward(tcp, ready, 1.0)
+            }
+            _ => {
+                let mut a = toward(tcp, add([goal[0] - 0.16, goal[1], goal[2]], m.offset), 1.0);
+                a[1] = a[1].min(0.5);
+                a
+            }
+        }
+    });
+}
+
+/// Lever-pull asks for the lever turned up to vertical (−θ within π/24 of π/2), while the
+/// v3 model limits its hinge (`LeverAxis`) to [0, 1.57] rad, i.e. downwards. The limit is
+/// a soft constraint (default solref/solimp) and the lever's contacts are stiffer (solimp
+/// 0.99, solref 0.01), so the hand pushing the handle up drives the hinge far past its
+/// lower limit: the hand's "shoulder" (hand + (0, 0.055, 0.07), where the reward wants it)
+/// goes under the handle from the front, then the hand rises and follows the handle's
+/// arc towards the goal above the hinge, 0.07 m under and 0.055 m in front of it.
+fn lift_lever(_env: &MetaWorld, obs: &[f64], m: &mut Memory) -> [f64; 4] {
+    let hand = [obs[0], obs[1], obs[2]];
+    let handle = View(obs).obj();
+    let under = add(handle, [0.0, -0.055, -0.07]);
+    match m.phase {
+        0 => {
+            // In front, within the hand's bounds (y ≥ 0.4).
+            let front = [under[0], (under[1] - 0.12).max(0.42), under[2]];
+            if norm(sub(hand, front)) < 0.01 {
+                m.phase = 1;
+            }
+            toward(hand, front, 1.0)
+        }
+        1 => {
+            if norm(sub(hand, under)) < 0.015 {
+                m.phase = 2;
+            }
+            toward(hand, under, 1.0)
+        }
+        _ => toward(hand, add(under, [0.0, 0.03, 0.3]), 1.0),
+    }
+}
+
+#[test]
+fn lever_pull_oracle() {
+    check(MetaWorldTask::LeverPull, lift_lever);
+}
+
+/// The lever-pull model's hinge is limited to [0, 1.57] rad (the success lies at −π/2):
+/// the oracle's success relies on MuJoCo's soft limit giving way, which this records.
+#[test]
+fn lever_pull_succeeds_beyond_the_hinge_limit() {
+    let env =
+        MetaWorld::new(&MetaWorldConfig::new(MetaWorldTask::LeverPull), 0).expect("task builds");
+    let model = env.sim().model();
+    let id = model
+        .name_to_id(mujoco_rs::prelude::MjtObjBase::mjOBJ_JOINT, "LeverAxis")
+        .expect("lever joint");
+    assert!(model.jnt_limited()[id], "the hinge is limited");
+    let [lo, hi] = model.jnt_range()[id];
+    assert!(lo == 0.0 && (hi - 1.57).abs() < 1e-12, "range {lo}..{hi}");
+    let succeeds_at = -std::f64::consts::FRAC_PI_2 + std::f64::consts::PI / 24.0;
+    assert!(succeeds_at < lo, "success needs −θ ≥ {}", -succeeds_at);
+}
+
+/// Grasp the nut's handle at its end (the observed point, 0.13 m out along +x from the
+/// ring) from above, across the handle, then lift straight up: the ring slides off the
+/// peg.
+fn grasp_nut(env: &MetaWorld, obs: &[f64], m: &mut Memory) -> Option<[f64; 4]> {
+    let tcp = env.tcp();
+    let end = View(obs).obj();
+    match m.phase {
+        0 => {
+            if xy_dist(tcp, end) < 0.006 {
+                m.phase = 1;
+            }
+            Some(toward(tcp, add(end, [0.0, 0.0, 0.1]), -1.0))
+        }
+        1 => {
+            if (tcp[2] - end[2]).abs() < 0.006 {
+                m.phase = 2;
+            }
+            Some(toward(tcp, end, -1.0))
+        }
+        2 => {
+            m.count += 1;
+            if m.count > 15 {
+                m.phase = 3;
+                m.offset = sub(tcp, end);
+            }
+            Some(toward(tcp, end, 1.0))
+        }
+        _ => None,
+    }
+}
+
+#[test]
+fn disassemble_oracle() {
+    check(MetaWorldTask::Disassemble, |env, obs, m| {
+        grasp_nut(env, obs, m).unwrap_or_else(|| {
+            let tcp = env.tcp();
+            let mut a = toward(tcp, [tcp[0], tcp[1], 0.35], 1.0);
+            a[2] = a[2].min(0.5);
+            a
+        })
+    });
+}
+
+/// Grasp the nut's handle as for disassemble, lift the ring above the peg, carry it so the
+/// ring's centre (0.13 m in −x of the handle's end) is over the peg's top (the goal), then
+/// lower it over the peg.
+#[test]
+fn assembly_oracle() {
+    check(MetaWorldTask::Assembly, |env, obs, m| {
+        if let Some(a) = grasp_nut(env, obs, m) {
+            return a;
+        }
+        let tcp = env.tcp();
+        let goal = View(obs).goal();
+        let over = add(add(goal, [0.13, 0.0, 0.0]), m.offset);
+        match m.phase {
+            3 => {
+                if tcp[2] > 0.2 {
+                    m.phase = 4;
+                }
+                toward(tcp, [tcp[0], tcp[1], 0.22], 1.0)
+            }
+            4 => {
+                let above = add(over, [0.0, 0.0, 0.1]);
+                if norm(sub(tcp, above)) < 0.005 {
+                    m.phase = 5;
+                }
+                toward(tcp, above, 1.0)
+            }
+            _ => toward(tcp, add(over, [0.0, 0.0, -0.05]), 1.0),
+        }
+    });
+}

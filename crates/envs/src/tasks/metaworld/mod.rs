@@ -79,6 +79,10 @@ pub const GRIPPER_NORM: f64 = 0.1;
 /// Door-close's initial hinge angle (rad): open by 90°, the reference's rounded value.
 #[allow(clippy::approx_constant)]
 pub const DOOR_CLOSE_START_ANGLE: f64 = -1.5708;
+/// Door-unlock's initial lock hinge angle (rad): the bar hanging down, the reference's
+/// rounded quarter turn (the hinge's upper limit is 1.57).
+#[allow(clippy::approx_constant)]
+pub const UNLOCK_START_ANGLE: f64 = 1.5708;
 /// Longest random vector (context) of the tasks here.
 pub const MAX_CONTEXT_DIM: usize = 6;
 
@@ -227,13 +231,19 @@ struct Ids {
     /// Extra sites: peg head and the hole box corners ×4 (peg-insert-side); hole and
     /// button start (buttons); the goal (handle-press).
     sites: [usize; 5],
-    /// A second object's position (observation 11..14): the stick tasks' thermos point.
+    /// A second object's position (observation 11..14): the stick tasks' thermos point,
+    /// hammer's nail.
     obj2: Option<Resolved>,
     /// qpos / qvel address of a second object's joints (the thermos' two slides).
     obj2_qpos: usize,
     obj2_qvel: usize,
     /// Geoms whose contacts a task reads: main object, left pad, right pad (stick-push).
     geoms: [usize; 3],
+    /// A body whose orientation the observation reports for the second object
+    /// (observation 14..18; hammer: the nail), else zeros there.
+    obj2_quat: Option<usize>,
+    /// qpos address of a second joint the reward reads (hammer: the nail's slide).
+    aux_qpos: Option<usize>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -340,7 +350,10 @@ impl MetaWorld {
             | MetaWorldTask::HandlePullSide
             | MetaWorldTask::FaucetOpen
             | MetaWorldTask::FaucetClose
-            | MetaWorldTask::DialTurn => self.sim.data().qpos()[self.ids.obj_qpos],
+            | MetaWorldTask::DialTurn
+            | MetaWorldTask::DoorLock
+            | MetaWorldTask::DoorUnlock
+            | MetaWorldTask::LeverPull => self.sim.data().qpos()[self.ids.obj_qpos],
             _ => 0.0,
         }
     }
@@ -395,6 +408,9 @@ impl MetaWorld {
         if let Some(second) = self.ids.obj2 {
             f[11..14].copy_from_slice(&self.resolved_pos(second));
         }
+        if let Some(b) = self.ids.obj2_quat {
+            f[14..18].copy_from_slice(&self.sim.data().xquat()[b]);
+        }
         f
     }
 
@@ -437,6 +453,16 @@ impl MetaWorld {
             MetaWorldTask::StickPull => {
                 s.obj2 = [frame[11], frame[12], frame[13]];
                 s.stick_end = self.sim.site_pos(self.ids.sites[1]);
+            }
+            MetaWorldTask::BoxClose => s.obj_quat = [frame[7], frame[8], frame[9], frame[10]],
+            MetaWorldTask::Hammer => {
+                s.obj_quat = [frame[7], frame[8], frame[9], frame[10]];
+                s.obj_joint = self.ids.aux_qpos.map_or(0.0, |a| self.sim.data().qpos()[a]);
+            }
+            MetaWorldTask::LeverPull => s.obj_joint = self.sim.data().qpos()[self.ids.obj_qpos],
+            MetaWorldTask::Disassemble | MetaWorldTask::Assembly => {
+                s.obj_quat = [frame[7], frame[8], frame[9], frame[10]];
+                s.aux = self.sim.site_pos(self.ids.sites[0]);
             }
             _ => {}
         }
@@ -589,6 +615,29 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
             [sim.site_id("goalPull")?, 0, 0, 0, 0],
         ),
         DoorOpen | DoorClose => (joint("doorjoint")?, Some(sim.body_id("door")?), [0; 5]),
+        DoorLock | DoorUnlock => (
+            joint_of_body("lock_link")?,
+            Some(sim.body_id("door")?),
+            [0; 5],
+        ),
+        BoxClose => (
+            joint_of_body("boxbodytop")?,
+            Some(sim.body_id("boxbody")?),
+            [0; 5],
+        ),
+        PegUnplugSide => (joint_of_body("plug1")?, Some(sim.body_id("box")?), [0; 5]),
+        ShelfPlace => (joint("objjoint")?, Some(sim.body_id("shelf")?), [0; 5]),
+        Hammer => {
+            // The nail is the observation's second object (position and orientation).
+            obj2 = Some(Resolved::Body(sim.body_id("nail_link")?, [0.0; 3]));
+            (joint_of_body("hammerbody")?, None, [0; 5])
+        }
+        LeverPull => (joint("LeverAxis")?, Some(sim.body_id("lever")?), [0; 5]),
+        Disassemble | Assembly => (
+            joint_of_body("RoundNut")?,
+            Some(sim.body_id("peg")?),
+            [sim.site_id("RoundNut")?, 0, 0, 0, 0],
+        ),
         DrawerClose => (joint("goal_slidey")?, Some(sim.body_id("drawer")?), [0; 5]),
         ButtonPress | ButtonPressWall | ButtonPressTopdown | ButtonPressTopdownWall => (
             joint("btnbox_joint")?,
@@ -673,6 +722,14 @@ fn resolve(sim: &Sim, task: MetaWorldTask, tspec: &TaskSpec) -> Result<Ids, EnvE
         obj2_qpos,
         obj2_qvel,
         geoms,
+        obj2_quat: match task {
+            Hammer => Some(sim.body_id("nail_link")?),
+            _ => None,
+        },
+        aux_qpos: match task {
+            Hammer => Some(sim.joint_qpos_adr("NailSlideJoint")?),
+            _ => None,
+        },
     })
 }
 
@@ -779,6 +836,13 @@ impl Env for MetaWorld {
                 // The machine 0.22 m behind the mug's goal (push) or start (pull).
                 MetaWorldTask::CoffeePush => add3(c3(3), [0.0, 0.22, 0.0]),
                 MetaWorldTask::CoffeePull => add3(c3(0), [0.0, 0.22, 0.0]),
+                // The box under the goal, at its model height 0.
+                MetaWorldTask::BoxClose => [context[3], context[4], 0.0],
+                // The shelf's board holds the goal 0.3 m above the shelf's origin.
+                MetaWorldTask::ShelfPlace => add3(c3(3), [0.0, 0.0, -0.3]),
+                // The peg under the nut (disassemble) or under the goal (assembly).
+                MetaWorldTask::Disassemble => add3(c3(0), [0.0, 0.0, 0.03]),
+                MetaWorldTask::Assembly => add3(c3(3), [0.0, 0.0, -0.05]),
                 _ => c3(0),
             };
             self.sim.set_body_pos(body, pos)?;
@@ -951,10 +1015,75 @@ impl Env for MetaWorld {
                 d.qpos_mut()[qa..qa + 2].copy_from_slice(&slides);
                 d.qvel_mut()[va + 1] = 0.0;
             }
+            DoorLock => {
+                // The lock bar level (hinge at its reset value 0); the goal 0.1 m below
+                // and 0.04 m in front of the bar's hinge.
+                let lock = self.sim.body_pos(self.sim.body_id("lock_link")?);
+                e.obj_init = lock;
+                e.target = add3(lock, [0.0, -0.04, -0.1]);
+            }
+            DoorUnlock => {
+                // The lock bar hanging down (hinge at 1.5708, at rest).
+                let lock = self.sim.body_pos(self.sim.body_id("lock_link")?);
+                e.obj_init = lock;
+                e.target = add3(lock, [0.1, -0.04, 0.0]);
+                self.set_object_joint(UNLOCK_START_ANGLE, true);
+            }
+            BoxClose => {
+                // The lid at the context's xy on the table (orientation as in the model).
+                e.obj_init = c3(0);
+                e.target = c3(3);
+                self.place_free_object(e.obj_init);
+            }
+            PegUnplugSide => {
+                // The plug in its socket (box + (0.044, 0, 0.131)), upright, its linear
+                // velocity zeroed (as the reference; the angular one is left).
+                let plug = add3(c3(0), [0.044, 0.0, 0.131]);
+                e.target = add3(plug, [tasks::UNPLUG_DIST, 0.0, 0.0]);
+                let (qa, va) = (self.ids.obj_qpos, self.ids.obj_qvel);
+                let d = self.sim.data_mut();
+                d.qpos_mut()[qa..qa + 3].copy_from_slice(&plug);
+                d.qpos_mut()[qa + 3..qa + 7].copy_from_slice(&[1.0, 0.0, 0.0, 0.0]);
+                d.qvel_mut()[va..va + 3].fill(0.0);
+            }
+            ShelfPlace => {
+                // The block at the context's xy and the height it settled at during the
+                // hand reset; the goal on the shelf's board (shelf + (0, 0, 0.3)).
+                let z = self.obj_pos()[2];
+                e.obj_init = [context[0], context[1], z];
+                e.target = c3(3);
+                self.place_free_object(e.obj_init);
+            }
+            Hammer => {
+                // The box and nail stay where the model has them; the hammer at the
+                // context (z = 0, as the reference: it settles out of the table).
+                e.obj_init = c3(0);
+                e.target = self.sim.site_pos(self.sim.site_id("goal")?);
+                self.place_free_object(e.obj_init);
+            }
+            LeverPull => {
+                // The lever moved (fixture), its hinge at the reset value 0 (level, the
+                // handle towards the robot); the goal straight above the hinge.
+                e.obj_init = c3(0);
+                e.aux_init = add3(c3(0), [0.12, -tasks::LEVER_RADIUS, 0.25]);
+                e.target = add3(c3(0), [0.12, 0.0, 0.25 + tasks::LEVER_RADIUS]);
+            }
+            Disassemble | Assembly => {
+                // The nut at the context (its orientation as it is); disassemble's goal
+                // 0.15 m above the nut's start (the context's goal part only separates
+                // the two), assembly's the peg's top.
+                e.obj_init = c3(0);
+                e.target = if self.task == Disassemble {
+                    add3(c3(0), [0.0, 0.0, 0.15])
+                } else {
+                    c3(3)
+                };
+                self.place_free_object(e.obj_init);
+            }
         }
         self.sim.forward();
         match self.task {
-            DrawerClose => e.obj_init = self.obj_pos(),
+            DrawerClose | PegUnplugSide => e.obj_init = self.obj_pos(),
             HandlePress | HandlePressSide => {
                 e.target = self.sim.site_pos(self.ids.sites[0]);
                 e.aux_init = self.obj_pos();

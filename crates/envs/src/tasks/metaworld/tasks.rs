@@ -98,6 +98,25 @@ pub enum MetaWorldTask {
     Basketball,
     /// `bin-picking-v3`: carry a cube from one bin into another.
     BinPicking,
+    /// `door-lock-v3`: turn the door's lock bar down (about y) by a quarter turn.
+    DoorLock,
+    /// `door-unlock-v3`: turn the door's lock bar from hanging down back up to level.
+    DoorUnlock,
+    /// `box-close-v3`: lift a lid by its handle and put it on a box.
+    BoxClose,
+    /// `peg-unplug-side-v3`: pull a plug sideways (along +x) out of its socket.
+    PegUnplugSide,
+    /// `shelf-place-v3`: carry a block onto a shelf.
+    ShelfPlace,
+    /// `hammer-v3`: drive a nail into a block with a hammer.
+    Hammer,
+    /// `lever-pull-v3`: pull a lever up to vertical (the v3 model limits its hinge to
+    /// the downward quarter turn; the soft limit yields to the hand's push).
+    LeverPull,
+    /// `disassemble-v3`: lift a nut (a ring with a handle) off a peg.
+    Disassemble,
+    /// `assembly-v3`: put a nut (a ring with a handle) over a peg.
+    Assembly,
 }
 
 /// Where a task reads its object's position (the observation's object block).
@@ -200,7 +219,7 @@ impl MetaWorldTask {
     ];
 
     /// Every task, in registry order.
-    pub const ALL: [MetaWorldTask; 41] = [
+    pub const ALL: [MetaWorldTask; 50] = [
         MetaWorldTask::Reach,
         MetaWorldTask::Push,
         MetaWorldTask::PickPlace,
@@ -242,6 +261,15 @@ impl MetaWorldTask {
         MetaWorldTask::StickPull,
         MetaWorldTask::Basketball,
         MetaWorldTask::BinPicking,
+        MetaWorldTask::DoorLock,
+        MetaWorldTask::DoorUnlock,
+        MetaWorldTask::BoxClose,
+        MetaWorldTask::PegUnplugSide,
+        MetaWorldTask::ShelfPlace,
+        MetaWorldTask::Hammer,
+        MetaWorldTask::LeverPull,
+        MetaWorldTask::Disassemble,
+        MetaWorldTask::Assembly,
     ];
 
     /// The task's constant description.
@@ -726,6 +754,121 @@ impl MetaWorldTask {
                 obj_quat: QuatSource::BodyQuat("obj"),
                 ..base
             },
+            DoorLock | DoorUnlock => TaskSpec {
+                name: if self == DoorLock {
+                    "metaworld_door_lock"
+                } else {
+                    "metaworld_door_unlock"
+                },
+                model_file: model_files::METAWORLD_DOOR_LOCK,
+                hand_init: HAND_MID_F32,
+                mocap_low: FAUCET_HAND_LOW,
+                rand_low: &[-0.1, 0.8, 0.15],
+                rand_high: &[0.1, 0.85, 0.15],
+                goal_low: if self == DoorLock {
+                    FAUCET_HAND_LOW
+                } else {
+                    [0.0, 0.64, 0.21]
+                },
+                goal_high: if self == DoorLock {
+                    HAND_HIGH
+                } else {
+                    [0.2, 0.7, 0.2111]
+                },
+                obj_pos: PosSource::Site(if self == DoorLock {
+                    "lockStartLock"
+                } else {
+                    "lockStartUnlock"
+                }),
+                obj_quat: QuatSource::BodyQuat("door_link"),
+                ..base
+            },
+            BoxClose => TaskSpec {
+                name: "metaworld_box_close",
+                model_file: model_files::METAWORLD_BOX,
+                hand_init: HAND_MID_F32,
+                rand_low: &[-0.05, 0.5, 0.02, -0.1, 0.7, 0.133],
+                rand_high: &[0.05, 0.55, 0.02, 0.1, 0.8, 0.133],
+                goal_low: [-0.1, 0.7, 0.133],
+                goal_high: [0.1, 0.8, 0.133],
+                min_xy_separation: 0.25,
+                obj_pos: PosSource::Body("top_link", [0.0; 3]),
+                obj_quat: QuatSource::BodyQuat("top_link"),
+                ..base
+            },
+            PegUnplugSide => TaskSpec {
+                name: "metaworld_peg_unplug_side",
+                model_file: model_files::METAWORLD_PEG_UNPLUG_SIDE,
+                rand_low: &[-0.25, 0.6, -0.001],
+                rand_high: &[-0.15, 0.8, 0.001],
+                // The socket's box + (0.194, 0, 0.131).
+                goal_low: [-0.056, 0.6, 0.13],
+                goal_high: [0.044, 0.8, 0.132],
+                obj_pos: PosSource::Site("pegEnd"),
+                obj_quat: QuatSource::BodyQuat("plug1"),
+                ..base
+            },
+            ShelfPlace => TaskSpec {
+                name: "metaworld_shelf_place",
+                model_file: model_files::METAWORLD_SHELF_PLACE,
+                hand_init: HAND_MID_F32,
+                rand_low: &[-0.1, 0.5, 0.019, -0.1, 0.8, 0.299],
+                rand_high: &[0.1, 0.6, 0.021, 0.1, 0.9, 0.301],
+                goal_low: [-0.1, 0.8, 0.299],
+                goal_high: [0.1, 0.9, 0.301],
+                min_xy_separation: 0.1,
+                ..base
+            },
+            Hammer => TaskSpec {
+                name: "metaworld_hammer",
+                model_file: model_files::METAWORLD_HAMMER,
+                hand_init: [0.0, 0.4, 0.2],
+                rand_low: &[-0.1, 0.4, 0.0],
+                rand_high: &[0.1, 0.5, 0.0],
+                goal_low: [0.2399, 0.7399, 0.109],
+                goal_high: [0.2401, 0.7401, 0.111],
+                obj_pos: PosSource::Body("hammer", [0.0; 3]),
+                obj_quat: QuatSource::BodyQuat("hammer"),
+                ..base
+            },
+            LeverPull => TaskSpec {
+                name: "metaworld_lever_pull",
+                model_file: model_files::METAWORLD_LEVER_PULL,
+                hand_init: HAND_NEAR_F32,
+                mocap_low: FAUCET_HAND_LOW,
+                rand_low: &[-0.1, 0.7, 0.0],
+                rand_high: &[0.1, 0.8, 0.0],
+                goal_low: FAUCET_HAND_LOW,
+                obj_pos: PosSource::Site("leverStart"),
+                obj_quat: QuatSource::GeomMat("objGeom"),
+                ..base
+            },
+            Disassemble => TaskSpec {
+                name: "metaworld_disassemble",
+                model_file: model_files::METAWORLD_ASSEMBLY,
+                hand_init: HAND_NEAR_F32,
+                rand_low: &[0.0, 0.6, 0.025, -0.1, 0.6, 0.1699],
+                rand_high: &[0.1, 0.75, 0.02501, 0.1, 0.75, 0.1701],
+                goal_low: [-0.1, 0.6, 0.1749],
+                goal_high: [0.1, 0.75, 0.1751],
+                min_xy_separation: 0.1,
+                obj_pos: PosSource::Site("RoundNut-8"),
+                obj_quat: QuatSource::BodyQuat("RoundNut"),
+                ..base
+            },
+            Assembly => TaskSpec {
+                name: "metaworld_assembly",
+                model_file: model_files::METAWORLD_ASSEMBLY,
+                hand_init: HAND_MID_F32,
+                rand_low: &[0.0, 0.6, 0.02, -0.1, 0.75, 0.1],
+                rand_high: &[0.0, 0.6, 0.02, 0.1, 0.85, 0.1],
+                goal_low: [-0.1, 0.75, 0.1],
+                goal_high: [0.1, 0.85, 0.1],
+                min_xy_separation: 0.1,
+                obj_pos: PosSource::Site("RoundNut-8"),
+                obj_quat: QuatSource::BodyQuat("RoundNut"),
+                ..base
+            },
         }
     }
 
@@ -768,6 +911,15 @@ pub struct MwState {
     /// A pad touches the main object (from the contacts of the last substep; stick-push
     /// only).
     pub touching: bool,
+    /// The object's quaternion as observed (box-close's lid, the hammer: w x y z as
+    /// MuJoCo stores it).
+    pub obj_quat: [f64; 4],
+    /// A joint the reward reads (hammer: the nail's slide, m; lever-pull: the lever's
+    /// hinge, rad; else 0).
+    pub obj_joint: f64,
+    /// A second point the reward reads (disassemble, assembly: the nut's centre, site
+    /// `RoundNut`).
+    pub aux: [f64; 3],
 }
 
 /// What the rewards read that is fixed at reset (m).
@@ -872,6 +1024,15 @@ pub fn evaluate(task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
         MetaWorldTask::StickPull => stick_pull(s, e),
         MetaWorldTask::Basketball => basketball(s, e),
         MetaWorldTask::BinPicking => bin_picking(s, e),
+        MetaWorldTask::DoorLock => door_lock(s, e),
+        MetaWorldTask::DoorUnlock => door_unlock(s, e),
+        MetaWorldTask::BoxClose => box_close(s, e),
+        MetaWorldTask::PegUnplugSide => peg_unplug_side(s, e),
+        MetaWorldTask::ShelfPlace => shelf_place(s, e),
+        MetaWorldTask::Hammer => hammer(s, e),
+        MetaWorldTask::LeverPull => lever_pull(s, e),
+        MetaWorldTask::Disassemble => disassemble(s, e),
+        MetaWorldTask::Assembly => assembly(s, e),
     }
 }
 
@@ -2297,6 +2458,417 @@ pub fn bin_picking(s: &MwState, e: &MwEpisode) -> MwEval {
     }
 }
 
+/// The lock bar's travel that the door-lock rewards use as their press margin (m).
+pub const LOCK_LENGTH: f64 = 0.1;
+/// Door-lock and -unlock succeed within this of the goal (m, in z resp. x).
+pub const LOCK_SUCCESS: f64 = 0.02;
+/// Door-unlock's "shoulder" point relative to the hand (m).
+pub const UNLOCK_SHOULDER_OFFSET: [f64; 3] = [0.0, 0.055, 0.07];
+/// Door-lock's and -unlock's distance scale (the lock bar is long in x).
+pub const LOCK_SCALE: [f64; 3] = [0.25, 1.0, 0.5];
+
+/// Door-lock: `2 · H(max(opening, 0), near) + 8 · pressed`; near is a long tail of the
+/// left pad's distance to the lock's site scaled by (0.25, 1, 0.5) in (0, 0.01), margin
+/// that of the pad after the hand reset; pressed a long tail of the site's z distance to
+/// the goal in (0, 0.005), margin 0.1. Success at a z distance ≤ 0.02.
+pub fn door_lock(s: &MwState, e: &MwEpisode) -> MwEval {
+    let tcp_to_obj = scaled_dist(s.obj, s.left_pad, LOCK_SCALE);
+    let tcp_to_obj_init = scaled_dist(s.obj, e.init_left_pad, LOCK_SCALE);
+    let obj_to_target = (e.target[2] - s.obj[2]).abs();
+    let near = tolerance(tcp_to_obj, (0.0, 0.01), tcp_to_obj_init, Sigmoid::LongTail);
+    let pressed = tolerance(obj_to_target, (0.0, 0.005), LOCK_LENGTH, Sigmoid::LongTail);
+    MwEval {
+        reward: 2.0 * hamacher_product(s.gripper_opening.max(0.0), near) + 8.0 * pressed,
+        success: obj_to_target <= LOCK_SUCCESS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: near,
+        in_place: pressed,
+    }
+}
+
+/// Door-unlock: `2 · ready + 8 · pushed`; ready is a long tail of the distance from the
+/// hand's "shoulder" (hand + (0, 0.055, 0.07)) to the lock's site, scaled by (0.25, 1,
+/// 0.5), in (0, 0.02), margin the same for the TCP and the lock at reset; pushed a long
+/// tail of the site's x distance to the goal in (0, 0.005), margin 0.1. Success at an x
+/// distance ≤ 0.02.
+pub fn door_unlock(s: &MwState, e: &MwEpisode) -> MwEval {
+    let shoulder = scaled_dist(add3(s.hand, UNLOCK_SHOULDER_OFFSET), s.obj, LOCK_SCALE);
+    let shoulder_init = scaled_dist(
+        add3(e.init_tcp, UNLOCK_SHOULDER_OFFSET),
+        e.obj_init,
+        LOCK_SCALE,
+    );
+    let ready = tolerance(shoulder, (0.0, 0.02), shoulder_init, Sigmoid::LongTail);
+    let obj_to_target = (e.target[0] - s.obj[0]).abs();
+    let pushed = tolerance(obj_to_target, (0.0, 0.005), LOCK_LENGTH, Sigmoid::LongTail);
+    MwEval {
+        reward: 2.0 * ready + 8.0 * pushed,
+        success: obj_to_target <= LOCK_SUCCESS,
+        obj_to_target,
+        tcp_to_obj: shoulder,
+        grasp_reward: ready,
+        in_place: pushed,
+    }
+}
+
+/// The lid's upright quaternion (w x y z) as box-close's reward states it.
+pub const LID_UPRIGHT_QUAT: [f64; 4] = [0.707, 0.0, 0.0, 0.707];
+/// Box-close succeeds when the lid is closer than this to the goal (m).
+pub const BOX_CLOSE_SUCCESS: f64 = 0.08;
+
+/// Box-close: `(2 · H(grab, ready) + 8 · lifted) · upright`, with 10 in place of the sum
+/// once the lid is within 0.08 of the goal (the success). grab = (a₃ + 1) / 2; ready =
+/// H(above the floor of a funnel round the lid's handle (lid + (0, 0, 0.02)), long tail of
+/// ‖hand − handle‖ in (0, 0.02), margin 0.5); lifted = 0.2 once the handle is above
+/// 0.04, plus 0.8 · long tail of ‖(goal − handle) ⊙ (1, 1, 3)‖ in (0, 0.05), margin 0.25;
+/// upright = max(1 − ‖q − (0.707, 0, 0, 0.707)‖ / 0.2, 0) of the lid's quaternion q.
+pub fn box_close(s: &MwState, e: &MwEpisode) -> MwEval {
+    let grab = ((s.grip.clamp(-1.0, 1.0) + 1.0) / 2.0).clamp(0.0, 1.0);
+    let q_err = (0..4)
+        .map(|k| (s.obj_quat[k] - LID_UPRIGHT_QUAT[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let upright = (1.0 - q_err / 0.2).max(0.0);
+    let hand = s.hand;
+    let lid = add3(s.obj, [0.0, 0.0, 0.02]);
+    const THRESHOLD: f64 = 0.02;
+    let radius = ((hand[0] - lid[0]).powi(2) + (hand[1] - lid[1]).powi(2)).sqrt();
+    let floor = if radius <= THRESHOLD {
+        0.0
+    } else {
+        0.04 * (radius - THRESHOLD).ln() + 0.4
+    };
+    let above_floor = if hand[2] >= floor {
+        1.0
+    } else {
+        tolerance(floor - hand[2], (0.0, 0.01), floor / 2.0, Sigmoid::LongTail)
+    };
+    let at_handle = tolerance(dist3(hand, lid), (0.0, 0.02), 0.5, Sigmoid::LongTail);
+    let ready = hamacher_product(above_floor, at_handle);
+    let lifted = 0.2 * f64::from(u8::from(lid[2] > 0.04))
+        + 0.8
+            * tolerance(
+                scaled_dist(e.target, lid, [1.0, 1.0, 3.0]),
+                (0.0, 0.05),
+                0.25,
+                Sigmoid::LongTail,
+            );
+    let obj_to_target = dist3(s.obj, e.target);
+    let success = obj_to_target < BOX_CLOSE_SUCCESS;
+    let reward = if success {
+        10.0
+    } else {
+        2.0 * hamacher_product(grab, ready) + 8.0 * lifted
+    };
+    MwEval {
+        reward: reward * upright,
+        success,
+        obj_to_target,
+        tcp_to_obj: dist3(hand, lid),
+        grasp_reward: grab,
+        in_place: lifted,
+    }
+}
+
+/// How far peg-unplug-side's goal lies beside the plug's start (m, along +x).
+pub const UNPLUG_DIST: f64 = 0.15;
+
+/// Peg-unplug-side: `2 · caging` (high density, object radius 0.025, pad threshold 0.05,
+/// xz threshold 0.005, desired effort 0.8); once the gripper is open beyond 0.5, the plug
+/// has moved 0.015 along +x and the TCP is within 0.035 of it `1 + 2 · caging + 5 ·
+/// in_place` (in place in (0, 0.05), margin from the plug's end at reset); 10 within 0.05
+/// of the goal; success at ≤ 0.07.
+pub fn peg_unplug_side(s: &MwState, e: &MwEpisode) -> MwEval {
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    let obj_to_target = dist3(s.obj, e.target);
+    let grasped = gripper_caging_reward(
+        &CagingParams {
+            obj_radius: 0.025,
+            pad_success_thresh: 0.05,
+            object_reach_radius: 0.01,
+            xz_thresh: 0.005,
+            desired_gripper_effort: 0.8,
+            density: CagingDensity::High,
+        },
+        &caging_state(s, e),
+    );
+    let in_place = tolerance(
+        obj_to_target,
+        (0.0, TARGET_RADIUS),
+        dist3(e.obj_init, e.target),
+        Sigmoid::LongTail,
+    );
+    let pulled = s.gripper_opening > 0.5 && s.obj[0] - e.obj_init[0] > 0.015;
+    let mut reward = 2.0 * grasped;
+    if pulled && tcp_to_obj < 0.035 {
+        reward = 1.0 + 2.0 * grasped + 5.0 * in_place;
+    }
+    if obj_to_target <= TARGET_RADIUS {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: grasped,
+        in_place,
+    }
+}
+
+/// Shelf-place: `H(caging, in_place)` (caging plain, object radius 0.02, pad threshold
+/// 0.05, xz threshold 0.01; in place in (0, 0.05), margin from the block's start); below
+/// the shelf's board (0 < z < 0.24) within 0.15 of the goal in x, in place is reduced by
+/// H(y progress over the 0.15 in front of the goal, (0.24 − z) / 0.24) there and set to 0
+/// behind the goal's y; lifted (> 0.01 above its start) next to the TCP (< 0.025) with the
+/// gripper open `+1 + 5 · in_place`; 10 within 0.05 of the goal; success at ≤ 0.07.
+pub fn shelf_place(s: &MwState, e: &MwEpisode) -> MwEval {
+    let obj = s.obj;
+    let target = e.target;
+    let obj_to_target = dist3(obj, target);
+    let tcp_to_obj = dist3(obj, s.tcp);
+    let mut in_place = tolerance(
+        obj_to_target,
+        (0.0, TARGET_RADIUS),
+        dist3(e.obj_init, target),
+        Sigmoid::LongTail,
+    );
+    let grasped = gripper_caging_reward(
+        &CagingParams {
+            obj_radius: 0.02,
+            pad_success_thresh: 0.05,
+            object_reach_radius: 0.01,
+            xz_thresh: 0.01,
+            desired_gripper_effort: 1.0,
+            density: CagingDensity::Plain,
+        },
+        &caging_state(s, e),
+    );
+    let mut reward = hamacher_product(grasped, in_place);
+    let below_board = 0.0 < obj[2] && obj[2] < 0.24;
+    let in_x = target[0] - 0.15 < obj[0] && obj[0] < target[0] + 0.15;
+    let front = target[1] - 3.0 * TARGET_RADIUS;
+    if below_board && in_x && front < obj[1] && obj[1] < target[1] {
+        let z_scaling = (0.24 - obj[2]) / 0.24;
+        let y_scaling = (obj[1] - front) / (3.0 * TARGET_RADIUS);
+        in_place = (in_place - hamacher_product(y_scaling, z_scaling)).clamp(0.0, 1.0);
+    }
+    if below_board && in_x && obj[1] > target[1] {
+        in_place = 0.0;
+    }
+    if tcp_to_obj < 0.025 && s.gripper_opening > 0.0 && obj[2] - 0.01 > e.obj_init[2] {
+        reward += 1.0 + 5.0 * in_place;
+    }
+    if obj_to_target < TARGET_RADIUS {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
+        obj_to_target,
+        tcp_to_obj,
+        grasp_reward: grasped,
+        in_place,
+    }
+}
+
+/// The hammer's handle length (m): within half of it in x the handle counts as caged.
+pub const HAMMER_HANDLE_LENGTH: f64 = 0.14;
+/// Hammer succeeds once the nail's slide passed this (m; its range is 0.1).
+pub const NAIL_SUCCESS: f64 = 0.09;
+/// The hammer head's striking point relative to the hammer's body (m).
+pub const HAMMER_HEAD_OFFSET: [f64; 3] = [0.16, 0.06, 0.0];
+
+/// Hammer: `(2 · caging + 6 · in_place) · level`, 10 in its place on success if it
+/// exceeds 5. Caging (high density, object radius 0.015, pad threshold 0.02, xz threshold
+/// 0.01) of the handle point whose x is the hand's while within half the handle's length
+/// of the hammer's; in place = 0.1 once the head (hammer + (0.16, 0.06, 0)) is above 0.02
+/// plus 0.9 · long tail of ‖goal − head‖ in (0, 0.02), margin 0.2; level = max(1 − ‖q −
+/// (1, 0, 0, 0)‖ / 0.4, 0) of the hammer's quaternion. Success once the nail's slide
+/// exceeds 0.09.
+pub fn hammer(s: &MwState, e: &MwEpisode) -> MwEval {
+    let hand = s.hand;
+    let head = add3(s.obj, HAMMER_HEAD_OFFSET);
+    let mut handle = s.obj;
+    if (s.obj[0] - hand[0]).abs() < HAMMER_HANDLE_LENGTH / 2.0 {
+        handle[0] = hand[0];
+    }
+    let q_err = (0..4)
+        .map(|k| (s.obj_quat[k] - [1.0, 0.0, 0.0, 0.0][k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let level = (1.0 - q_err / 0.4).max(0.0);
+    let grab = gripper_caging_reward(
+        &CagingParams {
+            obj_radius: 0.015,
+            pad_success_thresh: 0.02,
+            object_reach_radius: 0.01,
+            xz_thresh: 0.01,
+            desired_gripper_effort: 1.0,
+            density: CagingDensity::High,
+        },
+        &CagingState {
+            obj: handle,
+            ..caging_state(s, e)
+        },
+    );
+    let to_goal = dist3(e.target, head);
+    let in_place = 0.1 * f64::from(u8::from(head[2] > 0.02))
+        + 0.9 * tolerance(to_goal, (0.0, 0.02), 0.2, Sigmoid::LongTail);
+    let mut reward = (2.0 * grab + 6.0 * in_place) * level;
+    let success = s.obj_joint > NAIL_SUCCESS;
+    if success && reward > 5.0 {
+        reward = 10.0;
+    }
+    MwEval {
+        reward,
+        success,
+        obj_to_target: to_goal,
+        tcp_to_obj: dist3(s.tcp, handle),
+        grasp_reward: grab,
+        in_place,
+    }
+}
+
+/// The lever's length from its hinge to the handle (m).
+pub const LEVER_RADIUS: f64 = 0.2;
+/// Lever-pull's "shoulder" point relative to the hand (m).
+pub const LEVER_SHOULDER_OFFSET: [f64; 3] = [0.0, 0.055, 0.07];
+/// Lever-pull succeeds when −θ is within this of π/2 (rad).
+pub const LEVER_SUCCESS: f64 = std::f64::consts::PI / 24.0;
+
+/// Lever-pull: `10 · H(ready, in_place)`; ready is a long tail of the distance from the
+/// hand's "shoulder" (hand + (0, 0.055, 0.07)) to the lever's handle, scaled by (4, 1,
+/// 4), in (0, 0.02), margin the same at reset (`aux_init`: the handle at reset, lever +
+/// (0.12, −0.2, 0.25)); in place a long tail of the handle's distance to the goal (the
+/// lever + (0.12, 0, 0.45), straight up) in (0, 0.04), margin from the handle at reset.
+/// Success when −θ of the lever's hinge is within π/24 of π/2 (`obj_to_target` reports
+/// that angle error).
+pub fn lever_pull(s: &MwState, e: &MwEpisode) -> MwEval {
+    let scale = [4.0, 1.0, 4.0];
+    let shoulder = scaled_dist(add3(s.hand, LEVER_SHOULDER_OFFSET), s.obj, scale);
+    let shoulder_init = scaled_dist(add3(e.init_tcp, LEVER_SHOULDER_OFFSET), e.aux_init, scale);
+    let ready = tolerance(shoulder, (0.0, 0.02), shoulder_init, Sigmoid::LongTail);
+    let lever_error = (-s.obj_joint - std::f64::consts::FRAC_PI_2).abs();
+    let in_place = tolerance(
+        dist3(s.obj, e.target),
+        (0.0, 0.04),
+        dist3(e.aux_init, e.target),
+        Sigmoid::LongTail,
+    );
+    MwEval {
+        reward: 10.0 * hamacher_product(ready, in_place),
+        success: lever_error <= LEVER_SUCCESS,
+        obj_to_target: lever_error,
+        tcp_to_obj: shoulder,
+        grasp_reward: ready,
+        in_place,
+    }
+}
+
+/// The nut's handle length the caging threshold uses (m): within half of it in x the
+/// handle point takes the hand's x.
+pub const WRENCH_HANDLE_LENGTH: f64 = 0.02;
+/// The nut's upright quaternion (w x y z): turned by 90° about z, as the model places it.
+pub const NUT_UPRIGHT_QUAT: [f64; 4] = [0.707, 0.0, 0.0, 0.707];
+
+/// The nut tasks' shared parts: the caging reward of the handle point (x snapped to the
+/// hand's within half the handle length) and the upright factor max(1 − ‖q − (0.707, 0,
+/// 0, 0.707)‖ / 0.4, 0).
+fn nut_grab_and_upright(s: &MwState, e: &MwEpisode, density: CagingDensity) -> (f64, f64) {
+    let mut handle = s.obj;
+    if (s.obj[0] - s.hand[0]).abs() < WRENCH_HANDLE_LENGTH / 2.0 {
+        handle[0] = s.hand[0];
+    }
+    let q_err = (0..4)
+        .map(|k| (s.obj_quat[k] - NUT_UPRIGHT_QUAT[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let upright = (1.0 - q_err / 0.4).max(0.0);
+    let grab = gripper_caging_reward(
+        &CagingParams {
+            obj_radius: 0.015,
+            pad_success_thresh: 0.02,
+            object_reach_radius: 0.01,
+            xz_thresh: 0.01,
+            desired_gripper_effort: 1.0,
+            density,
+        },
+        &CagingState {
+            obj: handle,
+            ..caging_state(s, e)
+        },
+    );
+    (grab, upright)
+}
+
+/// Disassemble: `(2 · caging + 6 · in_place) · upright` (caging high density, object
+/// radius 0.015, pad threshold 0.02, xz threshold 0.01, of the handle's end); in place =
+/// 0.1 once the nut's centre is above 0.02 plus 0.9 · long tail of its distance to the
+/// goal + (0, 0, 0.1) in (0, 0.02), margin 0.2. Success (and 10) once the handle's end is
+/// above the goal's height (0.15 above the nut's start).
+pub fn disassemble(s: &MwState, e: &MwEpisode) -> MwEval {
+    let (grab, upright) = nut_grab_and_upright(s, e, CagingDensity::High);
+    let center = s.aux;
+    let to_goal = dist3(add3(e.target, [0.0, 0.0, 0.1]), center);
+    let in_place = 0.1 * f64::from(u8::from(center[2] > 0.02))
+        + 0.9 * tolerance(to_goal, (0.0, 0.02), 0.2, Sigmoid::LongTail);
+    let success = s.obj[2] > e.target[2];
+    MwEval {
+        reward: if success {
+            10.0
+        } else {
+            (2.0 * grab + 6.0 * in_place) * upright
+        },
+        success,
+        obj_to_target: (e.target[2] - s.obj[2]).max(0.0),
+        tcp_to_obj: dist3(s.tcp, s.obj),
+        grasp_reward: grab,
+        in_place,
+    }
+}
+
+/// Assembly: `(2 · caging + 6 · in_place) · upright` (caging medium density, otherwise as
+/// disassemble), 10 on success: the nut's centre within 0.02 of the peg's top (the goal)
+/// in xy and below it. In place = 0.1 once lifted (centre above 0.02, or aligned) plus 0.9
+/// · long tail of ‖(xy offset, height error) ⊙ (1, 1, 3)‖ in (0, 0.02), margin 0.4, where
+/// the wanted height is a funnel round the peg: 0 within 0.01 (0.02 once aligned and
+/// below the top) of the peg's axis, 0.02 ln(r − that) + 0.2 outside.
+pub fn assembly(s: &MwState, e: &MwEpisode) -> MwEval {
+    let (grab, upright) = nut_grab_and_upright(s, e, CagingDensity::Medium);
+    let center = s.aux;
+    let err = [
+        e.target[0] - center[0],
+        e.target[1] - center[1],
+        e.target[2] - center[2],
+    ];
+    let radius = (err[0] * err[0] + err[1] * err[1]).sqrt();
+    let success = radius < 0.02 && err[2] > 0.0;
+    let threshold = if success { 0.02 } else { 0.01 };
+    let height = if radius > threshold {
+        0.02 * (radius - threshold).ln() + 0.2
+    } else {
+        0.0
+    };
+    let scaled = (err[0].powi(2) + err[1].powi(2) + (3.0 * (height - center[2])).powi(2)).sqrt();
+    let lifted = center[2] > 0.02 || radius < threshold;
+    let in_place = 0.1 * f64::from(u8::from(lifted))
+        + 0.9 * tolerance(scaled, (0.0, 0.02), 0.4, Sigmoid::LongTail);
+    MwEval {
+        reward: if success {
+            10.0
+        } else {
+            (2.0 * grab + 6.0 * in_place) * upright
+        },
+        success,
+        obj_to_target: radius,
+        tcp_to_obj: dist3(s.tcp, s.obj),
+        grasp_reward: grab,
+        in_place,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -3455,5 +4027,384 @@ mod tests {
         };
         let r = bin_picking(&done, &e);
         assert!(r.success && r.reward == 10.0, "{r:?}");
+    }
+    #[test]
+    fn door_lock_pays_the_press_in_z_and_succeeds_within_two_cm() {
+        let e = MwEpisode {
+            target: [0.1, 0.686, 0.111],
+            ..episode()
+        };
+        // The bar level, the left pad on its site, the gripper open: near = 1, H(1, 1) =
+        // 1; pressed at d = (0.11 − 0.005)/0.1.
+        let level = MwState {
+            obj: [0.185, 0.686, 0.221],
+            left_pad: [0.185, 0.686, 0.221],
+            gripper_opening: 1.0,
+            ..MwState::default()
+        };
+        let r = door_lock(&level, &e);
+        let want = 2.0 + 8.0 * lt(0.105 / 0.1);
+        assert!((r.reward - want).abs() < TOL, "{r:?} vs {want}");
+        assert!(!r.success);
+        // Turned down to 0.019 above the goal, gripper shut (no near term), the pad 0.4 m
+        // off in x (scaled: 0.1; margin: the scaled offset from the pad at reset).
+        let down = MwState {
+            obj: [0.185, 0.686, 0.13],
+            left_pad: [0.585, 0.686, 0.13],
+            gripper_opening: 0.0,
+            ..MwState::default()
+        };
+        let r = door_lock(&down, &e);
+        assert!(r.success, "{r:?}");
+        assert!((r.reward - 8.0 * lt(0.014 / 0.1)).abs() < TOL, "{r:?}");
+        let margin =
+            ((0.185f64 * 0.25).powi(2) + 0.066f64.powi(2) + (0.07f64 * 0.5).powi(2)).sqrt();
+        assert!((r.tcp_to_obj - 0.1).abs() < TOL, "{r:?}");
+        assert!(
+            (r.grasp_reward - lt((0.1 - 0.01) / margin)).abs() < TOL,
+            "{r:?}"
+        );
+        let miss = MwState {
+            obj: [0.185, 0.686, 0.132],
+            ..down
+        };
+        assert!(!door_lock(&miss, &e).success);
+    }
+
+    #[test]
+    fn door_unlock_pays_the_shoulder_and_the_push_in_x() {
+        let e = MwEpisode {
+            target: [0.2, 0.686, 0.211],
+            obj_init: [0.1, 0.726, 0.211],
+            init_tcp: [0.0, 0.6, 0.2],
+            ..episode()
+        };
+        // The shoulder (hand + (0, 0.055, 0.07)) on the lock's site: ready 1; the site
+        // 0.1 from the goal in x.
+        let obj = [0.1, 0.686, 0.121];
+        let s = MwState {
+            obj,
+            hand: [0.1, 0.631, 0.051],
+            ..MwState::default()
+        };
+        let r = door_unlock(&s, &e);
+        let want = 2.0 + 8.0 * lt(0.095 / 0.1);
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        assert!(!r.success);
+        // The hand 0.1 m lower: scaled distance 0.05, margin the scaled shoulder–lock
+        // offset at reset (−0.1, −0.071, 0.059) ⊙ (0.25, 1, 0.5); the site 0.015 from the
+        // goal: success.
+        let s = MwState {
+            obj: [0.185, 0.686, 0.2],
+            hand: [0.185, 0.631, 0.03],
+            ..MwState::default()
+        };
+        let r = door_unlock(&s, &e);
+        let margin = (0.025f64.powi(2) + 0.071f64.powi(2) + 0.0295f64.powi(2)).sqrt();
+        let want = 2.0 * lt((0.05 - 0.02) / margin) + 8.0 * lt(0.01 / 0.1);
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        assert!(r.success);
+    }
+
+    #[test]
+    fn box_close_is_scaled_by_the_lid_being_upright() {
+        let e = MwEpisode {
+            target: [0.0, 0.75, 0.133],
+            ..episode()
+        };
+        let upright = [0.707, 0.0, 0.0, 0.707];
+        // On the box, 0.07 below the goal: success, 10 · upright (1).
+        let closed = MwState {
+            obj: [0.0, 0.75, 0.063],
+            obj_quat: upright,
+            ..MwState::default()
+        };
+        let r = box_close(&closed, &e);
+        assert!(r.success && (r.reward - 10.0).abs() < TOL, "{r:?}");
+        // Not turned by 90° about z (identity): error ‖(0.293, 0, 0, −0.707)‖ > 0.2 → 0.
+        let flipped = MwState {
+            obj_quat: [1.0, 0.0, 0.0, 0.0],
+            ..closed
+        };
+        let r = box_close(&flipped, &e);
+        assert!(r.success && r.reward == 0.0, "{r:?}");
+        // Lifted 0.03 (handle point at 0.05 > 0.04), the hand on the handle point, grip
+        // closed: 2 · H(1, H(1, 1)) + 8 · (0.2 + 0.8 · lt) with the (1, 1, 3)-scaled error
+        // ‖(0, 0.25, 3 · 0.083)‖.
+        let held = MwState {
+            obj: [0.0, 0.5, 0.03],
+            hand: [0.0, 0.5, 0.05],
+            grip: 1.0,
+            obj_quat: upright,
+            ..MwState::default()
+        };
+        let r = box_close(&held, &e);
+        let err = (0.25f64.powi(2) + 0.249f64.powi(2)).sqrt();
+        let want = 2.0 + 8.0 * (0.2 + 0.8 * lt((err - 0.05) / 0.25));
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        assert!(!r.success);
+        // Tilted by 0.1 in the quaternion: upright 0.5 halves the reward.
+        let tilted = MwState {
+            obj_quat: [0.707, 0.0, 0.1, 0.707],
+            ..held
+        };
+        let r2 = box_close(&tilted, &e);
+        assert!((r2.reward - 0.5 * want).abs() < 1e-9, "{r2:?}");
+    }
+
+    #[test]
+    fn peg_unplug_side_pays_the_pull_bonus_once_the_plug_moved() {
+        let e = MwEpisode {
+            target: [-0.05, 0.7, 0.131],
+            obj_init: [-0.16, 0.7, 0.131],
+            ..episode()
+        };
+        // Pulled 0.045 along +x, 0.065 from the goal, TCP on it, gripper open 0.6:
+        // 1 + 2 · caging + 5 · in_place (margin 0.11), and a success (≤ 0.07).
+        let pulled = MwState {
+            obj: [-0.115, 0.7, 0.131],
+            tcp: [-0.115, 0.7, 0.131],
+            gripper_opening: 0.6,
+            ..MwState::default()
+        };
+        let r = peg_unplug_side(&pulled, &e);
+        let in_place = lt(0.015 / 0.11);
+        assert!((r.in_place - in_place).abs() < 1e-9, "{r:?}");
+        let want = 1.0 + 2.0 * r.grasp_reward + 5.0 * in_place;
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        assert!(r.success);
+        // Gripper at 0.4 (not beyond 0.5): only 2 · caging.
+        let pinched = MwState {
+            gripper_opening: 0.4,
+            ..pulled
+        };
+        let r = peg_unplug_side(&pinched, &e);
+        assert!((r.reward - 2.0 * r.grasp_reward).abs() < TOL, "{r:?}");
+        let out = MwState {
+            obj: [-0.06, 0.7, 0.131],
+            ..pulled
+        };
+        let r = peg_unplug_side(&out, &e);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
+    }
+
+    #[test]
+    fn shelf_place_damps_in_place_under_the_board() {
+        let e = MwEpisode {
+            target: [0.0, 0.85, 0.3],
+            obj_init: [0.0, 0.55, 0.02],
+            ..episode()
+        };
+        let margin = 0.1684f64.sqrt();
+        let d = 0.0424f64.sqrt();
+        let in_place = lt((d - 0.05) / margin);
+        // Lifted, in front of the shelf under its board (y 0.05 into the 0.15 before the
+        // goal, z 0.12): in place − H(1/3, 1/2) = in place − 0.25 in the bonus; the product
+        // term keeps the undamped value.
+        let held = MwState {
+            obj: [0.0, 0.75, 0.12],
+            tcp: [0.0, 0.75, 0.12],
+            gripper_opening: 0.5,
+            ..MwState::default()
+        };
+        let r = shelf_place(&held, &e);
+        let want = hamacher_product(r.grasp_reward, in_place) + 1.0 + 5.0 * (in_place - 0.25);
+        assert!((r.reward - want).abs() < 1e-9, "{r:?} vs {want}");
+        assert!(!r.success);
+        // Behind the goal's y under the board: in place 0.
+        let behind = MwState {
+            obj: [0.0, 0.9, 0.12],
+            tcp: [0.0, 0.9, 0.12],
+            ..held
+        };
+        let r = shelf_place(&behind, &e);
+        assert_eq!(r.in_place, 0.0, "{r:?}");
+        let on_board = MwState {
+            obj: [0.0, 0.85, 0.27],
+            ..held
+        };
+        let r = shelf_place(&on_board, &e);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
+    }
+
+    #[test]
+    fn hammer_pays_the_head_at_the_goal_and_needs_the_nail_in() {
+        let e = MwEpisode {
+            target: [0.24, 0.74, 0.11],
+            obj_init: [0.0, 0.45, 0.0],
+            ..episode()
+        };
+        // Head (hammer + (0.16, 0.06, 0)) on the goal, level: in place 0.1 + 0.9; the hand
+        // within 0.07 of the hammer in x, so the caged point takes the hand's x (the TCP
+        // is on it).
+        let s = MwState {
+            obj: [0.08, 0.68, 0.11],
+            obj_quat: [1.0, 0.0, 0.0, 0.0],
+            hand: [0.1, 0.68, 0.16],
+            tcp: [0.1, 0.68, 0.11],
+            obj_joint: 0.08,
+            ..MwState::default()
+        };
+        let r = hammer(&s, &e);
+        assert!(
+            (r.in_place - 1.0).abs() < TOL && r.tcp_to_obj < TOL,
+            "{r:?}"
+        );
+        let want = 2.0 * r.grasp_reward + 6.0;
+        assert!((r.reward - want).abs() < TOL && !r.success, "{r:?}");
+        // The hand 0.12 off in x: the caged point stays at the hammer's x.
+        let far = MwState {
+            hand: [0.2, 0.68, 0.16],
+            ..s
+        };
+        assert!((hammer(&far, &e).tcp_to_obj - 0.02).abs() < TOL);
+        // Nail in beyond 0.09 with a reward above 5: 10.
+        let nailed = MwState {
+            obj_joint: 0.095,
+            ..s
+        };
+        let r = hammer(&nailed, &e);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
+        // Tilted (‖q − (1, 0, 0, 0)‖ = 0.1 √2): the sum scaled by 1 − 0.1 √2 / 0.4, below
+        // 5, so no 10 although the nail is in.
+        let tilted = MwState {
+            obj_quat: [0.9, 0.0, 0.1, 0.0],
+            hand: [0.3, 0.68, 0.3],
+            ..nailed
+        };
+        let r = hammer(&tilted, &e);
+        let level = 1.0 - 0.02f64.sqrt() / 0.4;
+        let want = (2.0 * r.grasp_reward + 6.0) * level;
+        assert!(
+            r.success && (r.reward - want).abs() < 1e-9 && want < 5.0,
+            "{r:?}"
+        );
+    }
+
+    #[test]
+    fn lever_pull_wants_the_lever_up_and_pays_its_handle_at_the_goal() {
+        use std::f64::consts::{FRAC_PI_2, PI};
+        let e = MwEpisode {
+            target: [0.12, 0.75, 0.45],
+            aux_init: [0.12, 0.55, 0.25],
+            init_tcp: [0.0, 0.4, 0.2],
+            ..episode()
+        };
+        let shoulder_under = |obj: [f64; 3]| add3(obj, [0.0, -0.055, -0.07]);
+        // Up (−θ = π/2), the handle at the goal, the shoulder on it: 10 · H(1, 1).
+        let up = MwState {
+            obj: e.target,
+            hand: shoulder_under(e.target),
+            obj_joint: -FRAC_PI_2,
+            ..MwState::default()
+        };
+        let r = lever_pull(&up, &e);
+        assert!(r.success && (r.reward - 10.0).abs() < TOL, "{r:?}");
+        // Pressed down by π/2 (the way the hinge turns): no success, in place at the
+        // handle's 0.4 from the goal, margin ‖(0, 0.2, 0.2)‖.
+        let down_obj = [0.12, 0.75, 0.05];
+        let down = MwState {
+            obj: down_obj,
+            hand: shoulder_under(down_obj),
+            obj_joint: FRAC_PI_2,
+            ..MwState::default()
+        };
+        let r = lever_pull(&down, &e);
+        let in_place = lt((0.4 - 0.04) / 0.08f64.sqrt());
+        assert!((r.reward - 10.0 * in_place).abs() < 1e-9, "{r:?}");
+        assert!(!r.success && (r.obj_to_target - PI).abs() < TOL, "{r:?}");
+        // Within π/24 of vertical counts.
+        let nearly = MwState {
+            obj_joint: -1.45,
+            ..up
+        };
+        assert!(lever_pull(&nearly, &e).success);
+        let short = MwState {
+            obj_joint: -1.43,
+            ..up
+        };
+        assert!(!lever_pull(&short, &e).success);
+    }
+
+    #[test]
+    fn disassemble_succeeds_once_the_handle_is_above_the_goal() {
+        let e = MwEpisode {
+            target: [0.05, 0.7, 0.175],
+            obj_init: [0.05, 0.7, 0.025],
+            ..episode()
+        };
+        let upright = [0.707, 0.0, 0.0, 0.707];
+        // The centre at goal + (0, 0, 0.1): in place 0.1 + 0.9; the handle's end just
+        // below the goal's height: no success.
+        let s = MwState {
+            obj: [0.18, 0.7, 0.17],
+            aux: [0.05, 0.7, 0.275],
+            obj_quat: upright,
+            hand: [0.5, 0.7, 0.3],
+            ..MwState::default()
+        };
+        let r = disassemble(&s, &e);
+        assert!((r.in_place - 1.0).abs() < TOL, "{r:?}");
+        assert!((r.reward - (2.0 * r.grasp_reward + 6.0)).abs() < TOL && !r.success);
+        // Not turned as the model places it (identity): upright 0.
+        let turned = MwState {
+            obj_quat: [1.0, 0.0, 0.0, 0.0],
+            ..s
+        };
+        assert_eq!(disassemble(&turned, &e).reward, 0.0);
+        // On the table under the goal: 0.9 · long tail of (0.265 − 0.02)/0.2 only.
+        let down = MwState {
+            aux: [0.05, 0.7, 0.01],
+            ..s
+        };
+        let r = disassemble(&down, &e);
+        assert!((r.in_place - 0.9 * lt(0.245 / 0.2)).abs() < 1e-9, "{r:?}");
+        let off = MwState {
+            obj: [0.18, 0.7, 0.18],
+            ..s
+        };
+        let r = disassemble(&off, &e);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
+    }
+
+    #[test]
+    fn assembly_funnels_the_nut_onto_the_peg() {
+        let e = MwEpisode {
+            target: [0.0, 0.8, 0.1],
+            obj_init: [0.0, 0.6, 0.02],
+            ..episode()
+        };
+        let upright = [0.707, 0.0, 0.0, 0.707];
+        // Centre 0.01 off the peg's axis, below its top: success.
+        let on = MwState {
+            aux: [0.01, 0.8, 0.09],
+            obj: [0.14, 0.8, 0.09],
+            obj_quat: upright,
+            hand: [0.5, 0.8, 0.3],
+            ..MwState::default()
+        };
+        let r = assembly(&on, &e);
+        assert!(r.success && r.reward == 10.0, "{r:?}");
+        // 0.05 off the axis at 0.15: the funnel wants 0.02 ln(0.04) + 0.2.
+        let side = MwState {
+            aux: [0.05, 0.8, 0.15],
+            ..on
+        };
+        let r = assembly(&side, &e);
+        let height = 0.02 * 0.04f64.ln() + 0.2;
+        let scaled = (0.05f64.powi(2) + (3.0 * (height - 0.15)).powi(2)).sqrt();
+        let in_place = 0.1 + 0.9 * lt((scaled - 0.02) / 0.4);
+        assert!((r.in_place - in_place).abs() < 1e-9, "{r:?}");
+        let want = 2.0 * r.grasp_reward + 6.0 * in_place;
+        assert!((r.reward - want).abs() < 1e-9 && !r.success, "{r:?}");
+        // Over the axis but above the top: no success, the funnel's floor 0.
+        let above = MwState {
+            aux: [0.005, 0.8, 0.12],
+            ..on
+        };
+        let r = assembly(&above, &e);
+        let scaled = (0.005f64.powi(2) + 0.36f64.powi(2)).sqrt();
+        assert!(!r.success, "{r:?}");
+        assert!((r.in_place - 0.1 - 0.9 * lt((scaled - 0.02) / 0.4)).abs() < 1e-9);
     }
 }
