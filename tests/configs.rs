@@ -132,6 +132,10 @@ fn the_weight_scale_variant_changes_only_the_weight_scale() {
         same.hyper.weight_scale = base.hyper.weight_scale;
         same.title = base.title.clone();
         assert_eq!(same, base, "{}", path.display());
-        assert!(config.title.ends_with("weight scale 10"), "{}", config.title);
+        assert!(
+            config.title.ends_with("weight scale 10"),
+            "{}",
+            config.title
+        );
     }
 }

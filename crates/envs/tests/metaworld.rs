@@ -391,6 +391,9 @@ fn the_later_tasks_place_objects_and_goals_as_the_reference() {
         assert_eq!([obs[11], obs[12], obs[13]], e.sim().body_pos(nail));
         assert_eq!(&obs[14..18], &e.sim().data().xquat()[nail][..]);
         let q = &obs[14..18];
-        assert!((q.iter().map(|x| x * x).sum::<f64>() - 1.0).abs() < 1e-9, "{q:?}");
+        assert!(
+            (q.iter().map(|x| x * x).sum::<f64>() - 1.0).abs() < 1e-9,
+            "{q:?}"
+        );
     }
 }
