@@ -7,10 +7,10 @@
 //!   the reset (its 250 hand-reset substeps). Before measuring, the bench checks that the
 //!   raw loop ends in the env's state, bit for bit. The ratio is the task's overhead.
 //! - `metaworld_black_box/<task>/threads_<n>`: batches of 16 black-box episodes (ProMP,
-//!   end-effector delta controller, simulation) on n threads.
+//!   end-effector delta controller, simulation) on n threads, for Table 3's eight tasks.
 //!
 //! Run with `cargo bench -p envs --bench metaworld -- --warm-up-time 1 --measurement-time 3`
-//! (every registered Meta-World task; about 6 minutes).
+//! (every registered Meta-World task; about 12 minutes).
 
 use std::hint::black_box;
 
@@ -106,7 +106,17 @@ fn step_based(c: &mut Criterion) {
 fn black_box_episodes(c: &mut Criterion) {
     let mut g = c.benchmark_group("metaworld_black_box");
     g.sample_size(10);
-    for name in ["metaworld_reach_bb", "metaworld_pick_place_bb"] {
+    // Table 3's eight tasks.
+    for name in [
+        "metaworld_reach_bb",
+        "metaworld_push_bb",
+        "metaworld_pick_place_bb",
+        "metaworld_door_open_bb",
+        "metaworld_drawer_close_bb",
+        "metaworld_button_press_bb",
+        "metaworld_window_open_bb",
+        "metaworld_peg_insert_side_bb",
+    ] {
         for threads in [1, 2] {
             let env = envs::make_episodic(name, threads).expect(name);
             let seeds: Vec<u64> = (0..BATCH as u64).collect();
