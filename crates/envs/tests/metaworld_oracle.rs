@@ -64,6 +64,115 @@ struct Memory {
     offset: [f64; 3],
 }
 
+/// Phases 0 and 1 of a move from above: over `above` until the TCP is within `tol` of `at`
+/// in xy, then down to `at` until within `tol` in z, with the gripper command `grip`;
+/// `None` from phase 2 on.
+fn from_above(
+    tcp: [f64; 3],
+    above: [f64; 3],
+    at: [f64; 3],
+    tol: f64,
+    grip: f64,
+    m: &mut Memory,
+) -> Option<[f64; 4]> {
+    match m.phase {
+        0 => {
+            if xy_dist(tcp, at) < tol {
+                m.phase = 1;
+            }
+            Some(toward(tcp, above, grip))
+        }
+        1 => {
+            if (tcp[2] - at[2]).abs() < tol {
+                m.phase = 2;
+            }
+            Some(toward(tcp, at, grip))
+        }
+        _ => None,
+    }
+}
+
+/// A grasp from above: where the fingers close and the point they come down from (m),
+/// the tolerance of the approach and the descent (m), how many steps they close for, and
+/// what to keep in [`Memory::offset`] once closed.
+struct Grasp {
+    at: [f64; 3],
+    above: [f64; 3],
+    tol: f64,
+    close_steps: usize,
+    keep: Option<[f64; 3]>,
+}
+
+impl Grasp {
+    /// Closing at `at`, coming down from `height` above it, tolerance 8 mm, nothing kept.
+    fn over(at: [f64; 3], height: f64, close_steps: usize) -> Self {
+        Self {
+            at,
+            above: add(at, [0.0, 0.0, height]),
+            tol: 0.008,
+            close_steps,
+            keep: None,
+        }
+    }
+
+    /// Phases 0 to 2: [`from_above`] with the fingers open, then closing at the grasp point
+    /// for `close_steps` steps (phase 3 starts with `keep` in the memory's offset); `None`
+    /// from phase 3 on.
+    fn step(&self, tcp: [f64; 3], m: &mut Memory) -> Option<[f64; 4]> {
+        if let Some(a) = from_above(tcp, self.above, self.at, self.tol, -1.0, m) {
+            return Some(a);
+        }
+        if m.phase != 2 {
+            return None;
+        }
+        m.count += 1;
+        if m.count > self.close_steps {
+            m.phase = 3;
+            if let Some(keep) = self.keep {
+                m.offset = keep;
+            }
+        }
+        Some(toward(tcp, self.at, 1.0))
+    }
+}
+
+/// Phases 3 and on of a carry with closed fingers: straight up towards `height` until
+/// `risen`, then to `via` until within `via_tol` of it (in xy only if `via_xy`), then to
+/// `dest`.
+struct Carry {
+    height: f64,
+    risen: bool,
+    via: [f64; 3],
+    via_tol: f64,
+    via_xy: bool,
+    dest: [f64; 3],
+}
+
+impl Carry {
+    fn step(&self, tcp: [f64; 3], m: &mut Memory) -> [f64; 4] {
+        match m.phase {
+            3 => {
+                if self.risen {
+                    m.phase = 4;
+                }
+                toward(tcp, [tcp[0], tcp[1], self.height], 1.0)
+            }
+            4 => {
+                let d = if self.via_xy {
+                    xy_dist(tcp, self.via)
+                } else {
+                    norm(sub(tcp, self.via))
+                };
+                if d < self.via_tol {
+                    m.phase = 5;
+                }
+                toward(tcp, self.via, 1.0)
+            }
+            _ => toward(tcp, self.dest, 1.0),
+        }
+    }
+}
+
 type Controller = fn(&MetaWorld, &[f64], &mut Memory) -> [f64; 4];
 
 /// Runs the seeded episodes; returns the number of successes and, per episode, the
@@ -129,27 +238,10 @@ fn puck(env: &MetaWorld, obs: &[f64], m: &mut Memory, lift: bool) -> [f64; 4] {
     let v = View(obs);
     let tcp = env.tcp();
     let obj = v.obj();
+    if let Some(a) = Grasp::over(obj, 0.1, 12).step(tcp, m) {
+        return a;
+    }
     match m.phase {
-        0 => {
-            let above = add(obj, [0.0, 0.0, 0.1]);
-            if xy_dist(tcp, obj) < 0.008 {
-                m.phase = 1;
-            }
-            toward(tcp, above, -1.0)
-        }
-        1 => {
-            if (tcp[2] - obj[2]).abs() < 0.008 {
-                m.phase = 2;
-            }
-            toward(tcp, obj, -1.0)
-        }
-        2 => {
-            m.count += 1;
-            if m.count > 12 {
-                m.phase = 3;
-            }
-            toward(tcp, obj, 1.0)
-        }
         _ if !lift => toward(tcp, v.goal(), 1.0),
         3 => {
             if obj[2] > 0.08 {
@@ -190,21 +282,9 @@ fn door_open_oracle() {
         let t = [r[1] / len, -r[0] / len, 0.0];
         let scaled = |k: f64| [t[0] * k, t[1] * k, 0.0];
         let behind = add(handle, scaled(-0.04));
-        match m.phase {
-            0 => {
-                if xy_dist(tcp, behind) < 0.015 {
-                    m.phase = 1;
-                }
-                toward(tcp, add(behind, [0.0, 0.0, 0.12]), -1.0)
-            }
-            1 => {
-                if (tcp[2] - behind[2]).abs() < 0.015 {
-                    m.phase = 2;
-                }
-                toward(tcp, behind, -1.0)
-            }
-            _ => toward(tcp, add(handle, scaled(0.06)), 1.0),
-        }
+        let above = add(behind, [0.0, 0.0, 0.12]);
+        from_above(tcp, above, behind, 0.015, -1.0, m)
+            .unwrap_or_else(|| toward(tcp, add(handle, scaled(0.06)), 1.0))
     });
 }
 
@@ -272,21 +352,9 @@ fn window_open_oracle() {
         let v = View(obs);
         let handle = v.obj();
         let behind = add(handle, [-0.04, 0.0, -0.03]);
-        match m.phase {
-            0 => {
-                if xy_dist(tcp, behind) < 0.015 {
-                    m.phase = 1;
-                }
-                toward(tcp, add(behind, [0.0, 0.0, 0.15]), -1.0)
-            }
-            1 => {
-                if (tcp[2] - behind[2]).abs() < 0.015 {
-                    m.phase = 2;
-                }
-                toward(tcp, behind, -1.0)
-            }
-            _ => toward(tcp, [v.goal()[0] + 0.1, behind[1], behind[2]], -1.0),
-        }
+        let above = add(behind, [0.0, 0.0, 0.15]);
+        from_above(tcp, above, behind, 0.015, -1.0, m)
+            .unwrap_or_else(|| toward(tcp, [v.goal()[0] + 0.1, behind[1], behind[2]], -1.0))
     });
 }
 
@@ -302,27 +370,15 @@ fn peg_insert_side_oracle() {
         let head = env
             .sim()
             .site_pos(env.sim().site_id("pegHead").expect("peg head site"));
+        // Below the grasp site; the approach starts 0.12 m above the site itself.
+        let grasp = Grasp {
+            above: add(peg, [0.0, 0.0, 0.12]),
+            ..Grasp::over(add(peg, [0.0, 0.0, -0.015]), 0.0, 20)
+        };
+        if let Some(a) = grasp.step(tcp, m) {
+            return a;
+        }
         match m.phase {
-            0 => {
-                if xy_dist(tcp, peg) < 0.008 {
-                    m.phase = 1;
-                }
-                toward(tcp, add(peg, [0.0, 0.0, 0.12]), -1.0)
-            }
-            1 => {
-                let low = add(peg, [0.0, 0.0, -0.015]);
-                if (tcp[2] - low[2]).abs() < 0.008 {
-                    m.phase = 2;
-                }
-                toward(tcp, low, -1.0)
-            }
-            2 => {
-                m.count += 1;
-                if m.count > 20 {
-                    m.phase = 3;
-                }
-                toward(tcp, add(peg, [0.0, 0.0, -0.015]), 1.0)
-            }
             3 => {
                 if peg[2] > goal[2] {
                     m.phase = 4;
@@ -366,28 +422,9 @@ fn drawer_open_oracle() {
         let tcp = env.tcp();
         let v = View(obs);
         let handle = v.obj();
-        match m.phase {
-            0 => {
-                if xy_dist(tcp, handle) < 0.008 {
-                    m.phase = 1;
-                }
-                toward(tcp, add(handle, [0.0, 0.0, 0.12]), -1.0)
-            }
-            1 => {
-                if (tcp[2] - handle[2]).abs() < 0.008 {
-                    m.phase = 2;
-                }
-                toward(tcp, handle, -1.0)
-            }
-            2 => {
-                m.count += 1;
-                if m.count > 12 {
-                    m.phase = 3;
-                }
-                toward(tcp, handle, 1.0)
-            }
-            _ => toward(tcp, [handle[0], v.goal()[1] - 0.05, handle[2]], 1.0),
-        }
+        Grasp::over(handle, 0.12, 12)
+            .step(tcp, m)
+            .unwrap_or_else(|| toward(tcp, [handle[0], v.goal()[1] - 0.05, handle[2]], 1.0))
     });
 }
 
@@ -399,21 +436,9 @@ fn window_close_oracle() {
         let v = View(obs);
         let handle = v.obj();
         let behind = add(handle, [0.04, 0.0, -0.03]);
-        match m.phase {
-            0 => {
-                if xy_dist(tcp, behind) < 0.015 {
-                    m.phase = 1;
-                }
-                toward(tcp, add(behind, [0.0, 0.0, 0.15]), -1.0)
-            }
-            1 => {
-                if (tcp[2] - behind[2]).abs() < 0.015 {
-                    m.phase = 2;
-                }
-                toward(tcp, behind, -1.0)
-            }
-            _ => toward(tcp, [v.goal()[0] - 0.1, behind[1], behind[2]], -1.0),
-        }
+        let above = add(behind, [0.0, 0.0, 0.15]);
+        from_above(tcp, above, behind, 0.015, -1.0, m)
+            .unwrap_or_else(|| toward(tcp, [v.goal()[0] - 0.1, behind[1], behind[2]], -1.0))
     });
 }
 
@@ -426,22 +451,15 @@ fn over_the_wall(env: &MetaWorld, obs: &[f64], m: &mut Memory) -> [f64; 4] {
     if m.phase < 3 {
         return puck(env, obs, m, true);
     }
-    match m.phase {
-        3 => {
-            if tcp[2] > 0.28 {
-                m.phase = 4;
-            }
-            toward(tcp, [tcp[0], tcp[1], 0.3], 1.0)
-        }
-        4 => {
-            let above = [goal[0], goal[1], 0.3];
-            if norm(sub(tcp, above)) < 0.02 {
-                m.phase = 5;
-            }
-            toward(tcp, above, 1.0)
-        }
-        _ => toward(tcp, goal, 1.0),
+    Carry {
+        height: 0.3,
+        risen: tcp[2] > 0.28,
+        via: [goal[0], goal[1], 0.3],
+        via_tol: 0.02,
+        via_xy: false,
+        dest: goal,
     }
+    .step(tcp, m)
 }
 
 #[test]
@@ -533,21 +551,9 @@ fn door_close_oracle() {
         let t = [-r[1] / len, r[0] / len, 0.0];
         let scaled = |k: f64| [t[0] * k, t[1] * k, 0.0];
         let behind = add(handle, scaled(-0.05));
-        match m.phase {
-            0 => {
-                if xy_dist(tcp, behind) < 0.015 {
-                    m.phase = 1;
-                }
-                toward(tcp, add(behind, [0.0, 0.0, 0.12]), -1.0)
-            }
-            1 => {
-                if (tcp[2] - behind[2]).abs() < 0.015 {
-                    m.phase = 2;
-                }
-                toward(tcp, behind, -1.0)
-            }
-            _ => toward(tcp, add(handle, scaled(0.06)), -1.0),
-        }
+        let above = add(behind, [0.0, 0.0, 0.12]);
+        from_above(tcp, above, behind, 0.015, -1.0, m)
+            .unwrap_or_else(|| toward(tcp, add(handle, scaled(0.06)), -1.0))
     });
 }
 
@@ -782,23 +788,9 @@ fn turn_about_base(env: &MetaWorld, obs: &[f64], m: &mut Memory, ccw: bool, lift
         [r[1] / len, -r[0] / len]
     };
     let at = |k: f64| [tip[0] + k * t[0], tip[1] + k * t[1], tip[2]];
-    match m.phase {
-        0 => {
-            let behind = at(-0.04);
-            if xy_dist(tcp, behind) < 0.01 {
-                m.phase = 1;
-            }
-            toward(tcp, add(behind, [0.0, 0.0, 0.1]), 1.0)
-        }
-        1 => {
-            let behind = at(-0.04);
-            if (tcp[2] - behind[2]).abs() < 0.01 {
-                m.phase = 2;
-            }
-            toward(tcp, behind, 1.0)
-        }
-        _ => toward(tcp, at(0.05), 1.0),
-    }
+    let behind = at(-0.04);
+    from_above(tcp, add(behind, [0.0, 0.0, 0.1]), behind, 0.01, 1.0, m)
+        .unwrap_or_else(|| toward(tcp, at(0.05), 1.0))
 }
 
 #[test]
@@ -852,33 +844,15 @@ fn grasp_and_drag(
     let v = View(obs);
     let tcp = env.tcp();
     let grasp = add(v.obj(), [0.0, 0.0, grip_z]);
-    match m.phase {
-        0 => {
-            if xy_dist(tcp, grasp) < 0.008 {
-                m.phase = 1;
-            }
-            toward(tcp, add(grasp, [0.0, 0.0, 0.1]), -1.0)
-        }
-        1 => {
-            if (tcp[2] - grasp[2]).abs() < 0.008 {
-                m.phase = 2;
-            }
-            toward(tcp, grasp, -1.0)
-        }
-        2 => {
-            m.count += 1;
-            if m.count > 15 {
-                m.phase = 3;
-                m.offset = grasp;
-            }
-            toward(tcp, grasp, 1.0)
-        }
-        _ => {
-            // At the grasp's height, fixed when the fingers closed.
-            let goal = dest(v.goal());
-            toward(tcp, [goal[0], goal[1], m.offset[2]], 1.0)
-        }
-    }
+    let keep = Grasp {
+        keep: Some(grasp),
+        ..Grasp::over(grasp, 0.1, 15)
+    };
+    keep.step(tcp, m).unwrap_or_else(|| {
+        // At the grasp's height, fixed when the fingers closed.
+        let goal = dest(v.goal());
+        toward(tcp, [goal[0], goal[1], m.offset[2]], 1.0)
+    })
 }
 
 /// The block is grasped and dragged back (−y) onto the goal.
@@ -991,26 +965,10 @@ fn coffee_pull_oracle() {
 fn stick_to(env: &MetaWorld, obs: &[f64], m: &mut Memory, height: f64, aim: [f64; 3]) -> [f64; 4] {
     let tcp = env.tcp();
     let grasp = add(View(obs).obj(), [-0.02, 0.0, 0.0]);
+    if let Some(a) = Grasp::over(grasp, 0.1, 15).step(tcp, m) {
+        return a;
+    }
     match m.phase {
-        0 => {
-            if xy_dist(tcp, grasp) < 0.008 {
-                m.phase = 1;
-            }
-            toward(tcp, add(grasp, [0.0, 0.0, 0.1]), -1.0)
-        }
-        1 => {
-            if (tcp[2] - grasp[2]).abs() < 0.008 {
-                m.phase = 2;
-            }
-            toward(tcp, grasp, -1.0)
-        }
-        2 => {
-            m.count += 1;
-            if m.count > 15 {
-                m.phase = 3;
-            }
-            toward(tcp, grasp, 1.0)
-        }
         3 => {
             // Up, and in y in front of the aim point, still short of it in x.
             let to = [tcp[0].min(aim[0] - 0.15), aim[1], height];
@@ -1062,22 +1020,15 @@ fn basketball_oracle() {
         if m.phase < 3 {
             return puck(env, obs, m, true);
         }
-        match m.phase {
-            3 => {
-                if tcp[2] > 0.33 {
-                    m.phase = 4;
-                }
-                toward(tcp, [tcp[0], tcp[1], 0.35], 1.0)
-            }
-            4 => {
-                let above = [goal[0], goal[1], 0.35];
-                if xy_dist(tcp, above) < 0.01 {
-                    m.phase = 5;
-                }
-                toward(tcp, above, 1.0)
-            }
-            _ => toward(tcp, [goal[0], goal[1], 0.3], 1.0),
+        Carry {
+            height: 0.35,
+            risen: tcp[2] > 0.33,
+            via: [goal[0], goal[1], 0.35],
+            via_tol: 0.01,
+            via_xy: true,
+            dest: [goal[0], goal[1], 0.3],
         }
+        .step(tcp, m)
     });
 }
 
@@ -1096,41 +1047,17 @@ fn bin_picking_oracle() {
         let obj = v.obj();
         let cube = [obj[0], obj[1].min(BIN_START_Y + 0.035), obj[2]];
         let goal = v.goal();
-        match m.phase {
-            0 => {
-                if xy_dist(tcp, cube) < 0.008 {
-                    m.phase = 1;
-                }
-                toward(tcp, add(cube, [0.0, 0.0, 0.12]), -1.0)
+        Grasp::over(cube, 0.12, 15).step(tcp, m).unwrap_or_else(|| {
+            Carry {
+                height: 0.15,
+                risen: tcp[2] > 0.14,
+                via: [goal[0], goal[1], 0.15],
+                via_tol: 0.01,
+                via_xy: true,
+                dest: [goal[0], goal[1], 0.03],
             }
-            1 => {
-                if (tcp[2] - cube[2]).abs() < 0.008 {
-                    m.phase = 2;
-                }
-                toward(tcp, cube, -1.0)
-            }
-            2 => {
-                m.count += 1;
-                if m.count > 15 {
-                    m.phase = 3;
-                }
-                toward(tcp, cube, 1.0)
-            }
-            3 => {
-                if tcp[2] > 0.14 {
-                    m.phase = 4;
-                }
-                toward(tcp, [tcp[0], tcp[1], 0.15], 1.0)
-            }
-            4 => {
-                let above = [goal[0], goal[1], 0.15];
-                if xy_dist(tcp, above) < 0.01 {
-                    m.phase = 5;
-                }
-                toward(tcp, above, 1.0)
-            }
-            _ => toward(tcp, [goal[0], goal[1], 0.03], 1.0),
-        }
+            .step(tcp, m)
+        })
     });
 }
 
@@ -1239,42 +1166,23 @@ fn box_close_oracle() {
         let handle = add(lid, [0.0, 0.0, 0.082]);
         let grip_at = add(handle, [0.0, 0.0, -0.02]);
         let goal = v.goal();
-        match m.phase {
-            0 => {
-                if xy_dist(tcp, handle) < 0.008 {
-                    m.phase = 1;
-                }
-                toward(tcp, add(handle, [0.0, 0.0, 0.1]), -1.0)
-            }
-            1 => {
-                if (tcp[2] - grip_at[2]).abs() < 0.008 {
-                    m.phase = 2;
-                }
-                toward(tcp, grip_at, -1.0)
-            }
-            2 => {
-                m.count += 1;
-                if m.count > 15 {
-                    m.phase = 3;
-                    m.offset = sub(tcp, lid);
-                }
-                toward(tcp, grip_at, 1.0)
-            }
-            3 => {
-                if lid[2] > 0.2 {
-                    m.phase = 4;
-                }
-                toward(tcp, [tcp[0], tcp[1], 0.35], 1.0)
-            }
-            4 => {
-                let above = add(add(goal, m.offset), [0.0, 0.0, 0.1]);
-                if xy_dist(tcp, above) < 0.01 {
-                    m.phase = 5;
-                }
-                toward(tcp, above, 1.0)
-            }
-            _ => toward(tcp, add(goal, m.offset), 1.0),
+        let grasp = Grasp {
+            above: add(handle, [0.0, 0.0, 0.1]),
+            keep: Some(sub(tcp, lid)),
+            ..Grasp::over(grip_at, 0.0, 15)
+        };
+        if let Some(a) = grasp.step(tcp, m) {
+            return a;
         }
+        Carry {
+            height: 0.35,
+            risen: lid[2] > 0.2,
+            via: add(add(goal, m.offset), [0.0, 0.0, 0.1]),
+            via_tol: 0.01,
+            via_xy: true,
+            dest: add(goal, m.offset),
+        }
+        .step(tcp, m)
     });
 }
 
@@ -1286,28 +1194,9 @@ fn peg_unplug_side_oracle() {
         let tcp = env.tcp();
         let v = View(obs);
         let end = v.obj();
-        match m.phase {
-            0 => {
-                if xy_dist(tcp, end) < 0.008 {
-                    m.phase = 1;
-                }
-                toward(tcp, add(end, [0.0, 0.0, 0.1]), -1.0)
-            }
-            1 => {
-                if (tcp[2] - end[2]).abs() < 0.008 {
-                    m.phase = 2;
-                }
-                toward(tcp, end, -1.0)
-            }
-            2 => {
-                m.count += 1;
-                if m.count > 15 {
-                    m.phase = 3;
-                }
-                toward(tcp, end, 1.0)
-            }
-            _ => toward(tcp, add(v.goal(), [0.05, 0.0, 0.0]), 1.0),
-        }
+        Grasp::over(end, 0.1, 15)
+            .step(tcp, m)
+            .unwrap_or_else(|| toward(tcp, add(v.goal(), [0.05, 0.0, 0.0]), 1.0))
     });
 }
 
@@ -1321,22 +1210,15 @@ fn shelf_place_oracle() {
         if m.phase < 3 {
             return puck(env, obs, m, true);
         }
-        match m.phase {
-            3 => {
-                if tcp[2] > goal[2] + 0.02 {
-                    m.phase = 4;
-                }
-                toward(tcp, [tcp[0], tcp[1], goal[2] + 0.04], 1.0)
-            }
-            4 => {
-                let front = [goal[0], goal[1] - 0.2, goal[2] + 0.04];
-                if norm(sub(tcp, front)) < 0.02 {
-                    m.phase = 5;
-                }
-                toward(tcp, front, 1.0)
-            }
-            _ => toward(tcp, add(goal, [0.0, 0.0, 0.01]), 1.0),
+        Carry {
+            height: goal[2] + 0.04,
+            risen: tcp[2] > goal[2] + 0.02,
+            via: [goal[0], goal[1] - 0.2, goal[2] + 0.04],
+            via_tol: 0.02,
+            via_xy: false,
+            dest: add(goal, [0.0, 0.0, 0.01]),
         }
+        .step(tcp, m)
     });
 }
 
@@ -1352,27 +1234,14 @@ fn hammer_oracle() {
         let hammer = v.obj();
         let goal = v.goal();
         let grip_at = add(hammer, [0.09, 0.0, 0.0]);
+        let grasp = Grasp {
+            keep: Some(sub(tcp, hammer)),
+            ..Grasp::over(grip_at, 0.1, 15)
+        };
+        if let Some(a) = grasp.step(tcp, m) {
+            return a;
+        }
         match m.phase {
-            0 => {
-                if xy_dist(tcp, grip_at) < 0.008 {
-                    m.phase = 1;
-                }
-                toward(tcp, add(grip_at, [0.0, 0.0, 0.1]), -1.0)
-            }
-            1 => {
-                if (tcp[2] - grip_at[2]).abs() < 0.008 {
-                    m.phase = 2;
-                }
-                toward(tcp, grip_at, -1.0)
-            }
-            2 => {
-                m.count += 1;
-                if m.count > 15 {
-                    m.phase = 3;
-                    m.offset = sub(tcp, hammer);
-                }
-                toward(tcp, grip_at, 1.0)
-            }
             3 => {
                 // The head's centre 0.19 m in front of the goal (its face 0.07 m ahead).
                 let ready = add([goal[0] - 0.16, goal[1] - 0.19, goal[2]], m.offset);
@@ -1448,29 +1317,12 @@ fn lever_pull_succeeds_beyond_the_hinge_limit() {
 fn grasp_nut(env: &MetaWorld, obs: &[f64], m: &mut Memory) -> Option<[f64; 4]> {
     let tcp = env.tcp();
     let end = View(obs).obj();
-    match m.phase {
-        0 => {
-            if xy_dist(tcp, end) < 0.006 {
-                m.phase = 1;
-            }
-            Some(toward(tcp, add(end, [0.0, 0.0, 0.1]), -1.0))
-        }
-        1 => {
-            if (tcp[2] - end[2]).abs() < 0.006 {
-                m.phase = 2;
-            }
-            Some(toward(tcp, end, -1.0))
-        }
-        2 => {
-            m.count += 1;
-            if m.count > 15 {
-                m.phase = 3;
-                m.offset = sub(tcp, end);
-            }
-            Some(toward(tcp, end, 1.0))
-        }
-        _ => None,
+    Grasp {
+        tol: 0.006,
+        keep: Some(sub(tcp, end)),
+        ..Grasp::over(end, 0.1, 15)
     }
+    .step(tcp, m)
 }
 
 #[test]
@@ -1497,21 +1349,14 @@ fn assembly_oracle() {
         let tcp = env.tcp();
         let goal = View(obs).goal();
         let over = add(add(goal, [0.13, 0.0, 0.0]), m.offset);
-        match m.phase {
-            3 => {
-                if tcp[2] > 0.2 {
-                    m.phase = 4;
-                }
-                toward(tcp, [tcp[0], tcp[1], 0.22], 1.0)
-            }
-            4 => {
-                let above = add(over, [0.0, 0.0, 0.1]);
-                if norm(sub(tcp, above)) < 0.005 {
-                    m.phase = 5;
-                }
-                toward(tcp, above, 1.0)
-            }
-            _ => toward(tcp, add(over, [0.0, 0.0, -0.05]), 1.0),
+        Carry {
+            height: 0.22,
+            risen: tcp[2] > 0.2,
+            via: add(over, [0.0, 0.0, 0.1]),
+            via_tol: 0.005,
+            via_xy: false,
+            dest: add(over, [0.0, 0.0, -0.05]),
         }
+        .step(tcp, m)
     });
 }

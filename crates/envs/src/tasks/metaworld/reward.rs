@@ -109,6 +109,43 @@ pub struct CagingParams {
     pub density: CagingDensity,
 }
 
+impl CagingParams {
+    /// The constants most tasks use: object reach radius 0.01 and full effort 1, with the
+    /// given object radius, pad threshold and xz threshold (m) and density; adjust the
+    /// rest with [`Self::with_effort`] and [`Self::with_reach`].
+    pub const fn new(
+        obj_radius: f64,
+        pad_success_thresh: f64,
+        xz_thresh: f64,
+        density: CagingDensity,
+    ) -> Self {
+        Self {
+            obj_radius,
+            pad_success_thresh,
+            object_reach_radius: 0.01,
+            xz_thresh,
+            desired_gripper_effort: 1.0,
+            density,
+        }
+    }
+
+    /// The same constants with the gripper command that counts as fully closed.
+    pub const fn with_effort(self, desired_gripper_effort: f64) -> Self {
+        Self {
+            desired_gripper_effort,
+            ..self
+        }
+    }
+
+    /// The same constants with the TCP–object reach radius (m) of the medium density.
+    pub const fn with_reach(self, object_reach_radius: f64) -> Self {
+        Self {
+            object_reach_radius,
+            ..self
+        }
+    }
+}
+
 /// The positions the caging reward reads (m).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct CagingState {

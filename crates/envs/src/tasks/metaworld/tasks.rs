@@ -1057,24 +1057,8 @@ pub fn reach(s: &MwState, e: &MwEpisode) -> MwEval {
 /// the goal (also the success).
 pub fn push(s: &MwState, e: &MwEpisode) -> MwEval {
     let tcp_to_obj = dist3(s.obj, s.tcp);
-    let target_to_obj = dist3(s.obj, e.target);
-    let in_place = tolerance(
-        target_to_obj,
-        (0.0, TARGET_RADIUS),
-        dist3(e.obj_init, e.target),
-        Sigmoid::LongTail,
-    );
-    let grasped = gripper_caging_reward(
-        &CagingParams {
-            obj_radius: 0.015,
-            pad_success_thresh: 0.05,
-            object_reach_radius: 0.01,
-            xz_thresh: 0.005,
-            desired_gripper_effort: 1.0,
-            density: CagingDensity::High,
-        },
-        &caging_state(s, e),
-    );
+    let (target_to_obj, in_place) = obj_in_place(s, e);
+    let grasped = caging(s, e, &PUCK_CAGING);
     let mut reward = 2.0 * grasped;
     if tcp_to_obj < 0.02 && s.gripper_opening > 0.0 {
         reward += 1.0 + reward + 5.0 * in_place;
@@ -1082,14 +1066,15 @@ pub fn push(s: &MwState, e: &MwEpisode) -> MwEval {
     if target_to_obj < TARGET_RADIUS {
         reward = 10.0;
     }
-    MwEval {
+    let success = target_to_obj <= TARGET_RADIUS;
+    MwEval::of(
         reward,
-        success: target_to_obj <= TARGET_RADIUS,
-        obj_to_target: target_to_obj,
+        success,
+        target_to_obj,
         tcp_to_obj,
-        grasp_reward: grasped,
+        grasped,
         in_place,
-    }
+    )
 }
 
 fn caging_state(s: &MwState, e: &MwEpisode) -> CagingState {
@@ -1104,35 +1089,202 @@ fn caging_state(s: &MwState, e: &MwEpisode) -> CagingState {
     }
 }
 
+impl MwEval {
+    /// The evaluation from its parts, in the field order.
+    fn of(
+        reward: f64,
+        success: bool,
+        obj_to_target: f64,
+        tcp_to_obj: f64,
+        grasp_reward: f64,
+        in_place: f64,
+    ) -> Self {
+        Self {
+            reward,
+            success,
+            obj_to_target,
+            tcp_to_obj,
+            grasp_reward,
+            in_place,
+        }
+    }
+}
+
+/// A long-tail tolerance of `d` with bounds (0, `radius`) and margin `margin`: the in-place
+/// and reach term most rewards use.
+fn long_tail(d: f64, radius: f64, margin: f64) -> f64 {
+    tolerance(d, (0.0, radius), margin, Sigmoid::LongTail)
+}
+
+/// A tolerance of `d` with bounds (0, `radius`) whose margin is how far the value at reset,
+/// `init`, lies beyond the radius, `|init − radius|` (the handle, window, dial and faucet
+/// tasks' reach and in-place terms).
+fn beyond_radius(d: f64, radius: f64, init: f64, sigmoid: Sigmoid) -> f64 {
+    tolerance(d, (0.0, radius), (init - radius).abs(), sigmoid)
+}
+
+/// The object's distance to the goal and the place tasks' in-place term: a long tail in
+/// (0, 0.05) with the object's distance to the goal at reset as the margin.
+fn obj_in_place(s: &MwState, e: &MwEpisode) -> (f64, f64) {
+    let obj_to_target = dist3(s.obj, e.target);
+    let margin = dist3(e.obj_init, e.target);
+    (
+        obj_to_target,
+        long_tail(obj_to_target, TARGET_RADIUS, margin),
+    )
+}
+
+/// The shared caging reward of the main object with the task's constants `p`.
+fn caging(s: &MwState, e: &MwEpisode, p: &CagingParams) -> f64 {
+    gripper_caging_reward(p, &caging_state(s, e))
+}
+
+/// Whether the object counts as held and lifted: the TCP within `near` of it
+/// (`tcp_to_obj < near`), the gripper open (> 0) and the height `z` more than `lift` (m)
+/// above the object's start height. `z` is the object's z unless a task reads another
+/// point or coordinate.
+fn held_lifted(s: &MwState, e: &MwEpisode, tcp_to_obj: f64, near: f64, z: f64, lift: f64) -> bool {
+    tcp_to_obj < near && s.gripper_opening > 0.0 && z - lift > e.obj_init[2]
+}
+
+/// The pick-and-lift reward skeleton: `H(grasped, in_place)`, plus `1 + bonus` while the
+/// task's bonus applies (`Some`), replaced by 10 once `done`.
+fn lift_reward(grasped: f64, in_place: f64, bonus: Option<f64>, done: bool) -> f64 {
+    let mut reward = hamacher_product(grasped, in_place);
+    if let Some(bonus) = bonus {
+        reward += 1.0 + bonus;
+    }
+    if done {
+        reward = 10.0;
+    }
+    reward
+}
+
+/// The press tasks' two terms: `near`, a long tail of the TCP's (pad's, shoulder's)
+/// distance `tcp_to_obj` in (0, `near_radius`) with margin `near_margin`, and `pressed`, a
+/// long tail of the button's (lock's) distance to the goal in (0, 0.005) with its `travel`
+/// as the margin.
+fn press_terms(
+    tcp_to_obj: f64,
+    near_radius: f64,
+    near_margin: f64,
+    obj_to_target: f64,
+    travel: f64,
+) -> (f64, f64) {
+    (
+        long_tail(tcp_to_obj, near_radius, near_margin),
+        long_tail(obj_to_target, 0.005, travel),
+    )
+}
+
+/// The distance from the hand's "shoulder" (hand + `offset`) to the object, scaled by
+/// `scale`, now and at reset (from the TCP at reset to the object's point then,
+/// `obj_at_reset`).
+fn shoulder_dist(
+    s: &MwState,
+    e: &MwEpisode,
+    offset: [f64; 3],
+    obj_at_reset: [f64; 3],
+    scale: [f64; 3],
+) -> (f64, f64) {
+    (
+        scaled_dist(add3(s.hand, offset), s.obj, scale),
+        scaled_dist(add3(e.init_tcp, offset), obj_at_reset, scale),
+    )
+}
+
+/// The height a funnel round `center` wants the point `p` at: 0 within `threshold` (m) of
+/// the funnel's axis in xy, `slope · ln(r − threshold) + base` outside.
+fn funnel_floor(p: [f64; 3], center: [f64; 3], threshold: f64, slope: f64, base: f64) -> f64 {
+    let radius = ((p[0] - center[0]).powi(2) + (p[1] - center[1]).powi(2)).sqrt();
+    if radius <= threshold {
+        0.0
+    } else {
+        slope * (radius - threshold).ln() + base
+    }
+}
+
+/// 1 at or above `floor`; below it a long tail of the depth in (0, 0.01) with margin
+/// `floor / 2` (door-open's and box-close's funnels).
+fn above_floor(z: f64, floor: f64) -> f64 {
+    if z >= floor {
+        1.0
+    } else {
+        long_tail(floor - z, 0.01, floor / 2.0)
+    }
+}
+
+/// How upright an object is: `max(1 − ‖q − reference‖ / tol, 0)` of its quaternion `q`.
+fn upright(q: [f64; 4], reference: [f64; 4], tol: f64) -> f64 {
+    let q_err = (0..4)
+        .map(|k| (q[k] - reference[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    (1.0 - q_err / tol).max(0.0)
+}
+
+/// The tool tasks' caging of a handle along x of length `handle_length` (m): the caging
+/// reward (object radius 0.015, pad threshold 0.02, xz threshold 0.01, `density`) of the
+/// object's point whose x snaps to the hand's while within half the length; returns the
+/// reward and that point.
+fn handle_caging(
+    s: &MwState,
+    e: &MwEpisode,
+    handle_length: f64,
+    density: CagingDensity,
+) -> (f64, [f64; 3]) {
+    let mut handle = s.obj;
+    if (s.obj[0] - s.hand[0]).abs() < handle_length / 2.0 {
+        handle[0] = s.hand[0];
+    }
+    let grab = gripper_caging_reward(
+        &CagingParams::new(0.015, 0.02, 0.01, density),
+        &CagingState {
+            obj: handle,
+            ..caging_state(s, e)
+        },
+    );
+    (grab, handle)
+}
+
+/// The tool tasks' in-place term: 0.1 once `lifted`, plus 0.9 · a long tail of the
+/// distance `d` in (0, 0.02) with `margin`.
+fn lifted_in_place(lifted: bool, d: f64, margin: f64) -> f64 {
+    0.1 * f64::from(u8::from(lifted)) + 0.9 * long_tail(d, 0.02, margin)
+}
+
+/// The gripped reach of drawer-close and dial-turn: `H(reach, grip)` with reach a Gaussian
+/// tolerance of `tcp_to_obj` in (0, 0.005) with margin `|init − 0.005|` and grip the
+/// gripper command clipped to [0, 1].
+fn gripped_reach(s: &MwState, tcp_to_obj: f64, init: f64) -> f64 {
+    const REACH_RADIUS: f64 = 0.005;
+    let reach = beyond_radius(tcp_to_obj, REACH_RADIUS, init, Sigmoid::Gaussian);
+    hamacher_product(reach, s.grip.clamp(0.0, 1.0))
+}
+
+/// Push's, push-wall's and hand-insert's caging constants (high density).
+const PUCK_CAGING: CagingParams = CagingParams::new(0.015, 0.05, 0.005, CagingDensity::High);
+
 /// Pick-place: `H(grasp, in_place)` with pick-place's own caging reward, plus `1 + 5 ·
 /// in_place` while the puck is lifted (> 0.01 above its start) near the TCP (< 0.02)
 /// with the gripper open, 10 once within 0.05 of the goal; success at ≤ 0.07.
 pub fn pick_place(s: &MwState, e: &MwEpisode) -> MwEval {
-    let obj_to_target = dist3(s.obj, e.target);
+    let (obj_to_target, in_place) = obj_in_place(s, e);
     let tcp_to_obj = dist3(s.obj, s.tcp);
-    let in_place = tolerance(
-        obj_to_target,
-        (0.0, TARGET_RADIUS),
-        dist3(e.obj_init, e.target),
-        Sigmoid::LongTail,
-    );
     let grasped =
         pick_place_caging_reward(&caging_state(s, e), e.init_left_pad[1], e.init_right_pad[1]);
-    let mut reward = hamacher_product(grasped, in_place);
-    if tcp_to_obj < 0.02 && s.gripper_opening > 0.0 && s.obj[2] - 0.01 > e.obj_init[2] {
-        reward += 1.0 + 5.0 * in_place;
-    }
-    if obj_to_target < TARGET_RADIUS {
-        reward = 10.0;
-    }
-    MwEval {
+    let lifted = held_lifted(s, e, tcp_to_obj, 0.02, s.obj[2], 0.01);
+    let bonus = lifted.then_some(5.0 * in_place);
+    let reward = lift_reward(grasped, in_place, bonus, obj_to_target < TARGET_RADIUS);
+    let success = obj_to_target <= PLACE_SUCCESS_RADIUS;
+    MwEval::of(
         reward,
-        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
+        success,
         obj_to_target,
         tcp_to_obj,
-        grasp_reward: grasped,
+        grasped,
         in_place,
-    }
+    )
 }
 
 /// Door-open: `2 · H(ready, grab effort) + 8 · opened`, 10 once the handle's x is within
@@ -1144,52 +1296,29 @@ pub fn door_open(s: &MwState, e: &MwEpisode) -> MwEval {
     let hand = s.hand;
     let door = add3(s.obj, [-0.05, 0.0, 0.0]);
     const THRESHOLD: f64 = 0.12;
-    let radius = ((hand[0] - door[0]).powi(2) + (hand[1] - door[1]).powi(2)).sqrt();
-    let floor = if radius <= THRESHOLD {
-        0.0
-    } else {
-        0.04 * (radius - THRESHOLD).ln() + 0.4
-    };
-    let above_floor = if hand[2] >= floor {
-        1.0
-    } else {
-        tolerance(floor - hand[2], (0.0, 0.01), floor / 2.0, Sigmoid::LongTail)
-    };
+    let floor = funnel_floor(hand, door, THRESHOLD, 0.04, 0.4);
     let offset = [
         hand[0] - door[0] - 0.05,
         hand[1] - door[1] - 0.03,
         hand[2] - door[2] + 0.01,
     ];
-    let at_handle = tolerance(
+    let at_handle = long_tail(
         (offset[0].powi(2) + offset[1].powi(2) + offset[2].powi(2)).sqrt(),
-        (0.0, THRESHOLD / 2.0),
+        THRESHOLD / 2.0,
         0.5,
-        Sigmoid::LongTail,
     );
-    let ready = hamacher_product(above_floor, at_handle);
+    let ready = hamacher_product(above_floor(hand[2], floor), at_handle);
     let theta = s.door_angle;
     let pi = std::f64::consts::PI;
     let opened = 0.2 * f64::from(u8::from(theta < -pi / 90.0))
-        + 0.8
-            * tolerance(
-                pi / 2.0 + pi / 6.0 + theta,
-                (0.0, 0.5),
-                pi / 3.0,
-                Sigmoid::LongTail,
-            );
+        + 0.8 * long_tail(pi / 2.0 + pi / 6.0 + theta, 0.5, pi / 3.0);
     let x_err = (s.obj[0] - e.target[0]).abs();
     let mut reward = 2.0 * hamacher_product(ready, grab) + 8.0 * opened;
     if x_err <= DOOR_SUCCESS_X {
         reward = 10.0;
     }
-    MwEval {
-        reward,
-        success: x_err <= DOOR_SUCCESS_X,
-        obj_to_target: x_err,
-        tcp_to_obj: dist3(s.tcp, s.obj),
-        grasp_reward: grab,
-        in_place: opened,
-    }
+    let success = x_err <= DOOR_SUCCESS_X;
+    MwEval::of(reward, success, x_err, dist3(s.tcp, s.obj), grab, opened)
 }
 
 /// Drawer-close: `10 · H(H(reach, grip), in_place)`, 10 once the handle is within 0.055
@@ -1197,36 +1326,16 @@ pub fn door_open(s: &MwState, e: &MwEpisode) -> MwEval {
 pub fn drawer_close(s: &MwState, e: &MwEpisode) -> MwEval {
     let target_to_obj = dist3(s.obj, e.target);
     let init = dist3(e.obj_init, e.target);
-    let in_place = tolerance(
-        target_to_obj,
-        (0.0, DRAWER_RADIUS),
-        (init - DRAWER_RADIUS).abs(),
-        Sigmoid::LongTail,
-    );
-    const HANDLE_REACH_RADIUS: f64 = 0.005;
+    let in_place = beyond_radius(target_to_obj, DRAWER_RADIUS, init, Sigmoid::LongTail);
     let tcp_to_obj = dist3(s.obj, s.tcp);
-    let tcp_to_obj_init = dist3(e.obj_init, e.init_tcp);
-    let reach = tolerance(
-        tcp_to_obj,
-        (0.0, HANDLE_REACH_RADIUS),
-        (tcp_to_obj_init - HANDLE_REACH_RADIUS).abs(),
-        Sigmoid::Gaussian,
-    );
-    let reach = hamacher_product(reach, s.grip.clamp(0.0, 1.0));
+    let reach = gripped_reach(s, tcp_to_obj, dist3(e.obj_init, e.init_tcp));
     let success = target_to_obj <= DRAWER_RADIUS + 0.015;
     let reward = if success {
         10.0
     } else {
         10.0 * hamacher_product(reach, in_place)
     };
-    MwEval {
-        reward,
-        success,
-        obj_to_target: target_to_obj,
-        tcp_to_obj,
-        grasp_reward: reach,
-        in_place,
-    }
+    MwEval::of(reward, success, target_to_obj, tcp_to_obj, reach, in_place)
 }
 
 /// Button-press: `2 · H(gripper opening, near button) + 8 · pressed` once the TCP is within
@@ -1236,56 +1345,43 @@ pub fn button_press(s: &MwState, e: &MwEpisode) -> MwEval {
     let tcp_to_obj_init = dist3(s.obj, e.init_tcp);
     let obj_to_target = (e.target[1] - s.obj[1]).abs();
     let closed = s.gripper_opening.max(0.0);
-    let near = tolerance(tcp_to_obj, (0.0, 0.05), tcp_to_obj_init, Sigmoid::LongTail);
-    let pressed = tolerance(
+    let (near, pressed) = press_terms(
+        tcp_to_obj,
+        0.05,
+        tcp_to_obj_init,
         obj_to_target,
-        (0.0, 0.005),
         e.button_travel,
-        Sigmoid::LongTail,
     );
     let mut reward = 2.0 * hamacher_product(closed, near);
     if tcp_to_obj <= 0.05 {
         reward += 8.0 * pressed;
     }
-    MwEval {
-        reward,
-        success: obj_to_target <= BUTTON_SUCCESS,
-        obj_to_target,
-        tcp_to_obj,
-        grasp_reward: near,
-        in_place: pressed,
-    }
+    let success = obj_to_target <= BUTTON_SUCCESS;
+    MwEval::of(reward, success, obj_to_target, tcp_to_obj, near, pressed)
 }
 
 /// Window-open: `10 · H(reach, in_place)` with the handle's x distance to the goal's for
 /// in-place (margin |x₀ − x_goal| − 0.05 = 0.15) and the TCP–handle distance for reach;
 /// success at an x distance ≤ 0.05.
 pub fn window_open(s: &MwState, e: &MwEpisode) -> MwEval {
+    window(s, e, e.obj_init, Sigmoid::LongTail)
+}
+
+/// The windows' `10 · H(reach, in_place)`: in place on the handle's x distance to the
+/// goal's in (0, 0.05), margin from `handle_init`'s x beyond the radius; reach (with
+/// `sigmoid`) on the TCP–handle distance in (0, 0.02), margin from the handle at reset
+/// (`aux_init`) and the TCP then beyond the radius; success at an x distance ≤ 0.05.
+fn window(s: &MwState, e: &MwEpisode, handle_init: [f64; 3], sigmoid: Sigmoid) -> MwEval {
     let target_to_obj = (s.obj[0] - e.target[0]).abs();
-    let init = (e.obj_init[0] - e.target[0]).abs();
-    let in_place = tolerance(
-        target_to_obj,
-        (0.0, TARGET_RADIUS),
-        (init - TARGET_RADIUS).abs(),
-        Sigmoid::LongTail,
-    );
+    let init = (handle_init[0] - e.target[0]).abs();
+    let in_place = beyond_radius(target_to_obj, TARGET_RADIUS, init, Sigmoid::LongTail);
     const HANDLE_RADIUS: f64 = 0.02;
     let tcp_to_obj = dist3(s.obj, s.tcp);
     let tcp_to_obj_init = dist3(e.aux_init, e.init_tcp);
-    let reach = tolerance(
-        tcp_to_obj,
-        (0.0, HANDLE_RADIUS),
-        (tcp_to_obj_init - HANDLE_RADIUS).abs(),
-        Sigmoid::LongTail,
-    );
-    MwEval {
-        reward: 10.0 * hamacher_product(reach, in_place),
-        success: target_to_obj <= TARGET_RADIUS,
-        obj_to_target: target_to_obj,
-        tcp_to_obj,
-        grasp_reward: reach,
-        in_place,
-    }
+    let reach = beyond_radius(tcp_to_obj, HANDLE_RADIUS, tcp_to_obj_init, sigmoid);
+    let reward = 10.0 * hamacher_product(reach, in_place);
+    let success = target_to_obj <= TARGET_RADIUS;
+    MwEval::of(reward, success, target_to_obj, tcp_to_obj, reach, in_place)
 }
 
 /// Peg-insert-side: the peg head's distance to the goal scaled by (1, 2, 2), an in-place
@@ -1294,56 +1390,27 @@ pub fn window_open(s: &MwState, e: &MwEpisode) -> MwEval {
 /// 5 · in_place` while lifted, 10 at a scaled distance ≤ 0.07 (the success).
 pub fn peg_insert_side(s: &MwState, e: &MwEpisode) -> MwEval {
     const SCALE: [f64; 3] = [1.0, 2.0, 2.0];
-    let scaled = |a: [f64; 3], b: [f64; 3]| {
-        (0..3)
-            .map(|k| ((a[k] - b[k]) * SCALE[k]).powi(2))
-            .sum::<f64>()
-            .sqrt()
-    };
+    const CAGING: CagingParams = CagingParams::new(0.0075, 0.03, 0.005, CagingDensity::High);
     let tcp_to_obj = dist3(s.obj, s.tcp);
-    let obj_to_target = scaled(s.peg_head, e.target);
-    let margin = scaled(e.aux_init, e.target);
-    let in_place = tolerance(
-        obj_to_target,
-        (0.0, PLACE_SUCCESS_RADIUS),
-        margin,
-        Sigmoid::LongTail,
-    );
+    let obj_to_target = scaled_dist(s.peg_head, e.target, SCALE);
+    let margin = scaled_dist(e.aux_init, e.target, SCALE);
+    let in_place = long_tail(obj_to_target, PLACE_SUCCESS_RADIUS, margin);
     let [brc1, tlc1, brc2, tlc2] = s.hole_boxes;
     let box1 = rect_prism_tolerance(s.peg_head, brc1, tlc1);
     let box2 = rect_prism_tolerance(s.peg_head, brc2, tlc2);
     let in_place = hamacher_product(in_place, hamacher_product(box2, box1));
-    let lifted = tcp_to_obj < 0.08 && s.gripper_opening > 0.0 && s.obj[2] - 0.01 > e.obj_init[2];
-    let grasped = if lifted {
-        1.0
-    } else {
-        gripper_caging_reward(
-            &CagingParams {
-                obj_radius: 0.0075,
-                pad_success_thresh: 0.03,
-                object_reach_radius: 0.01,
-                xz_thresh: 0.005,
-                desired_gripper_effort: 1.0,
-                density: CagingDensity::High,
-            },
-            &caging_state(s, e),
-        )
-    };
-    let mut reward = hamacher_product(grasped, in_place);
-    if lifted {
-        reward += 1.0 + 5.0 * in_place;
-    }
-    if obj_to_target <= PLACE_SUCCESS_RADIUS {
-        reward = 10.0;
-    }
-    MwEval {
+    let lifted = held_lifted(s, e, tcp_to_obj, 0.08, s.obj[2], 0.01);
+    let grasped = if lifted { 1.0 } else { caging(s, e, &CAGING) };
+    let success = obj_to_target <= PLACE_SUCCESS_RADIUS;
+    let reward = lift_reward(grasped, in_place, lifted.then_some(5.0 * in_place), success);
+    MwEval::of(
         reward,
-        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
+        success,
         obj_to_target,
         tcp_to_obj,
-        grasp_reward: grasped,
+        grasped,
         in_place,
-    }
+    )
 }
 
 fn scaled_dist(a: [f64; 3], b: [f64; 3], scale: [f64; 3]) -> f64 {
@@ -1360,49 +1427,50 @@ fn scaled_dist(a: [f64; 3], b: [f64; 3], scale: [f64; 3]) -> f64 {
 pub fn push_wall(s: &MwState, e: &MwEpisode) -> MwEval {
     let tcp_to_obj = dist3(s.obj, s.tcp);
     let midpoint = [-0.05, 0.77, s.obj[2]];
-    let scale = [3.0, 1.0, 1.0];
-    let part1 = tolerance(
+    let (part1, obj_to_target, part2) = wall_terms(s, e, midpoint, [3.0, 1.0, 1.0]);
+    let grasped = caging(s, e, &PUCK_CAGING);
+    let near = tcp_to_obj < 0.02 && s.gripper_opening > 0.0;
+    let reward = wall_reward(2.0 * grasped, near, s, part1, part2, obj_to_target);
+    let success = obj_to_target <= PLACE_SUCCESS_RADIUS;
+    MwEval::of(reward, success, obj_to_target, tcp_to_obj, grasped, part2)
+}
+
+/// The wall tasks' two in-place terms and the object's distance to the goal: `part1`
+/// towards `midpoint` beside or above the wall (distances scaled by `scale`, margin from
+/// the object's start), `part2` towards the goal (margin from the start), long tails in
+/// (0, 0.05).
+fn wall_terms(s: &MwState, e: &MwEpisode, midpoint: [f64; 3], scale: [f64; 3]) -> (f64, f64, f64) {
+    let part1 = long_tail(
         scaled_dist(s.obj, midpoint, scale),
-        (0.0, TARGET_RADIUS),
+        TARGET_RADIUS,
         scaled_dist(e.obj_init, midpoint, scale),
-        Sigmoid::LongTail,
     );
-    let obj_to_target = dist3(s.obj, e.target);
-    let part2 = tolerance(
-        obj_to_target,
-        (0.0, TARGET_RADIUS),
-        dist3(e.obj_init, e.target),
-        Sigmoid::LongTail,
-    );
-    let grasped = gripper_caging_reward(
-        &CagingParams {
-            obj_radius: 0.015,
-            pad_success_thresh: 0.05,
-            object_reach_radius: 0.01,
-            xz_thresh: 0.005,
-            desired_gripper_effort: 1.0,
-            density: CagingDensity::High,
-        },
-        &caging_state(s, e),
-    );
-    let mut reward = 2.0 * grasped;
-    if tcp_to_obj < 0.02 && s.gripper_opening > 0.0 {
-        reward = 2.0 * grasped + 1.0 + 4.0 * part1;
+    let (obj_to_target, part2) = obj_in_place(s, e);
+    (part1, obj_to_target, part2)
+}
+
+/// The wall tasks' staged reward: `base`; while `near`, `base + 1 + 4 · part1`, once the
+/// object is past the wall (y > 0.75) `base + 1 + 4 + 3 · part2` instead; 10 within 0.05
+/// of the goal.
+fn wall_reward(
+    base: f64,
+    near: bool,
+    s: &MwState,
+    part1: f64,
+    part2: f64,
+    obj_to_target: f64,
+) -> f64 {
+    let mut reward = base;
+    if near {
+        reward = base + 1.0 + 4.0 * part1;
         if s.obj[1] > 0.75 {
-            reward = 2.0 * grasped + 1.0 + 4.0 + 3.0 * part2;
+            reward = base + 1.0 + 4.0 + 3.0 * part2;
         }
     }
     if obj_to_target < TARGET_RADIUS {
         reward = 10.0;
     }
-    MwEval {
-        reward,
-        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
-        obj_to_target,
-        tcp_to_obj,
-        grasp_reward: grasped,
-        in_place: part2,
-    }
+    reward
 }
 
 /// Pick-place-wall: `H(caging (plain), in_place(midpoint))` with the midpoint (x_goal,
@@ -1410,52 +1478,16 @@ pub fn push_wall(s: &MwState, e: &MwEpisode) -> MwEval {
 /// TCP with the gripper open `+1 + 4 · in_place(midpoint)`, past y = 0.75 `+1 + 4 + 3 ·
 /// in_place(goal)`; 10 within 0.05 of the goal; success at ≤ 0.07.
 pub fn pick_place_wall(s: &MwState, e: &MwEpisode) -> MwEval {
+    const CAGING: CagingParams = CagingParams::new(0.015, 0.05, 0.005, CagingDensity::Plain);
     let tcp_to_obj = dist3(s.obj, s.tcp);
     let midpoint = [e.target[0], 0.77, 0.25];
-    let scale = [1.0, 1.0, 3.0];
-    let part1 = tolerance(
-        scaled_dist(s.obj, midpoint, scale),
-        (0.0, TARGET_RADIUS),
-        scaled_dist(e.obj_init, midpoint, scale),
-        Sigmoid::LongTail,
-    );
-    let obj_to_target = dist3(s.obj, e.target);
-    let part2 = tolerance(
-        obj_to_target,
-        (0.0, TARGET_RADIUS),
-        dist3(e.obj_init, e.target),
-        Sigmoid::LongTail,
-    );
-    let grasped = gripper_caging_reward(
-        &CagingParams {
-            obj_radius: 0.015,
-            pad_success_thresh: 0.05,
-            object_reach_radius: 0.01,
-            xz_thresh: 0.005,
-            desired_gripper_effort: 1.0,
-            density: CagingDensity::Plain,
-        },
-        &caging_state(s, e),
-    );
+    let (part1, obj_to_target, part2) = wall_terms(s, e, midpoint, [1.0, 1.0, 3.0]);
+    let grasped = caging(s, e, &CAGING);
     let both = hamacher_product(grasped, part1);
-    let mut reward = both;
-    if tcp_to_obj < 0.02 && s.gripper_opening > 0.0 && s.obj[2] - 0.015 > e.obj_init[2] {
-        reward = both + 1.0 + 4.0 * part1;
-        if s.obj[1] > 0.75 {
-            reward = both + 1.0 + 4.0 + 3.0 * part2;
-        }
-    }
-    if obj_to_target < TARGET_RADIUS {
-        reward = 10.0;
-    }
-    MwEval {
-        reward,
-        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
-        obj_to_target,
-        tcp_to_obj,
-        grasp_reward: grasped,
-        in_place: part2,
-    }
+    let near = held_lifted(s, e, tcp_to_obj, 0.02, s.obj[2], 0.015);
+    let reward = wall_reward(both, near, s, part1, part2, obj_to_target);
+    let success = obj_to_target <= PLACE_SUCCESS_RADIUS;
+    MwEval::of(reward, success, obj_to_target, tcp_to_obj, grasped, part2)
 }
 
 /// How far drawer-open pulls the drawer (m).
@@ -1467,59 +1499,31 @@ pub const DRAWER_OPEN_DIST: f64 = 0.2;
 /// success at a handle–goal distance ≤ 0.03.
 pub fn drawer_open(s: &MwState, e: &MwEpisode) -> MwEval {
     let handle_error = dist3(s.obj, e.target);
-    let opening = tolerance(
-        handle_error,
-        (0.0, 0.02),
-        DRAWER_OPEN_DIST,
-        Sigmoid::LongTail,
-    );
+    let opening = long_tail(handle_error, 0.02, DRAWER_OPEN_DIST);
     let handle_init = add3(e.target, [0.0, DRAWER_OPEN_DIST, 0.0]);
     let scale = [3.0, 3.0, 1.0];
-    let caging = tolerance(
+    let caging = long_tail(
         scaled_dist(s.obj, s.hand, scale),
-        (0.0, 0.01),
+        0.01,
         scaled_dist(handle_init, e.init_tcp, scale),
-        Sigmoid::LongTail,
     );
-    MwEval {
-        reward: 5.0 * (caging + opening),
-        success: handle_error <= 0.03,
-        obj_to_target: handle_error,
-        tcp_to_obj: dist3(s.obj, s.hand),
-        grasp_reward: caging,
-        in_place: opening,
-    }
+    let reward = 5.0 * (caging + opening);
+    let success = handle_error <= 0.03;
+    MwEval::of(
+        reward,
+        success,
+        handle_error,
+        dist3(s.obj, s.hand),
+        caging,
+        opening,
+    )
 }
 
 /// Window-close: `10 · H(reach, in_place)` as window-open, with the handle's position at
 /// reset in both margins (`aux_init`) and a Gaussian reach; success at an x distance
 /// ≤ 0.05.
 pub fn window_close(s: &MwState, e: &MwEpisode) -> MwEval {
-    let target_to_obj = (s.obj[0] - e.target[0]).abs();
-    let init = (e.aux_init[0] - e.target[0]).abs();
-    let in_place = tolerance(
-        target_to_obj,
-        (0.0, TARGET_RADIUS),
-        (init - TARGET_RADIUS).abs(),
-        Sigmoid::LongTail,
-    );
-    const HANDLE_RADIUS: f64 = 0.02;
-    let tcp_to_obj = dist3(s.obj, s.tcp);
-    let tcp_to_obj_init = dist3(e.aux_init, e.init_tcp);
-    let reach = tolerance(
-        tcp_to_obj,
-        (0.0, HANDLE_RADIUS),
-        (tcp_to_obj_init - HANDLE_RADIUS).abs(),
-        Sigmoid::Gaussian,
-    );
-    MwEval {
-        reward: 10.0 * hamacher_product(reach, in_place),
-        success: target_to_obj <= TARGET_RADIUS,
-        obj_to_target: target_to_obj,
-        tcp_to_obj,
-        grasp_reward: reach,
-        in_place,
-    }
+    window(s, e, e.aux_init, Sigmoid::Gaussian)
 }
 
 /// Button-press-wall: away from the button (TCP > 0.07) `2 · H((1 − opening)/2, near)`;
@@ -1528,31 +1532,20 @@ pub fn window_close(s: &MwState, e: &MwEpisode) -> MwEval {
 pub fn button_press_wall(s: &MwState, e: &MwEpisode) -> MwEval {
     let tcp_to_obj = dist3(s.obj, s.tcp);
     let obj_to_target = (e.target[1] - s.obj[1]).abs();
-    let near = tolerance(
+    let (near, pressed) = press_terms(
         tcp_to_obj,
-        (0.0, 0.01),
+        0.01,
         dist3(s.obj, e.init_tcp),
-        Sigmoid::LongTail,
-    );
-    let pressed = tolerance(
         obj_to_target,
-        (0.0, 0.005),
         e.button_travel,
-        Sigmoid::LongTail,
     );
     let reward = if tcp_to_obj > 0.07 {
         2.0 * hamacher_product((1.0 - s.gripper_opening) / 2.0, near)
     } else {
         2.0 + 2.0 * (1.0 + s.gripper_opening) + 4.0 * pressed * pressed
     };
-    MwEval {
-        reward,
-        success: obj_to_target <= 0.03,
-        obj_to_target,
-        tcp_to_obj,
-        grasp_reward: near,
-        in_place: pressed,
-    }
+    let success = obj_to_target <= 0.03;
+    MwEval::of(reward, success, obj_to_target, tcp_to_obj, near, pressed)
 }
 
 /// Button-press-topdown (and -wall, which differ in `closed`: `1 − opening` and
@@ -1561,30 +1554,19 @@ pub fn button_press_wall(s: &MwState, e: &MwEpisode) -> MwEval {
 pub fn button_press_topdown(s: &MwState, e: &MwEpisode, closed: f64) -> MwEval {
     let tcp_to_obj = dist3(s.obj, s.tcp);
     let obj_to_target = (e.target[2] - s.obj[2]).abs();
-    let near = tolerance(
+    let (near, pressed) = press_terms(
         tcp_to_obj,
-        (0.0, 0.01),
+        0.01,
         dist3(s.obj, e.init_tcp),
-        Sigmoid::LongTail,
-    );
-    let pressed = tolerance(
         obj_to_target,
-        (0.0, 0.005),
         e.button_travel,
-        Sigmoid::LongTail,
     );
     let mut reward = 5.0 * hamacher_product(closed, near);
     if tcp_to_obj <= 0.03 {
         reward += 5.0 * pressed;
     }
-    MwEval {
-        reward,
-        success: obj_to_target <= 0.024,
-        obj_to_target,
-        tcp_to_obj,
-        grasp_reward: near,
-        in_place: pressed,
-    }
+    let success = obj_to_target <= 0.024;
+    MwEval::of(reward, success, obj_to_target, tcp_to_obj, near, pressed)
 }
 
 /// Door-close: `3 · hand_in_place + 6 · in_place` (both Gaussian: the handle to the goal
@@ -1609,46 +1591,48 @@ pub fn door_close(s: &MwState, e: &MwEpisode) -> MwEval {
     if obj_to_target < TARGET_RADIUS {
         reward = 10.0;
     }
-    MwEval {
+    let success = obj_to_target <= 0.08;
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    MwEval::of(
         reward,
-        success: obj_to_target <= 0.08,
+        success,
         obj_to_target,
-        tcp_to_obj: dist3(s.obj, s.tcp),
-        grasp_reward: hand_in_place,
+        tcp_to_obj,
+        hand_in_place,
         in_place,
-    }
+    )
 }
 
 /// Plate-slide: `8 · H(near, in_place)` (both long tails with bounds (0, 0.05): the TCP to
 /// the plate, margin ‖init TCP − plate start‖; the plate to the goal, margin ‖plate start −
 /// goal‖), 10 within 0.05; success at ≤ 0.07.
 pub fn plate_slide(s: &MwState, e: &MwEpisode) -> MwEval {
-    let obj_to_target = dist3(s.obj, e.target);
-    let in_place = tolerance(
-        obj_to_target,
-        (0.0, TARGET_RADIUS),
-        dist3(e.obj_init, e.target),
-        Sigmoid::LongTail,
-    );
-    let tcp_to_obj = dist3(s.tcp, s.obj);
-    let near = tolerance(
-        tcp_to_obj,
-        (0.0, TARGET_RADIUS),
-        dist3(e.init_tcp, e.obj_init),
-        Sigmoid::LongTail,
-    );
+    let (obj_to_target, in_place, tcp_to_obj, near) = plate_terms(s, e, 0.0);
     let mut reward = 8.0 * hamacher_product(near, in_place);
     if obj_to_target < TARGET_RADIUS {
         reward = 10.0;
     }
-    MwEval {
-        reward,
-        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
+    let success = obj_to_target <= PLACE_SUCCESS_RADIUS;
+    MwEval::of(reward, success, obj_to_target, tcp_to_obj, near, in_place)
+}
+
+/// The plate tasks' terms: the plate's distance to the goal and its in place, the TCP's
+/// distance to the plate and its near term, long tails in (0, 0.05) with margins the
+/// distances at reset (plate start to goal, TCP at reset to plate start) less `cut`.
+fn plate_terms(s: &MwState, e: &MwEpisode, cut: f64) -> (f64, f64, f64, f64) {
+    let obj_to_target = dist3(s.obj, e.target);
+    let in_place = long_tail(
         obj_to_target,
+        TARGET_RADIUS,
+        dist3(e.obj_init, e.target) - cut,
+    );
+    let tcp_to_obj = dist3(s.tcp, s.obj);
+    let near = long_tail(
         tcp_to_obj,
-        grasp_reward: near,
-        in_place,
-    }
+        TARGET_RADIUS,
+        dist3(e.init_tcp, e.obj_init) - cut,
+    );
+    (obj_to_target, in_place, tcp_to_obj, near)
 }
 
 /// Plate-slide-side, -back and -back-side: the same two long tails as plate-slide but with
@@ -1656,20 +1640,7 @@ pub fn plate_slide(s: &MwState, e: &MwEpisode) -> MwEval {
 /// in_place` once the TCP is low (z ≤ 0.03) and within 0.07 of the plate, 10 within 0.05
 /// of the goal; success at ≤ 0.07.
 pub fn plate_slide_other(s: &MwState, e: &MwEpisode) -> MwEval {
-    let obj_to_target = dist3(s.obj, e.target);
-    let in_place = tolerance(
-        obj_to_target,
-        (0.0, TARGET_RADIUS),
-        dist3(e.obj_init, e.target) - TARGET_RADIUS,
-        Sigmoid::LongTail,
-    );
-    let tcp_to_obj = dist3(s.tcp, s.obj);
-    let near = tolerance(
-        tcp_to_obj,
-        (0.0, TARGET_RADIUS),
-        dist3(e.init_tcp, e.obj_init) - TARGET_RADIUS,
-        Sigmoid::LongTail,
-    );
+    let (obj_to_target, in_place, tcp_to_obj, near) = plate_terms(s, e, TARGET_RADIUS);
     let mut reward = 1.5 * near;
     if s.tcp[2] <= 0.03 && tcp_to_obj < 0.07 {
         reward = 2.0 + 7.0 * in_place;
@@ -1677,14 +1648,8 @@ pub fn plate_slide_other(s: &MwState, e: &MwEpisode) -> MwEval {
     if obj_to_target < TARGET_RADIUS {
         reward = 10.0;
     }
-    MwEval {
-        reward,
-        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
-        obj_to_target,
-        tcp_to_obj,
-        grasp_reward: near,
-        in_place,
-    }
+    let success = obj_to_target <= PLACE_SUCCESS_RADIUS;
+    MwEval::of(reward, success, obj_to_target, tcp_to_obj, near, in_place)
 }
 
 /// Handle-pull: `H(caging, in_place)` (caging high density, object radius 0.022, pad
@@ -1693,40 +1658,28 @@ pub fn plate_slide_other(s: &MwState, e: &MwEpisode) -> MwEval {
 /// handle, the gripper open and the handle's y − 0.01 above the box's z (the reference
 /// compares these two coordinates), 10 within 0.05 of the goal in z (the success).
 pub fn handle_pull(s: &MwState, e: &MwEpisode) -> MwEval {
+    const CAGING: CagingParams = CagingParams::new(0.022, 0.05, 0.01, CagingDensity::High);
     let obj_to_target = (e.target[2] - s.obj[2]).abs();
-    let in_place = tolerance(
+    let in_place = long_tail(
         obj_to_target,
-        (0.0, TARGET_RADIUS),
+        TARGET_RADIUS,
         (e.target[2] - e.obj_init[2]).abs(),
-        Sigmoid::LongTail,
     );
-    let grasped = gripper_caging_reward(
-        &CagingParams {
-            obj_radius: 0.022,
-            pad_success_thresh: 0.05,
-            object_reach_radius: 0.01,
-            xz_thresh: 0.01,
-            desired_gripper_effort: 1.0,
-            density: CagingDensity::High,
-        },
-        &caging_state(s, e),
-    );
+    let grasped = caging(s, e, &CAGING);
     let tcp_to_obj = dist3(s.obj, s.tcp);
-    let mut reward = hamacher_product(grasped, in_place);
-    if tcp_to_obj < 0.035 && s.gripper_opening > 0.0 && s.obj[1] - 0.01 > e.obj_init[2] {
-        reward += 1.0 + 5.0 * in_place;
-    }
-    if obj_to_target < TARGET_RADIUS {
-        reward = 10.0;
-    }
-    MwEval {
+    // The reference compares the handle's y with the box's z.
+    let lifted = held_lifted(s, e, tcp_to_obj, 0.035, s.obj[1], 0.01);
+    let done = obj_to_target < TARGET_RADIUS;
+    let reward = lift_reward(grasped, in_place, lifted.then_some(5.0 * in_place), done);
+    let success = obj_to_target <= TARGET_RADIUS;
+    MwEval::of(
         reward,
-        success: obj_to_target <= TARGET_RADIUS,
+        success,
         obj_to_target,
         tcp_to_obj,
-        grasp_reward: grasped,
+        grasped,
         in_place,
-    }
+    )
 }
 
 /// Handle-pull-side's success radius (m).
@@ -1736,80 +1689,43 @@ pub const HANDLE_PULL_SIDE_SUCCESS: f64 = 0.08;
 /// handle at reset), caging with object radius 0.032 and pad threshold 0.06, the bonus
 /// once the handle is 0.01 above its start; 10 within 0.05; success at ≤ 0.08.
 pub fn handle_pull_side(s: &MwState, e: &MwEpisode) -> MwEval {
-    let obj_to_target = dist3(s.obj, e.target);
-    let in_place = tolerance(
-        obj_to_target,
-        (0.0, TARGET_RADIUS),
-        dist3(e.obj_init, e.target),
-        Sigmoid::LongTail,
-    );
-    let grasped = gripper_caging_reward(
-        &CagingParams {
-            obj_radius: 0.032,
-            pad_success_thresh: 0.06,
-            object_reach_radius: 0.01,
-            xz_thresh: 0.01,
-            desired_gripper_effort: 1.0,
-            density: CagingDensity::High,
-        },
-        &caging_state(s, e),
-    );
+    const CAGING: CagingParams = CagingParams::new(0.032, 0.06, 0.01, CagingDensity::High);
+    let (obj_to_target, in_place) = obj_in_place(s, e);
+    let grasped = caging(s, e, &CAGING);
     let tcp_to_obj = dist3(s.obj, s.tcp);
-    let mut reward = hamacher_product(grasped, in_place);
-    if tcp_to_obj < 0.035 && s.gripper_opening > 0.0 && s.obj[2] - 0.01 > e.obj_init[2] {
-        reward += 1.0 + 5.0 * in_place;
-    }
-    if obj_to_target < TARGET_RADIUS {
-        reward = 10.0;
-    }
-    MwEval {
+    let lifted = held_lifted(s, e, tcp_to_obj, 0.035, s.obj[2], 0.01);
+    let done = obj_to_target < TARGET_RADIUS;
+    let reward = lift_reward(grasped, in_place, lifted.then_some(5.0 * in_place), done);
+    let success = obj_to_target <= HANDLE_PULL_SIDE_SUCCESS;
+    MwEval::of(
         reward,
-        success: obj_to_target <= HANDLE_PULL_SIDE_SUCCESS,
+        success,
         obj_to_target,
         tcp_to_obj,
-        grasp_reward: grasped,
+        grasped,
         in_place,
-    }
+    )
 }
 
 /// Hand-insert: `H(caging, in_place)` (caging high density, object radius 0.015), `+1 + 7
 /// · in_place` with the TCP within 0.02 of the block and the gripper open, 10 within 0.05
 /// of the goal (also the success).
 pub fn hand_insert(s: &MwState, e: &MwEpisode) -> MwEval {
-    let obj_to_target = dist3(s.obj, e.target);
-    let in_place = tolerance(
-        obj_to_target,
-        (0.0, TARGET_RADIUS),
-        dist3(e.obj_init, e.target),
-        Sigmoid::LongTail,
-    );
-    let grasped = gripper_caging_reward(
-        &CagingParams {
-            obj_radius: 0.015,
-            pad_success_thresh: 0.05,
-            object_reach_radius: 0.01,
-            xz_thresh: 0.005,
-            desired_gripper_effort: 1.0,
-            density: CagingDensity::High,
-        },
-        &caging_state(s, e),
-    );
+    let (obj_to_target, in_place) = obj_in_place(s, e);
+    let grasped = caging(s, e, &PUCK_CAGING);
     let tcp_to_obj = dist3(s.obj, s.tcp);
-    let mut reward = hamacher_product(grasped, in_place);
-    if tcp_to_obj < 0.02 && s.gripper_opening > 0.0 {
-        reward += 1.0 + 7.0 * in_place;
-    }
-    if obj_to_target < TARGET_RADIUS {
-        reward = 10.0;
-    }
-    MwEval {
+    let near = tcp_to_obj < 0.02 && s.gripper_opening > 0.0;
+    let done = obj_to_target < TARGET_RADIUS;
+    let reward = lift_reward(grasped, in_place, near.then_some(7.0 * in_place), done);
+    let success = obj_to_target <= TARGET_RADIUS;
+    MwEval::of(
         reward,
-        success: obj_to_target <= TARGET_RADIUS,
+        success,
         obj_to_target,
         tcp_to_obj,
-        grasp_reward: grasped,
+        grasped,
         in_place,
-    }
+    )
 }
 
 /// Pick-out-of-hole: `H(caging, in_place)` (caging high density, object radius 0.015,
@@ -1818,59 +1734,31 @@ pub fn hand_insert(s: &MwState, e: &MwEpisode) -> MwEval {
 /// the start, gripper opening ≥ 0.33), where `above_floor` keeps the TCP above a funnel
 /// round the hole; 10 within 0.05 of the goal; success at ≤ 0.07.
 pub fn pick_out_of_hole(s: &MwState, e: &MwEpisode) -> MwEval {
+    const CAGING: CagingParams =
+        CagingParams::new(0.015, 0.02, 0.03, CagingDensity::High).with_effort(0.1);
     let obj_to_target = dist3(s.obj, e.target);
     let tcp_to_obj = dist3(s.obj, s.tcp);
-    const THRESHOLD: f64 = 0.03;
-    let radius = ((s.tcp[0] - e.obj_init[0]).powi(2) + (s.tcp[1] - e.obj_init[1]).powi(2)).sqrt();
-    let floor = if radius <= THRESHOLD {
-        0.0
-    } else {
-        0.015 * (radius - THRESHOLD).ln() + 0.15
-    };
+    let floor = funnel_floor(s.tcp, e.obj_init, 0.03, 0.015, 0.15);
     let above_floor = if s.tcp[2] >= floor {
         1.0
     } else {
-        tolerance(
-            (floor - s.tcp[2]).max(0.0),
-            (0.0, 0.01),
-            0.02,
-            Sigmoid::LongTail,
-        )
+        long_tail((floor - s.tcp[2]).max(0.0), 0.01, 0.02)
     };
-    let grasped = gripper_caging_reward(
-        &CagingParams {
-            obj_radius: 0.015,
-            pad_success_thresh: 0.02,
-            object_reach_radius: 0.01,
-            xz_thresh: 0.03,
-            desired_gripper_effort: 0.1,
-            density: CagingDensity::High,
-        },
-        &caging_state(s, e),
-    );
-    let in_place = tolerance(
-        obj_to_target,
-        (0.0, 0.02),
-        dist3(e.obj_init, e.target),
-        Sigmoid::LongTail,
-    );
-    let mut reward = hamacher_product(grasped, in_place);
+    let grasped = caging(s, e, &CAGING);
+    let in_place = long_tail(obj_to_target, 0.02, dist3(e.obj_init, e.target));
     let grasp_success =
         tcp_to_obj < 0.04 && s.obj[2] - 0.02 > e.obj_init[2] && s.gripper_opening >= 0.33;
-    if grasp_success {
-        reward += 1.0 + 5.0 * hamacher_product(in_place, above_floor);
-    }
-    if obj_to_target < TARGET_RADIUS {
-        reward = 10.0;
-    }
-    MwEval {
+    let bonus = grasp_success.then_some(5.0 * hamacher_product(in_place, above_floor));
+    let reward = lift_reward(grasped, in_place, bonus, obj_to_target < TARGET_RADIUS);
+    let success = obj_to_target <= PLACE_SUCCESS_RADIUS;
+    MwEval::of(
         reward,
-        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
+        success,
         obj_to_target,
         tcp_to_obj,
-        grasp_reward: grasped,
+        grasped,
         in_place,
-    }
+    )
 }
 
 /// The dial's radius (m): the observed rim point's distance from its axis.
@@ -1887,30 +1775,18 @@ pub const DIAL_RADIUS_SUCCESS: f64 = 0.07;
 /// command clipped to [0, 1]. Success at ≤ 0.07.
 pub fn dial_turn(s: &MwState, e: &MwEpisode) -> MwEval {
     let obj_to_target = dist3(s.obj, e.target);
-    let in_place = tolerance(
+    let in_place = beyond_radius(
         obj_to_target,
-        (0.0, DIAL_RADIUS_SUCCESS),
-        (dist3(e.aux_init, e.target) - DIAL_RADIUS_SUCCESS).abs(),
+        DIAL_RADIUS_SUCCESS,
+        dist3(e.aux_init, e.target),
         Sigmoid::LongTail,
     );
-    const REACH_RADIUS: f64 = 0.005;
     let push = add3(s.obj, DIAL_PUSH_OFFSET);
     let tcp_to_obj = dist3(push, s.tcp);
-    let reach = tolerance(
-        tcp_to_obj,
-        (0.0, REACH_RADIUS),
-        (dist3(e.aux_init, e.init_tcp) - REACH_RADIUS).abs(),
-        Sigmoid::Gaussian,
-    );
-    let reach = hamacher_product(reach, s.grip.clamp(0.0, 1.0));
-    MwEval {
-        reward: 10.0 * hamacher_product(reach, in_place),
-        success: obj_to_target <= DIAL_RADIUS_SUCCESS,
-        obj_to_target,
-        tcp_to_obj,
-        grasp_reward: reach,
-        in_place,
-    }
+    let reach = gripped_reach(s, tcp_to_obj, dist3(e.aux_init, e.init_tcp));
+    let reward = 10.0 * hamacher_product(reach, in_place);
+    let success = obj_to_target <= DIAL_RADIUS_SUCCESS;
+    MwEval::of(reward, success, obj_to_target, tcp_to_obj, reach, in_place)
 }
 
 /// The faucets' in-place and success radius (m).
@@ -1925,33 +1801,23 @@ pub const FAUCET_HANDLE_LENGTH: f64 = 0.175;
 pub fn faucet(s: &MwState, e: &MwEpisode, offset: [f64; 3]) -> MwEval {
     let obj = add3(s.obj, offset);
     let obj_to_target = dist3(obj, e.target);
-    let in_place = tolerance(
+    let in_place = beyond_radius(
         obj_to_target,
-        (0.0, FAUCET_RADIUS),
-        (dist3(e.obj_init, e.target) - FAUCET_RADIUS).abs(),
+        FAUCET_RADIUS,
+        dist3(e.obj_init, e.target),
         Sigmoid::LongTail,
     );
     const REACH_RADIUS: f64 = 0.01;
     let tcp_to_obj = dist3(obj, s.tcp);
-    let reach = tolerance(
-        tcp_to_obj,
-        (0.0, REACH_RADIUS),
-        (dist3(e.obj_init, e.init_tcp) - REACH_RADIUS).abs(),
-        Sigmoid::Gaussian,
-    );
+    let init = dist3(e.obj_init, e.init_tcp);
+    let reach = beyond_radius(tcp_to_obj, REACH_RADIUS, init, Sigmoid::Gaussian);
     let success = obj_to_target <= FAUCET_RADIUS;
-    MwEval {
-        reward: if success {
-            10.0
-        } else {
-            2.0 * (2.0 * reach + 3.0 * in_place)
-        },
-        success,
-        obj_to_target,
-        tcp_to_obj,
-        grasp_reward: reach,
-        in_place,
-    }
+    let reward = if success {
+        10.0
+    } else {
+        2.0 * (2.0 * reach + 3.0 * in_place)
+    };
+    MwEval::of(reward, success, obj_to_target, tcp_to_obj, reach, in_place)
 }
 
 /// Handle-press's success and in-place radius (m, in z).
@@ -1963,17 +1829,12 @@ pub const HANDLE_RADIUS: f64 = 0.02;
 pub fn handle_press(s: &MwState, e: &MwEpisode) -> MwEval {
     let target_to_obj = (s.obj[2] - e.target[2]).abs();
     let init = (e.aux_init[2] - e.target[2]).abs();
-    let in_place = tolerance(
-        target_to_obj,
-        (0.0, HANDLE_RADIUS),
-        (init - HANDLE_RADIUS).abs(),
-        Sigmoid::LongTail,
-    );
+    let in_place = beyond_radius(target_to_obj, HANDLE_RADIUS, init, Sigmoid::LongTail);
     let tcp_to_obj = dist3(s.obj, s.tcp);
-    let reach = tolerance(
+    let reach = beyond_radius(
         tcp_to_obj,
-        (0.0, HANDLE_RADIUS),
-        (dist3(e.aux_init, e.init_tcp) - HANDLE_RADIUS).abs(),
+        HANDLE_RADIUS,
+        dist3(e.aux_init, e.init_tcp),
         Sigmoid::LongTail,
     );
     let success = target_to_obj <= HANDLE_RADIUS;
@@ -1982,14 +1843,7 @@ pub fn handle_press(s: &MwState, e: &MwEpisode) -> MwEval {
     } else {
         10.0 * hamacher_product(reach, in_place)
     };
-    MwEval {
-        reward,
-        success,
-        obj_to_target: target_to_obj,
-        tcp_to_obj,
-        grasp_reward: reach,
-        in_place,
-    }
+    MwEval::of(reward, success, target_to_obj, tcp_to_obj, reach, in_place)
 }
 
 /// Sweep's block start height (m; the reference's initial z).
@@ -2071,27 +1925,23 @@ pub fn push_back(s: &MwState, e: &MwEpisode) -> MwEval {
     let tcp_to_obj = dist3(s.obj, s.tcp);
     let obj_to_target = dist3(s.obj, e.target);
     let init = dist3(e.obj_init, e.target);
-    let in_place = tolerance(obj_to_target, (0.0, TARGET_RADIUS), init, Sigmoid::LongTail);
+    let in_place = long_tail(obj_to_target, TARGET_RADIUS, init);
     let grasped = push_caging(s, e, PUSH_BACK_CAGING);
-    let mut reward = hamacher_product(grasped, in_place);
-    if tcp_to_obj < 0.01
+    let pushing = tcp_to_obj < 0.01
         && 0.0 < s.gripper_opening
         && s.gripper_opening < 0.55
-        && init - obj_to_target > 0.01
-    {
-        reward += 1.0 + 5.0 * in_place;
-    }
-    if obj_to_target < TARGET_RADIUS {
-        reward = 10.0;
-    }
-    MwEval {
+        && init - obj_to_target > 0.01;
+    let done = obj_to_target < TARGET_RADIUS;
+    let reward = lift_reward(grasped, in_place, pushing.then_some(5.0 * in_place), done);
+    let success = obj_to_target <= PUSH_BACK_SUCCESS;
+    MwEval::of(
         reward,
-        success: obj_to_target <= PUSH_BACK_SUCCESS,
+        success,
         obj_to_target,
         tcp_to_obj,
-        grasp_reward: grasped,
+        grasped,
         in_place,
-    }
+    )
 }
 
 /// Sweep and sweep-into: `2 · caging + 6 · H(caging, in_place)` with the block-pushing
@@ -2105,25 +1955,21 @@ pub fn sweep(s: &MwState, e: &MwEpisode, p: SweepParams) -> MwEval {
     };
     let obj_to_target = dist3(s.obj, target);
     let tcp_to_obj = dist3(s.obj, s.tcp);
-    let in_place = tolerance(
-        obj_to_target,
-        (0.0, TARGET_RADIUS),
-        dist3(e.obj_init, target),
-        Sigmoid::LongTail,
-    );
+    let in_place = long_tail(obj_to_target, TARGET_RADIUS, dist3(e.obj_init, target));
     let grasped = push_caging(s, e, p);
     let mut reward = 2.0 * grasped + 6.0 * hamacher_product(grasped, in_place);
     if obj_to_target < TARGET_RADIUS {
         reward = 10.0;
     }
-    MwEval {
+    let success = obj_to_target <= TARGET_RADIUS;
+    MwEval::of(
         reward,
-        success: obj_to_target <= TARGET_RADIUS,
+        success,
         obj_to_target,
         tcp_to_obj,
-        grasp_reward: grasped,
+        grasped,
         in_place,
-    }
+    )
 }
 
 /// Soccer: `3 · caging + 6.5 · in_place`; in place on the ball–goal distance with x
@@ -2135,7 +1981,7 @@ pub fn soccer(s: &MwState, e: &MwEpisode) -> MwEval {
     const SCALE: [f64; 3] = [3.0, 1.0, 1.0];
     let scaled = scaled_dist(s.obj, e.target, SCALE);
     let moved = scaled_dist(s.obj, e.obj_init, SCALE);
-    let mut in_place = tolerance(scaled, (0.0, PUSH_BACK_SUCCESS), moved, Sigmoid::LongTail);
+    let mut in_place = long_tail(scaled, PUSH_BACK_SUCCESS, moved);
     let goal_line = e.target[1] - 0.1;
     if s.obj[1] > goal_line && (s.obj[0] - e.target[0]).abs() > 0.1 {
         in_place = (in_place - 2.0 * ((s.obj[1] - goal_line) / (1.0 - goal_line))).clamp(0.0, 1.0);
@@ -2146,14 +1992,16 @@ pub fn soccer(s: &MwState, e: &MwEpisode) -> MwEval {
         reward = 10.0;
     }
     let obj_to_target = dist3(s.obj, e.target);
-    MwEval {
+    let success = obj_to_target <= PUSH_BACK_SUCCESS;
+    let tcp_to_obj = dist3(s.obj, s.tcp);
+    MwEval::of(
         reward,
-        success: obj_to_target <= PUSH_BACK_SUCCESS,
+        success,
         obj_to_target,
-        tcp_to_obj: dist3(s.obj, s.tcp),
-        grasp_reward: grasped,
+        tcp_to_obj,
+        grasped,
         in_place,
-    }
+    )
 }
 
 /// Coffee-push and -pull: `H(caging, in_place)` (caging medium density: object radius
@@ -2163,41 +2011,30 @@ pub fn soccer(s: &MwState, e: &MwEpisode) -> MwEval {
 /// unscaled distance ≤ 0.07.
 pub fn coffee_push_pull(s: &MwState, e: &MwEpisode) -> MwEval {
     const SCALE: [f64; 3] = [2.0, 2.0, 1.0];
+    const CAGING: CagingParams = CagingParams::new(0.02, 0.05, 0.05, CagingDensity::Medium)
+        .with_reach(0.04)
+        .with_effort(0.7);
     let scaled = scaled_dist(s.obj, e.target, SCALE);
-    let in_place = tolerance(
+    let in_place = long_tail(
         scaled,
-        (0.0, TARGET_RADIUS),
+        TARGET_RADIUS,
         scaled_dist(e.obj_init, e.target, SCALE),
-        Sigmoid::LongTail,
     );
     let tcp_to_obj = dist3(s.obj, s.tcp);
-    let grasped = gripper_caging_reward(
-        &CagingParams {
-            obj_radius: 0.02,
-            pad_success_thresh: 0.05,
-            object_reach_radius: 0.04,
-            xz_thresh: 0.05,
-            desired_gripper_effort: 0.7,
-            density: CagingDensity::Medium,
-        },
-        &caging_state(s, e),
-    );
-    let mut reward = hamacher_product(grasped, in_place);
-    if tcp_to_obj < 0.04 && s.gripper_opening > 0.0 {
-        reward += 1.0 + 5.0 * in_place;
-    }
-    if scaled < TARGET_RADIUS {
-        reward = 10.0;
-    }
+    let grasped = caging(s, e, &CAGING);
+    let near = tcp_to_obj < 0.04 && s.gripper_opening > 0.0;
+    let done = scaled < TARGET_RADIUS;
+    let reward = lift_reward(grasped, in_place, near.then_some(5.0 * in_place), done);
     let obj_to_target = dist3(s.obj, e.target);
-    MwEval {
+    let success = obj_to_target <= PLACE_SUCCESS_RADIUS;
+    MwEval::of(
         reward,
-        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
+        success,
         obj_to_target,
         tcp_to_obj,
-        grasp_reward: grasped,
+        grasped,
         in_place,
-    }
+    )
 }
 
 /// The stick tasks' radius round the goal (m): stick-push's in-place terms and both
@@ -2214,37 +2051,29 @@ pub const STICK_PUSH_OFFSET: [f64; 3] = [0.015, 0.0, 0.0];
 /// `aux_init`), 10 once the container is within 0.12 of the goal. Success: container
 /// within 0.12 and the stick grasped (a pad touches it, gripper open, lifted).
 pub fn stick_push(s: &MwState, e: &MwEpisode) -> MwEval {
+    const CAGING: CagingParams = CagingParams::new(0.04, 0.05, 0.01, CagingDensity::High);
     let stick = add3(s.obj, STICK_PUSH_OFFSET);
     let tcp_to_stick = dist3(stick, s.tcp);
-    let stick_in_place = tolerance(
+    let stick_in_place = long_tail(
         dist3(stick, e.target),
-        (0.0, STICK_RADIUS),
+        STICK_RADIUS,
         dist3(e.obj_init, e.target) - STICK_RADIUS,
-        Sigmoid::LongTail,
     );
     let container_to_target = dist3(s.obj2, e.target);
-    let container_in_place = tolerance(
+    let container_in_place = long_tail(
         container_to_target,
-        (0.0, STICK_RADIUS),
+        STICK_RADIUS,
         dist3(e.aux_init, e.target) - STICK_RADIUS,
-        Sigmoid::LongTail,
     );
     let mut grasped = gripper_caging_reward(
-        &CagingParams {
-            obj_radius: 0.04,
-            pad_success_thresh: 0.05,
-            object_reach_radius: 0.01,
-            xz_thresh: 0.01,
-            desired_gripper_effort: 1.0,
-            density: CagingDensity::High,
-        },
+        &CAGING,
         &CagingState {
             obj: stick,
             ..caging_state(s, e)
         },
     );
     let mut reward = grasped;
-    if tcp_to_stick < 0.02 && s.gripper_opening > 0.0 && stick[2] - 0.01 > e.obj_init[2] {
+    if held_lifted(s, e, tcp_to_stick, 0.02, stick[2], 0.01) {
         grasped = 1.0;
         reward = 2.0 + 5.0 * stick_in_place + 3.0 * container_in_place;
         if container_to_target <= STICK_RADIUS {
@@ -2252,14 +2081,15 @@ pub fn stick_push(s: &MwState, e: &MwEpisode) -> MwEval {
         }
     }
     let held = s.touching && s.gripper_opening > 0.0 && s.obj[2] - 0.01 > e.obj_init[2];
-    MwEval {
+    let success = held && container_to_target <= STICK_RADIUS;
+    MwEval::of(
         reward,
-        success: held && container_to_target <= STICK_RADIUS,
-        obj_to_target: container_to_target,
-        tcp_to_obj: tcp_to_stick,
-        grasp_reward: grasped,
-        in_place: stick_in_place,
-    }
+        success,
+        container_to_target,
+        tcp_to_stick,
+        grasped,
+        stick_in_place,
+    )
 }
 
 /// Whether the stick's end is in the handle: beyond it in x, within 0.04 in y and 0.06
@@ -2279,6 +2109,7 @@ pub fn stick_is_inserted(handle: [f64; 3], end: [f64; 3]) -> bool {
 pub fn stick_pull(s: &MwState, e: &MwEpisode) -> MwEval {
     const R: f64 = 0.05;
     const SCALE: [f64; 3] = [1.0, 1.0, 2.0];
+    const CAGING: CagingParams = CagingParams::new(0.014, 0.05, 0.01, CagingDensity::High);
     let shift = [0.05, 0.0, 0.0];
     let stick = s.obj;
     let handle = s.obj2;
@@ -2286,36 +2117,15 @@ pub fn stick_pull(s: &MwState, e: &MwEpisode) -> MwEval {
     let container_init = add3(e.aux_init, shift);
     let tcp_to_stick = dist3(stick, s.tcp);
     let handle_to_target = dist3(handle, e.target);
-    let stick_in_place = tolerance(
+    let stick_in_place = long_tail(
         scaled_dist(stick, container, SCALE),
-        (0.0, R),
+        R,
         scaled_dist(e.obj_init, container_init, SCALE),
-        Sigmoid::LongTail,
     );
-    let stick_in_place_2 = tolerance(
-        dist3(stick, e.target),
-        (0.0, R),
-        dist3(e.obj_init, e.target),
-        Sigmoid::LongTail,
-    );
-    let container_in_place = tolerance(
-        dist3(container, e.target),
-        (0.0, R),
-        dist3(e.aux_init, e.target),
-        Sigmoid::LongTail,
-    );
-    let caged = gripper_caging_reward(
-        &CagingParams {
-            obj_radius: 0.014,
-            pad_success_thresh: 0.05,
-            object_reach_radius: 0.01,
-            xz_thresh: 0.01,
-            desired_gripper_effort: 1.0,
-            density: CagingDensity::High,
-        },
-        &caging_state(s, e),
-    );
-    let grasp = tcp_to_stick < 0.02 && s.gripper_opening > 0.0 && stick[2] - 0.01 > e.obj_init[2];
+    let stick_in_place_2 = long_tail(dist3(stick, e.target), R, dist3(e.obj_init, e.target));
+    let container_in_place = long_tail(dist3(container, e.target), R, dist3(e.aux_init, e.target));
+    let caged = caging(s, e, &CAGING);
+    let grasp = held_lifted(s, e, tcp_to_stick, 0.02, stick[2], 0.01);
     let grasped = if grasp { 1.0 } else { caged };
     let both = hamacher_product(grasped, stick_in_place);
     let inserted = stick_is_inserted(handle, s.stick_end);
@@ -2329,14 +2139,15 @@ pub fn stick_pull(s: &MwState, e: &MwEpisode) -> MwEval {
             }
         }
     }
-    MwEval {
+    let success = handle_to_target <= STICK_RADIUS && inserted;
+    MwEval::of(
         reward,
-        success: handle_to_target <= STICK_RADIUS && inserted,
-        obj_to_target: handle_to_target,
-        tcp_to_obj: tcp_to_stick,
-        grasp_reward: grasped,
-        in_place: stick_in_place,
-    }
+        success,
+        handle_to_target,
+        tcp_to_stick,
+        grasped,
+        stick_in_place,
+    )
 }
 
 /// Basketball's in-place and success radius (m).
@@ -2351,46 +2162,28 @@ pub const BASKETBALL_TARGET_Z: f64 = 0.3;
 /// < 0.08 (success at ≤ 0.08).
 pub fn basketball(s: &MwState, e: &MwEpisode) -> MwEval {
     const SCALE: [f64; 3] = [1.0, 1.0, 2.0];
+    const CAGING: CagingParams = CagingParams::new(0.025, 0.06, 0.005, CagingDensity::High);
     let target = [e.target[0], e.target[1], BASKETBALL_TARGET_Z];
     let obj_to_target = scaled_dist(s.obj, target, SCALE);
-    let in_place = tolerance(
+    let in_place = long_tail(
         obj_to_target,
-        (0.0, BASKETBALL_RADIUS),
+        BASKETBALL_RADIUS,
         scaled_dist(e.obj_init, target, SCALE),
-        Sigmoid::LongTail,
     );
     let tcp_to_obj = dist3(s.obj, s.tcp);
-    let lifted = tcp_to_obj < 0.035 && s.gripper_opening > 0.0 && s.obj[2] - 0.01 > e.obj_init[2];
-    let grasped = if lifted {
-        1.0
-    } else {
-        gripper_caging_reward(
-            &CagingParams {
-                obj_radius: 0.025,
-                pad_success_thresh: 0.06,
-                object_reach_radius: 0.01,
-                xz_thresh: 0.005,
-                desired_gripper_effort: 1.0,
-                density: CagingDensity::High,
-            },
-            &caging_state(s, e),
-        )
-    };
-    let mut reward = hamacher_product(grasped, in_place);
-    if lifted {
-        reward += 1.0 + 5.0 * in_place;
-    }
-    if obj_to_target < BASKETBALL_RADIUS {
-        reward = 10.0;
-    }
-    MwEval {
+    let lifted = held_lifted(s, e, tcp_to_obj, 0.035, s.obj[2], 0.01);
+    let grasped = if lifted { 1.0 } else { caging(s, e, &CAGING) };
+    let done = obj_to_target < BASKETBALL_RADIUS;
+    let reward = lift_reward(grasped, in_place, lifted.then_some(5.0 * in_place), done);
+    let success = obj_to_target <= BASKETBALL_RADIUS;
+    MwEval::of(
         reward,
-        success: obj_to_target <= BASKETBALL_RADIUS,
+        success,
         obj_to_target,
         tcp_to_obj,
-        grasp_reward: grasped,
+        grasped,
         in_place,
-    }
+    )
 }
 
 /// Bin-picking: `H(caging, in_place)` (caging high density, object radius 0.015, pads
@@ -2400,13 +2193,9 @@ pub fn basketball(s: &MwState, e: &MwEpisode) -> MwEval {
 /// hand above two funnels round the cube's start and the goal bin; 10 within 0.05 (also
 /// the success).
 pub fn bin_picking(s: &MwState, e: &MwEpisode) -> MwEval {
-    let obj_to_target = dist3(s.obj, e.target);
-    let in_place = tolerance(
-        obj_to_target,
-        (0.0, TARGET_RADIUS),
-        dist3(e.obj_init, e.target),
-        Sigmoid::LongTail,
-    );
+    const CAGING: CagingParams =
+        CagingParams::new(0.015, 0.05, 0.01, CagingDensity::High).with_effort(0.7);
+    let (obj_to_target, in_place) = obj_in_place(s, e);
     const THRESHOLD: f64 = 0.03;
     let funnel = |c: [f64; 3]| {
         let r = ((s.hand[0] - c[0]).powi(2) + (s.hand[1] - c[1]).powi(2)).sqrt();
@@ -2420,42 +2209,24 @@ pub fn bin_picking(s: &MwState, e: &MwEpisode) -> MwEval {
     let above_floor = if s.hand[2] >= floor {
         1.0
     } else {
-        tolerance(
-            (floor - s.hand[2]).max(0.0),
-            (0.0, 0.01),
-            0.05,
-            Sigmoid::LongTail,
-        )
+        long_tail((floor - s.hand[2]).max(0.0), 0.01, 0.05)
     };
-    let grasped = gripper_caging_reward(
-        &CagingParams {
-            obj_radius: 0.015,
-            pad_success_thresh: 0.05,
-            object_reach_radius: 0.01,
-            xz_thresh: 0.01,
-            desired_gripper_effort: 0.7,
-            density: CagingDensity::High,
-        },
-        &caging_state(s, e),
-    );
-    let mut reward = hamacher_product(grasped, in_place);
+    let grasped = caging(s, e, &CAGING);
     let near = dist3(s.obj, s.hand) < 0.04;
     let pinched = s.gripper_opening < 0.43;
     let lifted = s.obj[2] - 0.02 > e.obj_init[2];
-    if near && lifted && !pinched {
-        reward += 1.0 + 5.0 * hamacher_product(above_floor, in_place);
-    }
-    if obj_to_target < TARGET_RADIUS {
-        reward = 10.0;
-    }
-    MwEval {
+    let bonus =
+        (near && lifted && !pinched).then_some(5.0 * hamacher_product(above_floor, in_place));
+    let reward = lift_reward(grasped, in_place, bonus, obj_to_target < TARGET_RADIUS);
+    let success = obj_to_target <= TARGET_RADIUS;
+    MwEval::of(
         reward,
-        success: obj_to_target <= TARGET_RADIUS,
+        success,
         obj_to_target,
-        tcp_to_obj: dist3(s.obj, s.tcp),
-        grasp_reward: grasped,
+        dist3(s.obj, s.tcp),
+        grasped,
         in_place,
-    }
+    )
 }
 
 /// The lock bar's travel that the door-lock rewards use as their press margin (m).
@@ -2475,16 +2246,16 @@ pub fn door_lock(s: &MwState, e: &MwEpisode) -> MwEval {
     let tcp_to_obj = scaled_dist(s.obj, s.left_pad, LOCK_SCALE);
     let tcp_to_obj_init = scaled_dist(s.obj, e.init_left_pad, LOCK_SCALE);
     let obj_to_target = (e.target[2] - s.obj[2]).abs();
-    let near = tolerance(tcp_to_obj, (0.0, 0.01), tcp_to_obj_init, Sigmoid::LongTail);
-    let pressed = tolerance(obj_to_target, (0.0, 0.005), LOCK_LENGTH, Sigmoid::LongTail);
-    MwEval {
-        reward: 2.0 * hamacher_product(s.gripper_opening.max(0.0), near) + 8.0 * pressed,
-        success: obj_to_target <= LOCK_SUCCESS,
-        obj_to_target,
+    let (near, pressed) = press_terms(
         tcp_to_obj,
-        grasp_reward: near,
-        in_place: pressed,
-    }
+        0.01,
+        tcp_to_obj_init,
+        obj_to_target,
+        LOCK_LENGTH,
+    );
+    let reward = 2.0 * hamacher_product(s.gripper_opening.max(0.0), near) + 8.0 * pressed;
+    let success = obj_to_target <= LOCK_SUCCESS;
+    MwEval::of(reward, success, obj_to_target, tcp_to_obj, near, pressed)
 }
 
 /// Door-unlock: `2 · ready + 8 · pushed`; ready is a long tail of the distance from the
@@ -2493,23 +2264,19 @@ pub fn door_lock(s: &MwState, e: &MwEpisode) -> MwEval {
 /// tail of the site's x distance to the goal in (0, 0.005), margin 0.1. Success at an x
 /// distance ≤ 0.02.
 pub fn door_unlock(s: &MwState, e: &MwEpisode) -> MwEval {
-    let shoulder = scaled_dist(add3(s.hand, UNLOCK_SHOULDER_OFFSET), s.obj, LOCK_SCALE);
-    let shoulder_init = scaled_dist(
-        add3(e.init_tcp, UNLOCK_SHOULDER_OFFSET),
-        e.obj_init,
-        LOCK_SCALE,
-    );
-    let ready = tolerance(shoulder, (0.0, 0.02), shoulder_init, Sigmoid::LongTail);
+    let (shoulder, shoulder_init) =
+        shoulder_dist(s, e, UNLOCK_SHOULDER_OFFSET, e.obj_init, LOCK_SCALE);
     let obj_to_target = (e.target[0] - s.obj[0]).abs();
-    let pushed = tolerance(obj_to_target, (0.0, 0.005), LOCK_LENGTH, Sigmoid::LongTail);
-    MwEval {
-        reward: 2.0 * ready + 8.0 * pushed,
-        success: obj_to_target <= LOCK_SUCCESS,
+    let (ready, pushed) = press_terms(shoulder, 0.02, shoulder_init, obj_to_target, LOCK_LENGTH);
+    let success = obj_to_target <= LOCK_SUCCESS;
+    MwEval::of(
+        2.0 * ready + 8.0 * pushed,
+        success,
         obj_to_target,
-        tcp_to_obj: shoulder,
-        grasp_reward: ready,
-        in_place: pushed,
-    }
+        shoulder,
+        ready,
+        pushed,
+    )
 }
 
 /// The lid's upright quaternion (w x y z) as box-close's reward states it.
@@ -2525,35 +2292,14 @@ pub const BOX_CLOSE_SUCCESS: f64 = 0.08;
 /// upright = max(1 − ‖q − (0.707, 0, 0, 0.707)‖ / 0.2, 0) of the lid's quaternion q.
 pub fn box_close(s: &MwState, e: &MwEpisode) -> MwEval {
     let grab = ((s.grip.clamp(-1.0, 1.0) + 1.0) / 2.0).clamp(0.0, 1.0);
-    let q_err = (0..4)
-        .map(|k| (s.obj_quat[k] - LID_UPRIGHT_QUAT[k]).powi(2))
-        .sum::<f64>()
-        .sqrt();
-    let upright = (1.0 - q_err / 0.2).max(0.0);
+    let upright = upright(s.obj_quat, LID_UPRIGHT_QUAT, 0.2);
     let hand = s.hand;
     let lid = add3(s.obj, [0.0, 0.0, 0.02]);
-    const THRESHOLD: f64 = 0.02;
-    let radius = ((hand[0] - lid[0]).powi(2) + (hand[1] - lid[1]).powi(2)).sqrt();
-    let floor = if radius <= THRESHOLD {
-        0.0
-    } else {
-        0.04 * (radius - THRESHOLD).ln() + 0.4
-    };
-    let above_floor = if hand[2] >= floor {
-        1.0
-    } else {
-        tolerance(floor - hand[2], (0.0, 0.01), floor / 2.0, Sigmoid::LongTail)
-    };
-    let at_handle = tolerance(dist3(hand, lid), (0.0, 0.02), 0.5, Sigmoid::LongTail);
-    let ready = hamacher_product(above_floor, at_handle);
+    let floor = funnel_floor(hand, lid, 0.02, 0.04, 0.4);
+    let at_handle = long_tail(dist3(hand, lid), 0.02, 0.5);
+    let ready = hamacher_product(above_floor(hand[2], floor), at_handle);
     let lifted = 0.2 * f64::from(u8::from(lid[2] > 0.04))
-        + 0.8
-            * tolerance(
-                scaled_dist(e.target, lid, [1.0, 1.0, 3.0]),
-                (0.0, 0.05),
-                0.25,
-                Sigmoid::LongTail,
-            );
+        + 0.8 * long_tail(scaled_dist(e.target, lid, [1.0, 1.0, 3.0]), 0.05, 0.25);
     let obj_to_target = dist3(s.obj, e.target);
     let success = obj_to_target < BOX_CLOSE_SUCCESS;
     let reward = if success {
@@ -2561,14 +2307,15 @@ pub fn box_close(s: &MwState, e: &MwEpisode) -> MwEval {
     } else {
         2.0 * hamacher_product(grab, ready) + 8.0 * lifted
     };
-    MwEval {
-        reward: reward * upright,
+    let tcp_to_obj = dist3(hand, lid);
+    MwEval::of(
+        reward * upright,
         success,
         obj_to_target,
-        tcp_to_obj: dist3(hand, lid),
-        grasp_reward: grab,
-        in_place: lifted,
-    }
+        tcp_to_obj,
+        grab,
+        lifted,
+    )
 }
 
 /// How far peg-unplug-side's goal lies beside the plug's start (m, along +x).
@@ -2580,25 +2327,11 @@ pub const UNPLUG_DIST: f64 = 0.15;
 /// in_place` (in place in (0, 0.05), margin from the plug's end at reset); 10 within 0.05
 /// of the goal; success at ≤ 0.07.
 pub fn peg_unplug_side(s: &MwState, e: &MwEpisode) -> MwEval {
+    const CAGING: CagingParams =
+        CagingParams::new(0.025, 0.05, 0.005, CagingDensity::High).with_effort(0.8);
     let tcp_to_obj = dist3(s.obj, s.tcp);
-    let obj_to_target = dist3(s.obj, e.target);
-    let grasped = gripper_caging_reward(
-        &CagingParams {
-            obj_radius: 0.025,
-            pad_success_thresh: 0.05,
-            object_reach_radius: 0.01,
-            xz_thresh: 0.005,
-            desired_gripper_effort: 0.8,
-            density: CagingDensity::High,
-        },
-        &caging_state(s, e),
-    );
-    let in_place = tolerance(
-        obj_to_target,
-        (0.0, TARGET_RADIUS),
-        dist3(e.obj_init, e.target),
-        Sigmoid::LongTail,
-    );
+    let grasped = caging(s, e, &CAGING);
+    let (obj_to_target, in_place) = obj_in_place(s, e);
     let pulled = s.gripper_opening > 0.5 && s.obj[0] - e.obj_init[0] > 0.015;
     let mut reward = 2.0 * grasped;
     if pulled && tcp_to_obj < 0.035 {
@@ -2607,14 +2340,15 @@ pub fn peg_unplug_side(s: &MwState, e: &MwEpisode) -> MwEval {
     if obj_to_target <= TARGET_RADIUS {
         reward = 10.0;
     }
-    MwEval {
+    let success = obj_to_target <= PLACE_SUCCESS_RADIUS;
+    MwEval::of(
         reward,
-        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
+        success,
         obj_to_target,
         tcp_to_obj,
-        grasp_reward: grasped,
+        grasped,
         in_place,
-    }
+    )
 }
 
 /// Shelf-place: `H(caging, in_place)` (caging plain, object radius 0.02, pad threshold
@@ -2624,28 +2358,13 @@ pub fn peg_unplug_side(s: &MwState, e: &MwEpisode) -> MwEval {
 /// behind the goal's y; lifted (> 0.01 above its start) next to the TCP (< 0.025) with the
 /// gripper open `+1 + 5 · in_place`; 10 within 0.05 of the goal; success at ≤ 0.07.
 pub fn shelf_place(s: &MwState, e: &MwEpisode) -> MwEval {
+    const CAGING: CagingParams = CagingParams::new(0.02, 0.05, 0.01, CagingDensity::Plain);
     let obj = s.obj;
     let target = e.target;
-    let obj_to_target = dist3(obj, target);
+    let (obj_to_target, placed) = obj_in_place(s, e);
     let tcp_to_obj = dist3(obj, s.tcp);
-    let mut in_place = tolerance(
-        obj_to_target,
-        (0.0, TARGET_RADIUS),
-        dist3(e.obj_init, target),
-        Sigmoid::LongTail,
-    );
-    let grasped = gripper_caging_reward(
-        &CagingParams {
-            obj_radius: 0.02,
-            pad_success_thresh: 0.05,
-            object_reach_radius: 0.01,
-            xz_thresh: 0.01,
-            desired_gripper_effort: 1.0,
-            density: CagingDensity::Plain,
-        },
-        &caging_state(s, e),
-    );
-    let mut reward = hamacher_product(grasped, in_place);
+    let grasped = caging(s, e, &CAGING);
+    let mut in_place = placed;
     let below_board = 0.0 < obj[2] && obj[2] < 0.24;
     let in_x = target[0] - 0.15 < obj[0] && obj[0] < target[0] + 0.15;
     let front = target[1] - 3.0 * TARGET_RADIUS;
@@ -2657,20 +2376,19 @@ pub fn shelf_place(s: &MwState, e: &MwEpisode) -> MwEval {
     if below_board && in_x && obj[1] > target[1] {
         in_place = 0.0;
     }
-    if tcp_to_obj < 0.025 && s.gripper_opening > 0.0 && obj[2] - 0.01 > e.obj_init[2] {
-        reward += 1.0 + 5.0 * in_place;
-    }
-    if obj_to_target < TARGET_RADIUS {
-        reward = 10.0;
-    }
-    MwEval {
+    // The base term takes the in-place value before the shelf's reductions.
+    let lifted = held_lifted(s, e, tcp_to_obj, 0.025, obj[2], 0.01);
+    let done = obj_to_target < TARGET_RADIUS;
+    let reward = lift_reward(grasped, placed, lifted.then_some(5.0 * in_place), done);
+    let success = obj_to_target <= PLACE_SUCCESS_RADIUS;
+    MwEval::of(
         reward,
-        success: obj_to_target <= PLACE_SUCCESS_RADIUS,
+        success,
         obj_to_target,
         tcp_to_obj,
-        grasp_reward: grasped,
+        grasped,
         in_place,
-    }
+    )
 }
 
 /// The hammer's handle length (m): within half of it in x the handle counts as caged.
@@ -2688,47 +2406,24 @@ pub const HAMMER_HEAD_OFFSET: [f64; 3] = [0.16, 0.06, 0.0];
 /// (1, 0, 0, 0)‖ / 0.4, 0) of the hammer's quaternion. Success once the nail's slide
 /// exceeds 0.09.
 pub fn hammer(s: &MwState, e: &MwEpisode) -> MwEval {
-    let hand = s.hand;
     let head = add3(s.obj, HAMMER_HEAD_OFFSET);
-    let mut handle = s.obj;
-    if (s.obj[0] - hand[0]).abs() < HAMMER_HANDLE_LENGTH / 2.0 {
-        handle[0] = hand[0];
-    }
-    let q_err = (0..4)
-        .map(|k| (s.obj_quat[k] - [1.0, 0.0, 0.0, 0.0][k]).powi(2))
-        .sum::<f64>()
-        .sqrt();
-    let level = (1.0 - q_err / 0.4).max(0.0);
-    let grab = gripper_caging_reward(
-        &CagingParams {
-            obj_radius: 0.015,
-            pad_success_thresh: 0.02,
-            object_reach_radius: 0.01,
-            xz_thresh: 0.01,
-            desired_gripper_effort: 1.0,
-            density: CagingDensity::High,
-        },
-        &CagingState {
-            obj: handle,
-            ..caging_state(s, e)
-        },
-    );
+    let level = upright(s.obj_quat, [1.0, 0.0, 0.0, 0.0], 0.4);
+    let (grab, handle) = handle_caging(s, e, HAMMER_HANDLE_LENGTH, CagingDensity::High);
     let to_goal = dist3(e.target, head);
-    let in_place = 0.1 * f64::from(u8::from(head[2] > 0.02))
-        + 0.9 * tolerance(to_goal, (0.0, 0.02), 0.2, Sigmoid::LongTail);
+    let in_place = lifted_in_place(head[2] > 0.02, to_goal, 0.2);
     let mut reward = (2.0 * grab + 6.0 * in_place) * level;
     let success = s.obj_joint > NAIL_SUCCESS;
     if success && reward > 5.0 {
         reward = 10.0;
     }
-    MwEval {
+    MwEval::of(
         reward,
         success,
-        obj_to_target: to_goal,
-        tcp_to_obj: dist3(s.tcp, handle),
-        grasp_reward: grab,
+        to_goal,
+        dist3(s.tcp, handle),
+        grab,
         in_place,
-    }
+    )
 }
 
 /// The lever's length from its hinge to the handle (m).
@@ -2747,24 +2442,13 @@ pub const LEVER_SUCCESS: f64 = std::f64::consts::PI / 24.0;
 /// that angle error).
 pub fn lever_pull(s: &MwState, e: &MwEpisode) -> MwEval {
     let scale = [4.0, 1.0, 4.0];
-    let shoulder = scaled_dist(add3(s.hand, LEVER_SHOULDER_OFFSET), s.obj, scale);
-    let shoulder_init = scaled_dist(add3(e.init_tcp, LEVER_SHOULDER_OFFSET), e.aux_init, scale);
-    let ready = tolerance(shoulder, (0.0, 0.02), shoulder_init, Sigmoid::LongTail);
+    let (shoulder, shoulder_init) = shoulder_dist(s, e, LEVER_SHOULDER_OFFSET, e.aux_init, scale);
+    let ready = long_tail(shoulder, 0.02, shoulder_init);
     let lever_error = (-s.obj_joint - std::f64::consts::FRAC_PI_2).abs();
-    let in_place = tolerance(
-        dist3(s.obj, e.target),
-        (0.0, 0.04),
-        dist3(e.aux_init, e.target),
-        Sigmoid::LongTail,
-    );
-    MwEval {
-        reward: 10.0 * hamacher_product(ready, in_place),
-        success: lever_error <= LEVER_SUCCESS,
-        obj_to_target: lever_error,
-        tcp_to_obj: shoulder,
-        grasp_reward: ready,
-        in_place,
-    }
+    let in_place = long_tail(dist3(s.obj, e.target), 0.04, dist3(e.aux_init, e.target));
+    let reward = 10.0 * hamacher_product(ready, in_place);
+    let success = lever_error <= LEVER_SUCCESS;
+    MwEval::of(reward, success, lever_error, shoulder, ready, in_place)
 }
 
 /// The nut's handle length the caging threshold uses (m): within half of it in x the
@@ -2777,30 +2461,8 @@ pub const NUT_UPRIGHT_QUAT: [f64; 4] = [0.707, 0.0, 0.0, 0.707];
 /// hand's within half the handle length) and the upright factor max(1 − ‖q − (0.707, 0,
 /// 0, 0.707)‖ / 0.4, 0).
 fn nut_grab_and_upright(s: &MwState, e: &MwEpisode, density: CagingDensity) -> (f64, f64) {
-    let mut handle = s.obj;
-    if (s.obj[0] - s.hand[0]).abs() < WRENCH_HANDLE_LENGTH / 2.0 {
-        handle[0] = s.hand[0];
-    }
-    let q_err = (0..4)
-        .map(|k| (s.obj_quat[k] - NUT_UPRIGHT_QUAT[k]).powi(2))
-        .sum::<f64>()
-        .sqrt();
-    let upright = (1.0 - q_err / 0.4).max(0.0);
-    let grab = gripper_caging_reward(
-        &CagingParams {
-            obj_radius: 0.015,
-            pad_success_thresh: 0.02,
-            object_reach_radius: 0.01,
-            xz_thresh: 0.01,
-            desired_gripper_effort: 1.0,
-            density,
-        },
-        &CagingState {
-            obj: handle,
-            ..caging_state(s, e)
-        },
-    );
-    (grab, upright)
+    let (grab, _) = handle_caging(s, e, WRENCH_HANDLE_LENGTH, density);
+    (grab, upright(s.obj_quat, NUT_UPRIGHT_QUAT, 0.4))
 }
 
 /// Disassemble: `(2 · caging + 6 · in_place) · upright` (caging high density, object
@@ -2812,21 +2474,22 @@ pub fn disassemble(s: &MwState, e: &MwEpisode) -> MwEval {
     let (grab, upright) = nut_grab_and_upright(s, e, CagingDensity::High);
     let center = s.aux;
     let to_goal = dist3(add3(e.target, [0.0, 0.0, 0.1]), center);
-    let in_place = 0.1 * f64::from(u8::from(center[2] > 0.02))
-        + 0.9 * tolerance(to_goal, (0.0, 0.02), 0.2, Sigmoid::LongTail);
+    let in_place = lifted_in_place(center[2] > 0.02, to_goal, 0.2);
     let success = s.obj[2] > e.target[2];
-    MwEval {
-        reward: if success {
-            10.0
-        } else {
-            (2.0 * grab + 6.0 * in_place) * upright
-        },
+    let reward = if success {
+        10.0
+    } else {
+        (2.0 * grab + 6.0 * in_place) * upright
+    };
+    let obj_to_target = (e.target[2] - s.obj[2]).max(0.0);
+    MwEval::of(
+        reward,
         success,
-        obj_to_target: (e.target[2] - s.obj[2]).max(0.0),
-        tcp_to_obj: dist3(s.tcp, s.obj),
-        grasp_reward: grab,
+        obj_to_target,
+        dist3(s.tcp, s.obj),
+        grab,
         in_place,
-    }
+    )
 }
 
 /// Assembly: `(2 · caging + 6 · in_place) · upright` (caging medium density, otherwise as
@@ -2853,20 +2516,13 @@ pub fn assembly(s: &MwState, e: &MwEpisode) -> MwEval {
     };
     let scaled = (err[0].powi(2) + err[1].powi(2) + (3.0 * (height - center[2])).powi(2)).sqrt();
     let lifted = center[2] > 0.02 || radius < threshold;
-    let in_place = 0.1 * f64::from(u8::from(lifted))
-        + 0.9 * tolerance(scaled, (0.0, 0.02), 0.4, Sigmoid::LongTail);
-    MwEval {
-        reward: if success {
-            10.0
-        } else {
-            (2.0 * grab + 6.0 * in_place) * upright
-        },
-        success,
-        obj_to_target: radius,
-        tcp_to_obj: dist3(s.tcp, s.obj),
-        grasp_reward: grab,
-        in_place,
-    }
+    let in_place = lifted_in_place(lifted, scaled, 0.4);
+    let reward = if success {
+        10.0
+    } else {
+        (2.0 * grab + 6.0 * in_place) * upright
+    };
+    MwEval::of(reward, success, radius, dist3(s.tcp, s.obj), grab, in_place)
 }
 
 #[cfg(test)]
