@@ -64,6 +64,24 @@ struct Memory {
     offset: [f64; 3],
 }
 
+/// Through `points` in turn (phase k heads for `points[k].0` until within `points[k].1` of
+/// it), then on to `last`, all from `from` with the gripper command `grip`.
+fn waypoints(
+    from: [f64; 3],
+    points: &[([f64; 3], f64)],
+    last: [f64; 3],
+    grip: f64,
+    m: &mut Memory,
+) -> [f64; 4] {
+    if let Some(&(p, tol)) = points.get(m.phase) {
+        if norm(sub(from, p)) < tol {
+            m.phase += 1;
+        }
+        return toward(from, p, grip);
+    }
+    toward(from, last, grip)
+}
+
 /// Phases 0 and 1 of a move from above: over `above` until the TCP is within `tol` of `at`
 /// in xy, then down to `at` until within `tol` in z, with the gripper command `grip`;
 /// `None` from phase 2 on.
@@ -324,23 +342,25 @@ fn drawer_close_oracle() {
 
 /// The button faces the robot: line the closed fingers up with it in x and z, then push
 /// along +y past the goal.
+fn press_forward(env: &MetaWorld, obs: &[f64], m: &mut Memory) -> [f64; 4] {
+    let tcp = env.tcp();
+    let v = View(obs);
+    let button = v.obj();
+    match m.phase {
+        0 => {
+            let front = [button[0], tcp[1].min(button[1] - 0.08), button[2]];
+            if (tcp[0] - button[0]).abs() < 0.01 && (tcp[2] - button[2]).abs() < 0.01 {
+                m.phase = 1;
+            }
+            toward(tcp, front, 1.0)
+        }
+        _ => toward(tcp, [button[0], v.goal()[1] + 0.05, button[2]], 1.0),
+    }
+}
+
 #[test]
 fn button_press_oracle() {
-    check(MetaWorldTask::ButtonPress, |env, obs, m| {
-        let tcp = env.tcp();
-        let v = View(obs);
-        let button = v.obj();
-        match m.phase {
-            0 => {
-                let front = [button[0], tcp[1].min(button[1] - 0.08), button[2]];
-                if (tcp[0] - button[0]).abs() < 0.01 && (tcp[2] - button[2]).abs() < 0.01 {
-                    m.phase = 1;
-                }
-                toward(tcp, front, 1.0)
-            }
-            _ => toward(tcp, [button[0], v.goal()[1] + 0.05, button[2]], 1.0),
-        }
-    });
+    check(MetaWorldTask::ButtonPress, press_forward);
 }
 
 /// The window slides towards +x: put the fingers against the handle's −x side and push
@@ -755,21 +775,7 @@ fn handle_pull_side_oracle() {
 /// along +y past the goal.
 #[test]
 fn coffee_button_oracle() {
-    check(MetaWorldTask::CoffeeButton, |env, obs, m| {
-        let tcp = env.tcp();
-        let v = View(obs);
-        let button = v.obj();
-        match m.phase {
-            0 => {
-                let front = [button[0], tcp[1].min(button[1] - 0.08), button[2]];
-                if (tcp[0] - button[0]).abs() < 0.01 && (tcp[2] - button[2]).abs() < 0.01 {
-                    m.phase = 1;
-                }
-                toward(tcp, front, 1.0)
-            }
-            _ => toward(tcp, [button[0], v.goal()[1] + 0.05, button[2]], 1.0),
-        }
-    });
+    check(MetaWorldTask::CoffeeButton, press_forward);
 }
 
 /// The faucet's handle (0.175 m long, 0.125 m up) turns about a vertical axis through the
@@ -1105,22 +1111,9 @@ fn door_lock_oracle() {
             ]
         };
         let start = on_bar(theta, 0.05);
-        match m.phase {
-            0 => {
-                let front = [start[0], hinge[1] - 0.15, start[2]];
-                if norm(sub(tcp, front)) < 0.01 {
-                    m.phase = 1;
-                }
-                toward(tcp, front, 1.0)
-            }
-            1 => {
-                if norm(sub(tcp, start)) < 0.01 {
-                    m.phase = 2;
-                }
-                toward(tcp, start, 1.0)
-            }
-            _ => toward(tcp, on_bar(theta + 0.35, 0.01), 1.0),
-        }
+        let front = [start[0], hinge[1] - 0.15, start[2]];
+        let last = on_bar(theta + 0.35, 0.01);
+        waypoints(tcp, &[(front, 0.01), (start, 0.01)], last, 1.0, m)
     });
 }
 
@@ -1135,22 +1128,9 @@ fn door_unlock_oracle() {
         let hand = [obs[0], obs[1], obs[2]];
         let hinge = env.episode().obj_init;
         let start = [hinge[0] - 0.05, hinge[1] - 0.06, hinge[2] - 0.12];
-        match m.phase {
-            0 => {
-                let front = [start[0], hinge[1] - 0.15, start[2]];
-                if norm(sub(hand, front)) < 0.01 {
-                    m.phase = 1;
-                }
-                toward(hand, front, 1.0)
-            }
-            1 => {
-                if norm(sub(hand, start)) < 0.01 {
-                    m.phase = 2;
-                }
-                toward(hand, start, 1.0)
-            }
-            _ => toward(hand, [hinge[0] + 0.1, start[1], start[2] + 0.01], 1.0),
-        }
+        let front = [start[0], hinge[1] - 0.15, start[2]];
+        let last = [hinge[0] + 0.1, start[1], start[2] + 0.01];
+        waypoints(hand, &[(front, 0.01), (start, 0.01)], last, 1.0, m)
     });
 }
 
@@ -1270,23 +1250,10 @@ fn lift_lever(_env: &MetaWorld, obs: &[f64], m: &mut Memory) -> [f64; 4] {
     let hand = [obs[0], obs[1], obs[2]];
     let handle = View(obs).obj();
     let under = add(handle, [0.0, -0.055, -0.07]);
-    match m.phase {
-        0 => {
-            // In front, within the hand's bounds (y ≥ 0.4).
-            let front = [under[0], (under[1] - 0.12).max(0.42), under[2]];
-            if norm(sub(hand, front)) < 0.01 {
-                m.phase = 1;
-            }
-            toward(hand, front, 1.0)
-        }
-        1 => {
-            if norm(sub(hand, under)) < 0.015 {
-                m.phase = 2;
-            }
-            toward(hand, under, 1.0)
-        }
-        _ => toward(hand, add(under, [0.0, 0.03, 0.3]), 1.0),
-    }
+    // In front, within the hand's bounds (y ≥ 0.4).
+    let front = [under[0], (under[1] - 0.12).max(0.42), under[2]];
+    let last = add(under, [0.0, 0.03, 0.3]);
+    waypoints(hand, &[(front, 0.01), (under, 0.015)], last, 1.0, m)
 }
 
 #[test]

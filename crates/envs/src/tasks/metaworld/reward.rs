@@ -387,6 +387,27 @@ mod tests {
     };
 
     #[test]
+    fn caging_params_new_fills_the_common_constants_and_the_builders_override_them() {
+        let p = CagingParams::new(0.02, 0.05, 0.01, CagingDensity::Medium)
+            .with_reach(0.04)
+            .with_effort(0.7);
+        let want = CagingParams {
+            obj_radius: 0.02,
+            pad_success_thresh: 0.05,
+            object_reach_radius: 0.04,
+            xz_thresh: 0.01,
+            desired_gripper_effort: 0.7,
+            density: CagingDensity::Medium,
+        };
+        assert_eq!(p, want);
+        let q = CagingParams::new(0.015, 0.02, 0.03, CagingDensity::Plain);
+        assert_eq!(
+            (q.object_reach_radius, q.desired_gripper_effort),
+            (0.01, 1.0)
+        );
+    }
+
+    #[test]
     fn caging_pays_the_grip_once_the_pads_surround_the_object() {
         // Pads 0.03 either side (inside (0.015, 0.05)), TCP on the object: caging 1,
         // gripping = 0.5, H(1, 0.5) = 0.5.

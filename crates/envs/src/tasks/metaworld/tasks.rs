@@ -1042,14 +1042,7 @@ pub fn reach(s: &MwState, e: &MwEpisode) -> MwEval {
     let d = dist3(s.tcp, e.target);
     let margin = dist3(e.hand_init, e.target);
     let in_place = tolerance(d, (0.0, TARGET_RADIUS), margin, Sigmoid::LongTail);
-    MwEval {
-        reward: 10.0 * in_place,
-        success: d <= TARGET_RADIUS,
-        obj_to_target: d,
-        tcp_to_obj: d,
-        grasp_reward: d,
-        in_place,
-    }
+    MwEval::scored(10.0 * in_place, d <= TARGET_RADIUS).parts(d, d, d, in_place)
 }
 
 /// Push: `2 · caging` (high density), plus `1 + reward + 5 · in_place` once the TCP is
@@ -1067,14 +1060,7 @@ pub fn push(s: &MwState, e: &MwEpisode) -> MwEval {
         reward = 10.0;
     }
     let success = target_to_obj <= TARGET_RADIUS;
-    MwEval::of(
-        reward,
-        success,
-        target_to_obj,
-        tcp_to_obj,
-        grasped,
-        in_place,
-    )
+    MwEval::scored(reward, success).parts(target_to_obj, tcp_to_obj, grasped, in_place)
 }
 
 fn caging_state(s: &MwState, e: &MwEpisode) -> CagingState {
@@ -1090,22 +1076,24 @@ fn caging_state(s: &MwState, e: &MwEpisode) -> CagingState {
 }
 
 impl MwEval {
-    /// The evaluation from its parts, in the field order.
-    fn of(
-        reward: f64,
-        success: bool,
-        obj_to_target: f64,
-        tcp_to_obj: f64,
-        grasp_reward: f64,
-        in_place: f64,
-    ) -> Self {
+    /// A step's reward and success, its parts 0 until [`Self::parts`] sets them.
+    fn scored(reward: f64, success: bool) -> Self {
         Self {
             reward,
             success,
+            ..Self::default()
+        }
+    }
+
+    /// The same evaluation with its parts: the object–goal and TCP–object distances (m),
+    /// the grasp (or reach) term and the in-place term.
+    fn parts(self, obj_to_target: f64, tcp_to_obj: f64, grasp_reward: f64, in_place: f64) -> Self {
+        Self {
             obj_to_target,
             tcp_to_obj,
             grasp_reward,
             in_place,
+            ..self
         }
     }
 }
@@ -1277,14 +1265,7 @@ pub fn pick_place(s: &MwState, e: &MwEpisode) -> MwEval {
     let bonus = lifted.then_some(5.0 * in_place);
     let reward = lift_reward(grasped, in_place, bonus, obj_to_target < TARGET_RADIUS);
     let success = obj_to_target <= PLACE_SUCCESS_RADIUS;
-    MwEval::of(
-        reward,
-        success,
-        obj_to_target,
-        tcp_to_obj,
-        grasped,
-        in_place,
-    )
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, grasped, in_place)
 }
 
 /// Door-open: `2 · H(ready, grab effort) + 8 · opened`, 10 once the handle's x is within
@@ -1318,7 +1299,7 @@ pub fn door_open(s: &MwState, e: &MwEpisode) -> MwEval {
         reward = 10.0;
     }
     let success = x_err <= DOOR_SUCCESS_X;
-    MwEval::of(reward, success, x_err, dist3(s.tcp, s.obj), grab, opened)
+    MwEval::scored(reward, success).parts(x_err, dist3(s.tcp, s.obj), grab, opened)
 }
 
 /// Drawer-close: `10 · H(H(reach, grip), in_place)`, 10 once the handle is within 0.055
@@ -1335,7 +1316,7 @@ pub fn drawer_close(s: &MwState, e: &MwEpisode) -> MwEval {
     } else {
         10.0 * hamacher_product(reach, in_place)
     };
-    MwEval::of(reward, success, target_to_obj, tcp_to_obj, reach, in_place)
+    MwEval::scored(reward, success).parts(target_to_obj, tcp_to_obj, reach, in_place)
 }
 
 /// Button-press: `2 · H(gripper opening, near button) + 8 · pressed` once the TCP is within
@@ -1357,7 +1338,7 @@ pub fn button_press(s: &MwState, e: &MwEpisode) -> MwEval {
         reward += 8.0 * pressed;
     }
     let success = obj_to_target <= BUTTON_SUCCESS;
-    MwEval::of(reward, success, obj_to_target, tcp_to_obj, near, pressed)
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, near, pressed)
 }
 
 /// Window-open: `10 · H(reach, in_place)` with the handle's x distance to the goal's for
@@ -1381,7 +1362,7 @@ fn window(s: &MwState, e: &MwEpisode, handle_init: [f64; 3], sigmoid: Sigmoid) -
     let reach = beyond_radius(tcp_to_obj, HANDLE_RADIUS, tcp_to_obj_init, sigmoid);
     let reward = 10.0 * hamacher_product(reach, in_place);
     let success = target_to_obj <= TARGET_RADIUS;
-    MwEval::of(reward, success, target_to_obj, tcp_to_obj, reach, in_place)
+    MwEval::scored(reward, success).parts(target_to_obj, tcp_to_obj, reach, in_place)
 }
 
 /// Peg-insert-side: the peg head's distance to the goal scaled by (1, 2, 2), an in-place
@@ -1403,14 +1384,7 @@ pub fn peg_insert_side(s: &MwState, e: &MwEpisode) -> MwEval {
     let grasped = if lifted { 1.0 } else { caging(s, e, &CAGING) };
     let success = obj_to_target <= PLACE_SUCCESS_RADIUS;
     let reward = lift_reward(grasped, in_place, lifted.then_some(5.0 * in_place), success);
-    MwEval::of(
-        reward,
-        success,
-        obj_to_target,
-        tcp_to_obj,
-        grasped,
-        in_place,
-    )
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, grasped, in_place)
 }
 
 fn scaled_dist(a: [f64; 3], b: [f64; 3], scale: [f64; 3]) -> f64 {
@@ -1432,7 +1406,7 @@ pub fn push_wall(s: &MwState, e: &MwEpisode) -> MwEval {
     let near = tcp_to_obj < 0.02 && s.gripper_opening > 0.0;
     let reward = wall_reward(2.0 * grasped, near, s, part1, part2, obj_to_target);
     let success = obj_to_target <= PLACE_SUCCESS_RADIUS;
-    MwEval::of(reward, success, obj_to_target, tcp_to_obj, grasped, part2)
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, grasped, part2)
 }
 
 /// The wall tasks' two in-place terms and the object's distance to the goal: `part1`
@@ -1487,7 +1461,7 @@ pub fn pick_place_wall(s: &MwState, e: &MwEpisode) -> MwEval {
     let near = held_lifted(s, e, tcp_to_obj, 0.02, s.obj[2], 0.015);
     let reward = wall_reward(both, near, s, part1, part2, obj_to_target);
     let success = obj_to_target <= PLACE_SUCCESS_RADIUS;
-    MwEval::of(reward, success, obj_to_target, tcp_to_obj, grasped, part2)
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, grasped, part2)
 }
 
 /// How far drawer-open pulls the drawer (m).
@@ -1509,14 +1483,7 @@ pub fn drawer_open(s: &MwState, e: &MwEpisode) -> MwEval {
     );
     let reward = 5.0 * (caging + opening);
     let success = handle_error <= 0.03;
-    MwEval::of(
-        reward,
-        success,
-        handle_error,
-        dist3(s.obj, s.hand),
-        caging,
-        opening,
-    )
+    MwEval::scored(reward, success).parts(handle_error, dist3(s.obj, s.hand), caging, opening)
 }
 
 /// Window-close: `10 · H(reach, in_place)` as window-open, with the handle's position at
@@ -1545,7 +1512,7 @@ pub fn button_press_wall(s: &MwState, e: &MwEpisode) -> MwEval {
         2.0 + 2.0 * (1.0 + s.gripper_opening) + 4.0 * pressed * pressed
     };
     let success = obj_to_target <= 0.03;
-    MwEval::of(reward, success, obj_to_target, tcp_to_obj, near, pressed)
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, near, pressed)
 }
 
 /// Button-press-topdown (and -wall, which differ in `closed`: `1 − opening` and
@@ -1566,7 +1533,7 @@ pub fn button_press_topdown(s: &MwState, e: &MwEpisode, closed: f64) -> MwEval {
         reward += 5.0 * pressed;
     }
     let success = obj_to_target <= 0.024;
-    MwEval::of(reward, success, obj_to_target, tcp_to_obj, near, pressed)
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, near, pressed)
 }
 
 /// Door-close: `3 · hand_in_place + 6 · in_place` (both Gaussian: the handle to the goal
@@ -1593,14 +1560,7 @@ pub fn door_close(s: &MwState, e: &MwEpisode) -> MwEval {
     }
     let success = obj_to_target <= 0.08;
     let tcp_to_obj = dist3(s.obj, s.tcp);
-    MwEval::of(
-        reward,
-        success,
-        obj_to_target,
-        tcp_to_obj,
-        hand_in_place,
-        in_place,
-    )
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, hand_in_place, in_place)
 }
 
 /// Plate-slide: `8 · H(near, in_place)` (both long tails with bounds (0, 0.05): the TCP to
@@ -1613,7 +1573,7 @@ pub fn plate_slide(s: &MwState, e: &MwEpisode) -> MwEval {
         reward = 10.0;
     }
     let success = obj_to_target <= PLACE_SUCCESS_RADIUS;
-    MwEval::of(reward, success, obj_to_target, tcp_to_obj, near, in_place)
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, near, in_place)
 }
 
 /// The plate tasks' terms: the plate's distance to the goal and its in place, the TCP's
@@ -1649,7 +1609,7 @@ pub fn plate_slide_other(s: &MwState, e: &MwEpisode) -> MwEval {
         reward = 10.0;
     }
     let success = obj_to_target <= PLACE_SUCCESS_RADIUS;
-    MwEval::of(reward, success, obj_to_target, tcp_to_obj, near, in_place)
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, near, in_place)
 }
 
 /// Handle-pull: `H(caging, in_place)` (caging high density, object radius 0.022, pad
@@ -1672,14 +1632,7 @@ pub fn handle_pull(s: &MwState, e: &MwEpisode) -> MwEval {
     let done = obj_to_target < TARGET_RADIUS;
     let reward = lift_reward(grasped, in_place, lifted.then_some(5.0 * in_place), done);
     let success = obj_to_target <= TARGET_RADIUS;
-    MwEval::of(
-        reward,
-        success,
-        obj_to_target,
-        tcp_to_obj,
-        grasped,
-        in_place,
-    )
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, grasped, in_place)
 }
 
 /// Handle-pull-side's success radius (m).
@@ -1697,14 +1650,7 @@ pub fn handle_pull_side(s: &MwState, e: &MwEpisode) -> MwEval {
     let done = obj_to_target < TARGET_RADIUS;
     let reward = lift_reward(grasped, in_place, lifted.then_some(5.0 * in_place), done);
     let success = obj_to_target <= HANDLE_PULL_SIDE_SUCCESS;
-    MwEval::of(
-        reward,
-        success,
-        obj_to_target,
-        tcp_to_obj,
-        grasped,
-        in_place,
-    )
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, grasped, in_place)
 }
 
 /// Hand-insert: `H(caging, in_place)` (caging high density, object radius 0.015), `+1 + 7
@@ -1718,14 +1664,7 @@ pub fn hand_insert(s: &MwState, e: &MwEpisode) -> MwEval {
     let done = obj_to_target < TARGET_RADIUS;
     let reward = lift_reward(grasped, in_place, near.then_some(7.0 * in_place), done);
     let success = obj_to_target <= TARGET_RADIUS;
-    MwEval::of(
-        reward,
-        success,
-        obj_to_target,
-        tcp_to_obj,
-        grasped,
-        in_place,
-    )
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, grasped, in_place)
 }
 
 /// Pick-out-of-hole: `H(caging, in_place)` (caging high density, object radius 0.015,
@@ -1751,14 +1690,7 @@ pub fn pick_out_of_hole(s: &MwState, e: &MwEpisode) -> MwEval {
     let bonus = grasp_success.then_some(5.0 * hamacher_product(in_place, above_floor));
     let reward = lift_reward(grasped, in_place, bonus, obj_to_target < TARGET_RADIUS);
     let success = obj_to_target <= PLACE_SUCCESS_RADIUS;
-    MwEval::of(
-        reward,
-        success,
-        obj_to_target,
-        tcp_to_obj,
-        grasped,
-        in_place,
-    )
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, grasped, in_place)
 }
 
 /// The dial's radius (m): the observed rim point's distance from its axis.
@@ -1786,7 +1718,7 @@ pub fn dial_turn(s: &MwState, e: &MwEpisode) -> MwEval {
     let reach = gripped_reach(s, tcp_to_obj, dist3(e.aux_init, e.init_tcp));
     let reward = 10.0 * hamacher_product(reach, in_place);
     let success = obj_to_target <= DIAL_RADIUS_SUCCESS;
-    MwEval::of(reward, success, obj_to_target, tcp_to_obj, reach, in_place)
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, reach, in_place)
 }
 
 /// The faucets' in-place and success radius (m).
@@ -1817,7 +1749,7 @@ pub fn faucet(s: &MwState, e: &MwEpisode, offset: [f64; 3]) -> MwEval {
     } else {
         2.0 * (2.0 * reach + 3.0 * in_place)
     };
-    MwEval::of(reward, success, obj_to_target, tcp_to_obj, reach, in_place)
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, reach, in_place)
 }
 
 /// Handle-press's success and in-place radius (m, in z).
@@ -1843,7 +1775,7 @@ pub fn handle_press(s: &MwState, e: &MwEpisode) -> MwEval {
     } else {
         10.0 * hamacher_product(reach, in_place)
     };
-    MwEval::of(reward, success, target_to_obj, tcp_to_obj, reach, in_place)
+    MwEval::scored(reward, success).parts(target_to_obj, tcp_to_obj, reach, in_place)
 }
 
 /// Sweep's block start height (m; the reference's initial z).
@@ -1934,14 +1866,7 @@ pub fn push_back(s: &MwState, e: &MwEpisode) -> MwEval {
     let done = obj_to_target < TARGET_RADIUS;
     let reward = lift_reward(grasped, in_place, pushing.then_some(5.0 * in_place), done);
     let success = obj_to_target <= PUSH_BACK_SUCCESS;
-    MwEval::of(
-        reward,
-        success,
-        obj_to_target,
-        tcp_to_obj,
-        grasped,
-        in_place,
-    )
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, grasped, in_place)
 }
 
 /// Sweep and sweep-into: `2 · caging + 6 · H(caging, in_place)` with the block-pushing
@@ -1962,14 +1887,7 @@ pub fn sweep(s: &MwState, e: &MwEpisode, p: SweepParams) -> MwEval {
         reward = 10.0;
     }
     let success = obj_to_target <= TARGET_RADIUS;
-    MwEval::of(
-        reward,
-        success,
-        obj_to_target,
-        tcp_to_obj,
-        grasped,
-        in_place,
-    )
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, grasped, in_place)
 }
 
 /// Soccer: `3 · caging + 6.5 · in_place`; in place on the ball–goal distance with x
@@ -1994,14 +1912,7 @@ pub fn soccer(s: &MwState, e: &MwEpisode) -> MwEval {
     let obj_to_target = dist3(s.obj, e.target);
     let success = obj_to_target <= PUSH_BACK_SUCCESS;
     let tcp_to_obj = dist3(s.obj, s.tcp);
-    MwEval::of(
-        reward,
-        success,
-        obj_to_target,
-        tcp_to_obj,
-        grasped,
-        in_place,
-    )
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, grasped, in_place)
 }
 
 /// Coffee-push and -pull: `H(caging, in_place)` (caging medium density: object radius
@@ -2027,14 +1938,7 @@ pub fn coffee_push_pull(s: &MwState, e: &MwEpisode) -> MwEval {
     let reward = lift_reward(grasped, in_place, near.then_some(5.0 * in_place), done);
     let obj_to_target = dist3(s.obj, e.target);
     let success = obj_to_target <= PLACE_SUCCESS_RADIUS;
-    MwEval::of(
-        reward,
-        success,
-        obj_to_target,
-        tcp_to_obj,
-        grasped,
-        in_place,
-    )
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, grasped, in_place)
 }
 
 /// The stick tasks' radius round the goal (m): stick-push's in-place terms and both
@@ -2082,9 +1986,7 @@ pub fn stick_push(s: &MwState, e: &MwEpisode) -> MwEval {
     }
     let held = s.touching && s.gripper_opening > 0.0 && s.obj[2] - 0.01 > e.obj_init[2];
     let success = held && container_to_target <= STICK_RADIUS;
-    MwEval::of(
-        reward,
-        success,
+    MwEval::scored(reward, success).parts(
         container_to_target,
         tcp_to_stick,
         grasped,
@@ -2140,14 +2042,7 @@ pub fn stick_pull(s: &MwState, e: &MwEpisode) -> MwEval {
         }
     }
     let success = handle_to_target <= STICK_RADIUS && inserted;
-    MwEval::of(
-        reward,
-        success,
-        handle_to_target,
-        tcp_to_stick,
-        grasped,
-        stick_in_place,
-    )
+    MwEval::scored(reward, success).parts(handle_to_target, tcp_to_stick, grasped, stick_in_place)
 }
 
 /// Basketball's in-place and success radius (m).
@@ -2176,14 +2071,7 @@ pub fn basketball(s: &MwState, e: &MwEpisode) -> MwEval {
     let done = obj_to_target < BASKETBALL_RADIUS;
     let reward = lift_reward(grasped, in_place, lifted.then_some(5.0 * in_place), done);
     let success = obj_to_target <= BASKETBALL_RADIUS;
-    MwEval::of(
-        reward,
-        success,
-        obj_to_target,
-        tcp_to_obj,
-        grasped,
-        in_place,
-    )
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, grasped, in_place)
 }
 
 /// Bin-picking: `H(caging, in_place)` (caging high density, object radius 0.015, pads
@@ -2219,14 +2107,7 @@ pub fn bin_picking(s: &MwState, e: &MwEpisode) -> MwEval {
         (near && lifted && !pinched).then_some(5.0 * hamacher_product(above_floor, in_place));
     let reward = lift_reward(grasped, in_place, bonus, obj_to_target < TARGET_RADIUS);
     let success = obj_to_target <= TARGET_RADIUS;
-    MwEval::of(
-        reward,
-        success,
-        obj_to_target,
-        dist3(s.obj, s.tcp),
-        grasped,
-        in_place,
-    )
+    MwEval::scored(reward, success).parts(obj_to_target, dist3(s.obj, s.tcp), grasped, in_place)
 }
 
 /// The lock bar's travel that the door-lock rewards use as their press margin (m).
@@ -2255,7 +2136,7 @@ pub fn door_lock(s: &MwState, e: &MwEpisode) -> MwEval {
     );
     let reward = 2.0 * hamacher_product(s.gripper_opening.max(0.0), near) + 8.0 * pressed;
     let success = obj_to_target <= LOCK_SUCCESS;
-    MwEval::of(reward, success, obj_to_target, tcp_to_obj, near, pressed)
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, near, pressed)
 }
 
 /// Door-unlock: `2 · ready + 8 · pushed`; ready is a long tail of the distance from the
@@ -2269,9 +2150,7 @@ pub fn door_unlock(s: &MwState, e: &MwEpisode) -> MwEval {
     let obj_to_target = (e.target[0] - s.obj[0]).abs();
     let (ready, pushed) = press_terms(shoulder, 0.02, shoulder_init, obj_to_target, LOCK_LENGTH);
     let success = obj_to_target <= LOCK_SUCCESS;
-    MwEval::of(
-        2.0 * ready + 8.0 * pushed,
-        success,
+    MwEval::scored(2.0 * ready + 8.0 * pushed, success).parts(
         obj_to_target,
         shoulder,
         ready,
@@ -2308,14 +2187,7 @@ pub fn box_close(s: &MwState, e: &MwEpisode) -> MwEval {
         2.0 * hamacher_product(grab, ready) + 8.0 * lifted
     };
     let tcp_to_obj = dist3(hand, lid);
-    MwEval::of(
-        reward * upright,
-        success,
-        obj_to_target,
-        tcp_to_obj,
-        grab,
-        lifted,
-    )
+    MwEval::scored(reward * upright, success).parts(obj_to_target, tcp_to_obj, grab, lifted)
 }
 
 /// How far peg-unplug-side's goal lies beside the plug's start (m, along +x).
@@ -2341,14 +2213,7 @@ pub fn peg_unplug_side(s: &MwState, e: &MwEpisode) -> MwEval {
         reward = 10.0;
     }
     let success = obj_to_target <= PLACE_SUCCESS_RADIUS;
-    MwEval::of(
-        reward,
-        success,
-        obj_to_target,
-        tcp_to_obj,
-        grasped,
-        in_place,
-    )
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, grasped, in_place)
 }
 
 /// Shelf-place: `H(caging, in_place)` (caging plain, object radius 0.02, pad threshold
@@ -2381,14 +2246,7 @@ pub fn shelf_place(s: &MwState, e: &MwEpisode) -> MwEval {
     let done = obj_to_target < TARGET_RADIUS;
     let reward = lift_reward(grasped, placed, lifted.then_some(5.0 * in_place), done);
     let success = obj_to_target <= PLACE_SUCCESS_RADIUS;
-    MwEval::of(
-        reward,
-        success,
-        obj_to_target,
-        tcp_to_obj,
-        grasped,
-        in_place,
-    )
+    MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, grasped, in_place)
 }
 
 /// The hammer's handle length (m): within half of it in x the handle counts as caged.
@@ -2416,14 +2274,7 @@ pub fn hammer(s: &MwState, e: &MwEpisode) -> MwEval {
     if success && reward > 5.0 {
         reward = 10.0;
     }
-    MwEval::of(
-        reward,
-        success,
-        to_goal,
-        dist3(s.tcp, handle),
-        grab,
-        in_place,
-    )
+    MwEval::scored(reward, success).parts(to_goal, dist3(s.tcp, handle), grab, in_place)
 }
 
 /// The lever's length from its hinge to the handle (m).
@@ -2448,7 +2299,7 @@ pub fn lever_pull(s: &MwState, e: &MwEpisode) -> MwEval {
     let in_place = long_tail(dist3(s.obj, e.target), 0.04, dist3(e.aux_init, e.target));
     let reward = 10.0 * hamacher_product(ready, in_place);
     let success = lever_error <= LEVER_SUCCESS;
-    MwEval::of(reward, success, lever_error, shoulder, ready, in_place)
+    MwEval::scored(reward, success).parts(lever_error, shoulder, ready, in_place)
 }
 
 /// The nut's handle length the caging threshold uses (m): within half of it in x the
@@ -2482,14 +2333,7 @@ pub fn disassemble(s: &MwState, e: &MwEpisode) -> MwEval {
         (2.0 * grab + 6.0 * in_place) * upright
     };
     let obj_to_target = (e.target[2] - s.obj[2]).max(0.0);
-    MwEval::of(
-        reward,
-        success,
-        obj_to_target,
-        dist3(s.tcp, s.obj),
-        grab,
-        in_place,
-    )
+    MwEval::scored(reward, success).parts(obj_to_target, dist3(s.tcp, s.obj), grab, in_place)
 }
 
 /// Assembly: `(2 · caging + 6 · in_place) · upright` (caging medium density, otherwise as
@@ -2522,7 +2366,7 @@ pub fn assembly(s: &MwState, e: &MwEpisode) -> MwEval {
     } else {
         (2.0 * grab + 6.0 * in_place) * upright
     };
-    MwEval::of(reward, success, radius, dist3(s.tcp, s.obj), grab, in_place)
+    MwEval::scored(reward, success).parts(radius, dist3(s.tcp, s.obj), grab, in_place)
 }
 
 #[cfg(test)]
