@@ -44,6 +44,18 @@ fn xy_dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
+/// The unit tangent in xy of the circle about `center` through `p` (z 0): counter-clockwise
+/// seen from above if `ccw`, else clockwise.
+fn tangent(p: [f64; 3], center: &[f64], ccw: bool) -> [f64; 3] {
+    let r = [p[0] - center[0], p[1] - center[1]];
+    let len = (r[0] * r[0] + r[1] * r[1]).sqrt();
+    if ccw {
+        [-r[1] / len, r[0] / len, 0.0]
+    } else {
+        [r[1] / len, -r[0] / len, 0.0]
+    }
+}
+
 /// Action that moves `from` towards `to`, with the gripper command `grip`.
 fn toward(from: [f64; 3], to: [f64; 3], grip: f64) -> [f64; 4] {
     let e = sub(to, from);
@@ -294,10 +306,8 @@ fn door_open_oracle() {
         let handle = View(obs).obj();
         let door = env.context();
         let hinge = [door[0] - 0.185, door[1] - 0.1, handle[2]];
-        let r = sub(handle, hinge);
-        let len = norm(r);
         // Direction of the handle's motion as the door opens.
-        let t = [r[1] / len, -r[0] / len, 0.0];
+        let t = tangent(handle, &hinge, false);
         let scaled = |k: f64| [t[0] * k, t[1] * k, 0.0];
         let behind = add(handle, scaled(-0.04));
         let above = add(behind, [0.0, 0.0, 0.12]);
@@ -565,10 +575,8 @@ fn door_close_oracle() {
         let handle = View(obs).obj();
         let door = env.context();
         let hinge = [door[0] - 0.185, door[1] - 0.1, handle[2]];
-        let r = sub(handle, hinge);
-        let len = norm(r);
         // Direction of the handle's motion as the door closes (counter-clockwise).
-        let t = [-r[1] / len, r[0] / len, 0.0];
+        let t = tangent(handle, &hinge, true);
         let scaled = |k: f64| [t[0] * k, t[1] * k, 0.0];
         let behind = add(handle, scaled(-0.05));
         let above = add(behind, [0.0, 0.0, 0.12]);
@@ -785,14 +793,7 @@ fn coffee_button_oracle() {
 fn turn_about_base(env: &MetaWorld, obs: &[f64], m: &mut Memory, ccw: bool, lift: f64) -> [f64; 4] {
     let tcp = env.tcp();
     let tip = add(View(obs).obj(), [0.0, 0.0, lift]);
-    let base = env.context();
-    let r = [tip[0] - base[0], tip[1] - base[1]];
-    let len = (r[0] * r[0] + r[1] * r[1]).sqrt();
-    let t = if ccw {
-        [-r[1] / len, r[0] / len]
-    } else {
-        [r[1] / len, -r[0] / len]
-    };
+    let t = tangent(tip, env.context(), ccw);
     let at = |k: f64| [tip[0] + k * t[0], tip[1] + k * t[1], tip[2]];
     let behind = at(-0.04);
     from_above(tcp, add(behind, [0.0, 0.0, 0.1]), behind, 0.01, 1.0, m)
