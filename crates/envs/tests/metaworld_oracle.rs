@@ -585,6 +585,27 @@ fn door_close_oracle() {
     });
 }
 
+/// Phases 0 and 1 of a plate push with closed fingers: to 0.1 m above `behind` (within
+/// 15 mm), then down to it (within 1 cm in z); `None` from phase 2 on.
+fn down_behind(tcp: [f64; 3], behind: [f64; 3], m: &mut Memory) -> Option<[f64; 4]> {
+    match m.phase {
+        0 => {
+            let above = add(behind, [0.0, 0.0, 0.1]);
+            if norm(sub(tcp, above)) < 0.015 {
+                m.phase = 1;
+            }
+            Some(toward(tcp, above, 1.0))
+        }
+        1 => {
+            if (tcp[2] - behind[2]).abs() < 0.01 {
+                m.phase = 2;
+            }
+            Some(toward(tcp, behind, 1.0))
+        }
+        _ => None,
+    }
+}
+
 /// The plate starts under the hand: go round to its −y side, down to the table, push it
 /// along +y (its x following the goal's) until its centre sits on the goal.
 #[test]
@@ -595,25 +616,10 @@ fn plate_slide_oracle() {
         let plate = v.obj();
         let goal = v.goal();
         let behind = [plate[0], plate[1] - 0.08, plate[2]];
-        match m.phase {
-            0 => {
-                let above = add(behind, [0.0, 0.0, 0.1]);
-                if norm(sub(tcp, above)) < 0.015 {
-                    m.phase = 1;
-                }
-                toward(tcp, above, 1.0)
-            }
-            1 => {
-                if (tcp[2] - behind[2]).abs() < 0.01 {
-                    m.phase = 2;
-                }
-                toward(tcp, behind, 1.0)
-            }
-            _ => {
-                let push = [goal[0] + (goal[0] - plate[0]), goal[1] - 0.06, plate[2]];
-                toward(tcp, push, 1.0)
-            }
-        }
+        down_behind(tcp, behind, m).unwrap_or_else(|| {
+            let push = [goal[0] + (goal[0] - plate[0]), goal[1] - 0.06, plate[2]];
+            toward(tcp, push, 1.0)
+        })
     });
 }
 
@@ -655,25 +661,10 @@ fn push_plate_side(env: &MetaWorld, obs: &[f64], m: &mut Memory) -> [f64; 4] {
     let plate = v.obj();
     let goal = v.goal();
     let behind = [plate[0] + 0.08, plate[1], plate[2]];
-    match m.phase {
-        0 => {
-            let above = add(behind, [0.0, 0.0, 0.1]);
-            if norm(sub(tcp, above)) < 0.015 {
-                m.phase = 1;
-            }
-            toward(tcp, above, 1.0)
-        }
-        1 => {
-            if (tcp[2] - behind[2]).abs() < 0.01 {
-                m.phase = 2;
-            }
-            toward(tcp, behind, 1.0)
-        }
-        _ => {
-            let gy = goal[1].max(PLATE_Y_MIN);
-            toward(tcp, [goal[0] + 0.03, gy + (gy - plate[1]), plate[2]], 1.0)
-        }
-    }
+    down_behind(tcp, behind, m).unwrap_or_else(|| {
+        let gy = goal[1].max(PLATE_Y_MIN);
+        toward(tcp, [goal[0] + 0.03, gy + (gy - plate[1]), plate[2]], 1.0)
+    })
 }
 
 /// The lowest y the plate's slide allows (m): the slide's lower limit 0 at the channel's

@@ -1497,15 +1497,7 @@ pub fn window_close(s: &MwState, e: &MwEpisode) -> MwEval {
 /// at it `2 + 2 (1 + opening) + 4 · pressed²`; near has bounds (0, 0.01); success when the
 /// button is within 0.03 of the goal in y.
 pub fn button_press_wall(s: &MwState, e: &MwEpisode) -> MwEval {
-    let tcp_to_obj = dist3(s.obj, s.tcp);
-    let obj_to_target = (e.target[1] - s.obj[1]).abs();
-    let (near, pressed) = press_terms(
-        tcp_to_obj,
-        0.01,
-        dist3(s.obj, e.init_tcp),
-        obj_to_target,
-        e.button_travel,
-    );
+    let (tcp_to_obj, obj_to_target, near, pressed) = small_button_terms(s, e, 1);
     let reward = if tcp_to_obj > 0.07 {
         2.0 * hamacher_product((1.0 - s.gripper_opening) / 2.0, near)
     } else {
@@ -1515,12 +1507,12 @@ pub fn button_press_wall(s: &MwState, e: &MwEpisode) -> MwEval {
     MwEval::scored(reward, success).parts(obj_to_target, tcp_to_obj, near, pressed)
 }
 
-/// Button-press-topdown (and -wall, which differ in `closed`: `1 − opening` and
-/// `max(opening, 0)`): `5 · H(closed, near) + 5 · pressed` once the TCP is within 0.03 of
-/// the button; the press is measured in z; success within 0.024 of the goal.
-pub fn button_press_topdown(s: &MwState, e: &MwEpisode, closed: f64) -> MwEval {
+/// The small buttons' terms (button-press-wall, -topdown): the TCP–button distance, the
+/// button's distance to the goal along `axis`, and [`press_terms`] with near bounds
+/// (0, 0.01), margin the button's distance from the TCP at reset.
+fn small_button_terms(s: &MwState, e: &MwEpisode, axis: usize) -> (f64, f64, f64, f64) {
     let tcp_to_obj = dist3(s.obj, s.tcp);
-    let obj_to_target = (e.target[2] - s.obj[2]).abs();
+    let obj_to_target = (e.target[axis] - s.obj[axis]).abs();
     let (near, pressed) = press_terms(
         tcp_to_obj,
         0.01,
@@ -1528,6 +1520,14 @@ pub fn button_press_topdown(s: &MwState, e: &MwEpisode, closed: f64) -> MwEval {
         obj_to_target,
         e.button_travel,
     );
+    (tcp_to_obj, obj_to_target, near, pressed)
+}
+
+/// Button-press-topdown (and -wall, which differ in `closed`: `1 − opening` and
+/// `max(opening, 0)`): `5 · H(closed, near) + 5 · pressed` once the TCP is within 0.03 of
+/// the button; the press is measured in z; success within 0.024 of the goal.
+pub fn button_press_topdown(s: &MwState, e: &MwEpisode, closed: f64) -> MwEval {
+    let (tcp_to_obj, obj_to_target, near, pressed) = small_button_terms(s, e, 2);
     let mut reward = 5.0 * hamacher_product(closed, near);
     if tcp_to_obj <= 0.03 {
         reward += 5.0 * pressed;
