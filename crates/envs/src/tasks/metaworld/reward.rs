@@ -109,6 +109,43 @@ pub struct CagingParams {
     pub density: CagingDensity,
 }
 
+impl CagingParams {
+    /// The constants most tasks use: object reach radius 0.01 and full effort 1, with the
+    /// given object radius, pad threshold and xz threshold (m) and density; adjust the
+    /// rest with [`Self::with_effort`] and [`Self::with_reach`].
+    pub const fn new(
+        obj_radius: f64,
+        pad_success_thresh: f64,
+        xz_thresh: f64,
+        density: CagingDensity,
+    ) -> Self {
+        Self {
+            obj_radius,
+            pad_success_thresh,
+            object_reach_radius: 0.01,
+            xz_thresh,
+            desired_gripper_effort: 1.0,
+            density,
+        }
+    }
+
+    /// The same constants with the gripper command that counts as fully closed.
+    pub const fn with_effort(self, desired_gripper_effort: f64) -> Self {
+        Self {
+            desired_gripper_effort,
+            ..self
+        }
+    }
+
+    /// The same constants with the TCP–object reach radius (m) of the medium density.
+    pub const fn with_reach(self, object_reach_radius: f64) -> Self {
+        Self {
+            object_reach_radius,
+            ..self
+        }
+    }
+}
+
 /// The positions the caging reward reads (m).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct CagingState {
@@ -348,6 +385,27 @@ mod tests {
         desired_gripper_effort: 1.0,
         density: CagingDensity::Plain,
     };
+
+    #[test]
+    fn caging_params_new_fills_the_common_constants_and_the_builders_override_them() {
+        let p = CagingParams::new(0.02, 0.05, 0.01, CagingDensity::Medium)
+            .with_reach(0.04)
+            .with_effort(0.7);
+        let want = CagingParams {
+            obj_radius: 0.02,
+            pad_success_thresh: 0.05,
+            object_reach_radius: 0.04,
+            xz_thresh: 0.01,
+            desired_gripper_effort: 0.7,
+            density: CagingDensity::Medium,
+        };
+        assert_eq!(p, want);
+        let q = CagingParams::new(0.015, 0.02, 0.03, CagingDensity::Plain);
+        assert_eq!(
+            (q.object_reach_radius, q.desired_gripper_effort),
+            (0.01, 1.0)
+        );
+    }
 
     #[test]
     fn caging_pays_the_grip_once_the_pads_surround_the_object() {
