@@ -2,6 +2,8 @@
 
 use serde_json::Value;
 
+pub mod modgraph;
+
 /// The layer of each library crate: a crate may depend only on crates of a lower layer.
 pub const LAYERS: &[(&str, u32)] = &[
     ("trpl-core", 0),

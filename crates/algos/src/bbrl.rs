@@ -17,27 +17,12 @@ use crate::common::{
     secs,
 };
 use crate::error::{AlgoError, Result};
+use crate::config::EpisodicConfig;
 use crate::metrics::{EpisodeStats, EvalResult, IterationRecord, names};
-use crate::nn::Activation;
 use crate::optim::Adam;
-use crate::policy::{CovarianceKind, Critic, GaussianPolicy, HostScale};
+use crate::policy::{Critic, GaussianPolicy, HostScale};
 use crate::rng::{Stream, derive_seed, fill_standard_normal, stream_rng};
 use crate::tensor::{infer_device, scalar, tensor2, to_f64_vec, train_device};
-
-/// The hyper-parameters both BBRL variants share, borrowed from their configs.
-pub(crate) struct Common<'a> {
-    pub use_critic: bool,
-    pub epochs_critic: usize,
-    pub lr_critic: f64,
-    pub hidden_layers_policy: &'a [usize],
-    pub hidden_layers_critic: &'a [usize],
-    pub hidden_activation: Activation,
-    pub initial_std: f64,
-    pub covariance: CovarianceKind,
-    pub critic_clip: f64,
-    pub normalize_advantages: bool,
-    pub adam_epsilon: f64,
-}
 
 /// Networks, optimisers and counters of a BBRL learner.
 #[derive(Clone, Debug)]
@@ -133,13 +118,13 @@ impl Core {
         Ok((s.iteration, s.batch, s.time_sampling))
     }
 
-    pub fn new(c: &Common<'_>, context_dim: usize, num_params: usize, seed: u64) -> Self {
+    pub fn new(c: &EpisodicConfig, context_dim: usize, num_params: usize, seed: u64) -> Self {
         let device = train_device();
         let mut rng = stream_rng(seed, 0, 0, Stream::Init);
         let policy = GaussianPolicy::new(
             context_dim,
             num_params,
-            c.hidden_layers_policy,
+            &c.hidden_layers_policy,
             c.hidden_activation,
             c.initial_std,
             c.covariance,
@@ -149,7 +134,7 @@ impl Core {
         let critic = c.use_critic.then(|| {
             Critic::new(
                 context_dim,
-                c.hidden_layers_critic,
+                &c.hidden_layers_critic,
                 c.hidden_activation,
                 &mut rng,
                 &device,
@@ -283,7 +268,8 @@ impl Core {
     /// loss and explained variance.
     pub fn advantages_and_fit_critic(
         &mut self,
-        c: &Common<'_>,
+        c: &EpisodicConfig,
+        critic_clip: f64,
         batch: &Batch,
         i: u64,
     ) -> Result<(Vec<f64>, Option<CriticStats>)> {
@@ -308,9 +294,9 @@ impl Core {
             for _ in 0..c.epochs_critic {
                 let v = critic.values(x.clone());
                 let err = (v.clone() - target.clone()).square();
-                let loss = if c.critic_clip > 0.0 {
+                let loss = if critic_clip > 0.0 {
                     let v_clipped = v_old_t.clone()
-                        + (v - v_old_t.clone()).clamp(-c.critic_clip, c.critic_clip);
+                        + (v - v_old_t.clone()).clamp(-critic_clip, critic_clip);
                     err.max_pair((v_clipped - target.clone()).square()).mean()
                 } else {
                     err.mean()

@@ -16,7 +16,7 @@ use std::time::Instant;
 
 use envs::EpisodicBatchEnv;
 
-use crate::bbrl::{Common, Core, SampledBatch};
+use crate::bbrl::{Core, SampledBatch};
 use crate::checkpoint::{State, StateReader};
 use crate::common::{check_params, check_value, column, inference_copy, secs};
 use crate::config::BbrlPpoConfig;
@@ -44,7 +44,7 @@ impl BbrlPpo {
         seed: u64,
     ) -> Result<Self> {
         cfg.validate()?;
-        let core = Core::new(&common(&cfg), context_dim, num_params, seed);
+        let core = Core::new(&cfg.episodic, context_dim, num_params, seed);
         Ok(Self { cfg, core })
     }
 
@@ -78,21 +78,21 @@ impl BbrlPpo {
     /// Phase 1 of the next iteration: samples its episodes with the current policy and
     /// runs them on `env`. Leaves the learner unchanged.
     pub fn sample_batch(&self, env: &dyn EpisodicBatchEnv) -> Result<SampledBatch> {
-        self.core.sample_batch(env, self.cfg.number_samples)
+        self.core.sample_batch(env, self.cfg.episodic.number_samples)
     }
 
     /// The rest of the iteration on a batch from [`Self::sample_batch`] of this learner
     /// in its current state: critic fit, policy update, statistics.
     pub fn update(&mut self, sampled: SampledBatch) -> Result<IterationRecord> {
         let (i, batch, time_sampling) = self.core.accept(sampled)?;
-        let b = self.cfg.number_samples;
+        let b = self.cfg.episodic.number_samples;
         let (cd, np) = (self.core.context_dim, self.core.num_params);
 
         // 2./3. Advantages from the values at sampling time, then the critic fit.
         let t_critic = Instant::now();
         let (adv, critic_stats) =
             self.core
-                .advantages_and_fit_critic(&common(&self.cfg), &batch, i)?;
+                .advantages_and_fit_critic(&self.cfg.episodic, self.cfg.critic_clip, &batch, i)?;
         let time_critic = secs(t_critic);
 
         // 4. Policy update: clipped surrogate, full batch.
@@ -111,18 +111,18 @@ impl BbrlPpo {
         let w = tensor2(&batch.params, b, np, &device);
         let a = tensor2(&adv, b, 1, &device);
         let eps = self.cfg.ratio_clip;
-        let lr = self.cfg.learning_rate;
+        let lr = self.cfg.episodic.learning_rate;
         let (mut loss_sum, mut clip_sum) = (0.0, 0.0);
-        for _ in 0..self.cfg.epochs {
+        for _ in 0..self.cfg.episodic.epochs {
             let dist: GaussianBatch = self.core.policy.forward(x.clone());
             let ratio = (dist.log_prob(w.clone()) - logp_old.clone()).exp();
             let surr1 = ratio.clone() * a.clone();
             let surr2 = ratio.clone().clamp(1.0 - eps, 1.0 + eps) * a.clone();
             let mut loss = surr1.min_pair(surr2).mean().neg();
-            if self.cfg.entropy_loss_penalty > 0.0 {
+            if self.cfg.episodic.entropy_loss_penalty > 0.0 {
                 loss = loss
                     - crate::policy::entropy_tensor(&dist.scale)
-                        .mul_scalar(self.cfg.entropy_loss_penalty);
+                        .mul_scalar(self.cfg.episodic.entropy_loss_penalty);
             }
             let grads = loss.backward();
             self.core.policy_opt.step(&mut self.core.policy, &grads, lr);
@@ -136,7 +136,7 @@ impl BbrlPpo {
         check_params(&self.core.policy, i)?;
         let time_update = secs(t_update);
 
-        let epochs = self.cfg.epochs.max(1) as f64;
+        let epochs = self.cfg.episodic.epochs.max(1) as f64;
         let mut rec = self.core.record(NAME, i, &batch, critic_stats, lr);
         rec.push(names::LOSS_POLICY, loss_sum / epochs);
         rec.push(names::CLIP_FRACTION, clip_sum / epochs);
@@ -166,18 +166,3 @@ impl BbrlPpo {
     }
 }
 
-fn common(cfg: &BbrlPpoConfig) -> Common<'_> {
-    Common {
-        use_critic: cfg.use_critic,
-        epochs_critic: cfg.epochs_critic,
-        lr_critic: cfg.lr_critic,
-        hidden_layers_policy: &cfg.hidden_layers_policy,
-        hidden_layers_critic: &cfg.hidden_layers_critic,
-        hidden_activation: cfg.hidden_activation,
-        initial_std: cfg.initial_std,
-        covariance: cfg.covariance,
-        critic_clip: cfg.critic_clip,
-        normalize_advantages: cfg.normalize_advantages,
-        adam_epsilon: cfg.adam_epsilon,
-    }
-}

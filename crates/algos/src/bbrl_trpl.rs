@@ -27,7 +27,7 @@ use envs::EpisodicBatchEnv;
 use trpl_core::burn_ops;
 use trpl_core::{ProjectionConfig, TrplError};
 
-use crate::bbrl::{Common, Core, SampledBatch};
+use crate::bbrl::{Core, SampledBatch};
 use crate::checkpoint::{State, StateReader};
 use crate::common::{check_params, check_value, column, inference_copy, secs};
 use crate::config::BbrlTrplConfig;
@@ -153,7 +153,7 @@ impl BbrlTrpl {
         seed: u64,
     ) -> Result<Self> {
         cfg.validate()?;
-        let core = Core::new(&common(&cfg), context_dim, num_params, seed);
+        let core = Core::new(&cfg.episodic, context_dim, num_params, seed);
         Ok(Self { cfg, core })
     }
 
@@ -187,14 +187,14 @@ impl BbrlTrpl {
     /// Phase 1 of the next iteration: samples its episodes with the current policy and
     /// runs them on `env`. Leaves the learner unchanged.
     pub fn sample_batch(&self, env: &dyn EpisodicBatchEnv) -> Result<SampledBatch> {
-        self.core.sample_batch(env, self.cfg.number_samples)
+        self.core.sample_batch(env, self.cfg.episodic.number_samples)
     }
 
     /// The rest of the iteration on a batch from [`Self::sample_batch`] of this learner
     /// in its current state: critic fit, policy update, statistics.
     pub fn update(&mut self, sampled: SampledBatch) -> Result<IterationRecord> {
         let (i, batch, time_sampling) = self.core.accept(sampled)?;
-        let b = self.cfg.number_samples;
+        let b = self.cfg.episodic.number_samples;
         let (cd, np) = (self.core.context_dim, self.core.num_params);
         let proj_cfg = self.cfg.projection_config();
 
@@ -202,7 +202,7 @@ impl BbrlTrpl {
         let t_critic = Instant::now();
         let (adv, critic_stats) =
             self.core
-                .advantages_and_fit_critic(&common(&self.cfg), &batch, i)?;
+                .advantages_and_fit_critic(&self.cfg.episodic, 0.0, &batch, i)?;
         let time_critic = secs(t_critic);
 
         // 4. Policy update through the projection, full batch.
@@ -229,16 +229,16 @@ impl BbrlTrpl {
         let w = tensor2(&batch.params, b, np, &device);
         let a = tensor2(&adv, b, 1, &device);
         let alpha = self.cfg.trust_region_loss_weight;
-        let lr = self.cfg.learning_rate;
+        let lr = self.cfg.episodic.learning_rate;
         let (mut policy_sum, mut tr_sum) = (0.0, 0.0);
-        for _ in 0..self.cfg.epochs {
+        for _ in 0..self.cfg.episodic.epochs {
             let dist = self.core.policy.forward(x.clone());
             let (proj, _) = project(&proj_cfg, &dist, &old, i)?;
             let ratio = (proj.log_prob(w.clone()) - logp_old.clone()).exp();
             let mut policy_loss = (ratio * a.clone()).mean().neg();
-            if self.cfg.entropy_loss_penalty > 0.0 {
+            if self.cfg.episodic.entropy_loss_penalty > 0.0 {
                 policy_loss = policy_loss
-                    - entropy_tensor(&proj.scale).mul_scalar(self.cfg.entropy_loss_penalty);
+                    - entropy_tensor(&proj.scale).mul_scalar(self.cfg.episodic.entropy_loss_penalty);
             }
             let tr_loss = trust_region_loss(&proj_cfg, &dist, &proj).mul_scalar(alpha);
             let loss = policy_loss.clone() + tr_loss.clone();
@@ -264,7 +264,7 @@ impl BbrlTrpl {
         let time_update = secs(t_update);
 
         // Statistics.
-        let epochs = self.cfg.epochs.max(1) as f64;
+        let epochs = self.cfg.episodic.epochs.max(1) as f64;
         let mut rec = self.core.record(NAME, i, &batch, critic_stats, lr);
         rec.push(names::LOSS_POLICY, policy_sum / epochs);
         rec.push(names::LOSS_TRUST_REGION, tr_sum / epochs);
@@ -383,18 +383,3 @@ pub fn bound_parts(
     }
 }
 
-fn common(cfg: &BbrlTrplConfig) -> Common<'_> {
-    Common {
-        use_critic: cfg.use_critic,
-        epochs_critic: cfg.epochs_critic,
-        lr_critic: cfg.lr_critic,
-        hidden_layers_policy: &cfg.hidden_layers_policy,
-        hidden_layers_critic: &cfg.hidden_layers_critic,
-        hidden_activation: cfg.hidden_activation,
-        initial_std: cfg.initial_std,
-        covariance: cfg.covariance,
-        critic_clip: 0.0,
-        normalize_advantages: cfg.normalize_advantages,
-        adam_epsilon: cfg.adam_epsilon,
-    }
-}

@@ -255,10 +255,14 @@ impl NdpConfig {
     }
 }
 
-/// BBRL with the PPO clipped surrogate (the tables' BBRL-PPO column).
+/// The settings both BBRL learners share: the rows the tables' BBRL-PPO and BBRL-TRPL
+/// columns have in common. Both learners' defaults are these.
+///
+/// In TOML it is the `episodic` table of either learner, e.g. `[bbrl_trpl.episodic]` with
+/// `number_samples = 160`; the field names are the tables' rows.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct BbrlPpoConfig {
+pub struct EpisodicConfig {
     /// Episodes (contexts) per iteration (160).
     pub number_samples: usize,
     /// Full-batch policy gradient steps per iteration (100).
@@ -271,121 +275,6 @@ pub struct BbrlPpoConfig {
     pub epochs_critic: usize,
     /// Critic learning rate (1e-4).
     pub lr_critic: f64,
-    /// Hidden layers of the policy mean ([128, 128]).
-    pub hidden_layers_policy: Vec<usize>,
-    /// Hidden layers of the critic ([32, 32]).
-    pub hidden_layers_critic: Vec<usize>,
-    /// Hidden activation of both networks (tanh).
-    pub hidden_activation: Activation,
-    /// Initial standard deviation of the parameter distribution (1.0).
-    pub initial_std: f64,
-    /// Covariance parametrisation (diagonal).
-    pub covariance: CovarianceKind,
-    /// Importance-ratio clip ε (0.2).
-    pub ratio_clip: f64,
-    /// Value clip around the sampling-time values (0.2 as the table reads; 0 disables it,
-    /// which suits unnormalised episode returns).
-    pub critic_clip: f64,
-    /// Entropy bonus coefficient in the policy loss (0).
-    pub entropy_loss_penalty: f64,
-    /// Normalise advantages over the batch (true).
-    pub normalize_advantages: bool,
-    /// Adam's ε (1e-5).
-    pub adam_epsilon: f64,
-}
-
-impl Default for BbrlPpoConfig {
-    fn default() -> Self {
-        Self {
-            number_samples: 160,
-            epochs: 100,
-            learning_rate: 1e-4,
-            use_critic: true,
-            epochs_critic: 100,
-            lr_critic: 1e-4,
-            hidden_layers_policy: vec![128, 128],
-            hidden_layers_critic: vec![32, 32],
-            hidden_activation: Activation::Tanh,
-            initial_std: 1.0,
-            covariance: CovarianceKind::Diagonal,
-            ratio_clip: 0.2,
-            critic_clip: 0.2,
-            entropy_loss_penalty: 0.0,
-            normalize_advantages: true,
-            adam_epsilon: DEFAULT_ADAM_EPSILON,
-        }
-    }
-}
-
-impl BbrlPpoConfig {
-    /// Checks every field's domain.
-    pub fn validate(&self) -> Result<()> {
-        bbrl_common(
-            self.number_samples,
-            self.normalize_advantages,
-            self.learning_rate,
-            self.lr_critic,
-            &self.hidden_layers_policy,
-            &self.hidden_layers_critic,
-            self.initial_std,
-            self.adam_epsilon,
-        )?;
-        positive("ratio_clip", self.ratio_clip)?;
-        non_negative("critic_clip", self.critic_clip)?;
-        non_negative("entropy_loss_penalty", self.entropy_loss_penalty)?;
-        Ok(())
-    }
-}
-
-#[allow(clippy::too_many_arguments)]
-fn bbrl_common(
-    number_samples: usize,
-    normalize_advantages: bool,
-    learning_rate: f64,
-    lr_critic: f64,
-    hidden_policy: &[usize],
-    hidden_critic: &[usize],
-    initial_std: f64,
-    adam_epsilon: f64,
-) -> Result<()> {
-    nonzero("number_samples", number_samples)?;
-    if normalize_advantages && number_samples < 2 {
-        return Err(invalid(
-            "number_samples",
-            "advantage normalisation needs at least 2 episodes",
-        ));
-    }
-    positive("learning_rate", learning_rate)?;
-    positive("lr_critic", lr_critic)?;
-    layers("hidden_layers_policy", hidden_policy)?;
-    layers("hidden_layers_critic", hidden_critic)?;
-    positive("initial_std", initial_std)?;
-    positive("adam_epsilon", adam_epsilon)?;
-    Ok(())
-}
-
-/// BBRL with the differentiable trust-region projection (the tables' BBRL-TRPL column).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct BbrlTrplConfig {
-    /// Episodes (contexts) per iteration (160).
-    pub number_samples: usize,
-    /// Bound ε_μ on the mean part of the divergence (0.005).
-    pub epsilon_mean: f64,
-    /// Bound ε_Σ on the covariance part of the divergence (0.0005).
-    pub epsilon_cov: f64,
-    /// Full-batch policy gradient steps per iteration (100).
-    pub epochs: usize,
-    /// Policy learning rate (1e-4, constant).
-    pub learning_rate: f64,
-    /// Fit a context-value critic and use `A = R − V(c)` (true).
-    pub use_critic: bool,
-    /// Full-batch critic gradient steps per iteration (100).
-    pub epochs_critic: usize,
-    /// Critic learning rate (1e-4).
-    pub lr_critic: f64,
-    /// Weight α_TR of the trust-region regression loss (25.0).
-    pub trust_region_loss_weight: f64,
     /// Hidden layers of the policy mean ([128, 128]).
     pub hidden_layers_policy: Vec<usize>,
     /// Hidden layers of the critic ([32, 32]).
@@ -396,8 +285,6 @@ pub struct BbrlTrplConfig {
     pub initial_std: f64,
     /// Covariance parametrisation (diagonal, as the paper's KL layer).
     pub covariance: CovarianceKind,
-    /// Which divergence the projection bounds (`kl`; also `w2`, `w2_prec`, `frob`).
-    pub projection: trpl_core::ProjectionKind,
     /// Entropy bonus coefficient in the policy loss (0).
     pub entropy_loss_penalty: f64,
     /// Normalise advantages over the batch (true).
@@ -406,24 +293,20 @@ pub struct BbrlTrplConfig {
     pub adam_epsilon: f64,
 }
 
-impl Default for BbrlTrplConfig {
+impl Default for EpisodicConfig {
     fn default() -> Self {
         Self {
             number_samples: 160,
-            epsilon_mean: 0.005,
-            epsilon_cov: 0.0005,
             epochs: 100,
             learning_rate: 1e-4,
             use_critic: true,
             epochs_critic: 100,
             lr_critic: 1e-4,
-            trust_region_loss_weight: 25.0,
             hidden_layers_policy: vec![128, 128],
             hidden_layers_critic: vec![32, 32],
             hidden_activation: Activation::Tanh,
             initial_std: 1.0,
             covariance: CovarianceKind::Diagonal,
-            projection: trpl_core::ProjectionKind::Kl,
             entropy_loss_penalty: 0.0,
             normalize_advantages: true,
             adam_epsilon: DEFAULT_ADAM_EPSILON,
@@ -431,23 +314,95 @@ impl Default for BbrlTrplConfig {
     }
 }
 
+impl EpisodicConfig {
+    /// Checks every field's domain.
+    pub fn validate(&self) -> Result<()> {
+        nonzero("number_samples", self.number_samples)?;
+        if self.normalize_advantages && self.number_samples < 2 {
+            return Err(invalid(
+                "number_samples",
+                "advantage normalisation needs at least 2 episodes",
+            ));
+        }
+        positive("learning_rate", self.learning_rate)?;
+        positive("lr_critic", self.lr_critic)?;
+        layers("hidden_layers_policy", &self.hidden_layers_policy)?;
+        layers("hidden_layers_critic", &self.hidden_layers_critic)?;
+        positive("initial_std", self.initial_std)?;
+        non_negative("entropy_loss_penalty", self.entropy_loss_penalty)?;
+        positive("adam_epsilon", self.adam_epsilon)?;
+        Ok(())
+    }
+}
+
+/// BBRL with the PPO clipped surrogate (the tables' BBRL-PPO column).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BbrlPpoConfig {
+    /// The rows shared with BBRL-TRPL (sampling, epochs, networks, optimiser).
+    pub episodic: EpisodicConfig,
+    /// Importance-ratio clip ε (0.2).
+    pub ratio_clip: f64,
+    /// Value clip around the sampling-time values (0.2 as the table reads; 0 disables it,
+    /// which suits unnormalised episode returns).
+    pub critic_clip: f64,
+}
+
+impl Default for BbrlPpoConfig {
+    fn default() -> Self {
+        Self {
+            episodic: EpisodicConfig::default(),
+            ratio_clip: 0.2,
+            critic_clip: 0.2,
+        }
+    }
+}
+
+impl BbrlPpoConfig {
+    /// Checks every field's domain.
+    pub fn validate(&self) -> Result<()> {
+        self.episodic.validate()?;
+        positive("ratio_clip", self.ratio_clip)?;
+        non_negative("critic_clip", self.critic_clip)?;
+        Ok(())
+    }
+}
+
+/// BBRL with the differentiable trust-region projection (the tables' BBRL-TRPL column).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BbrlTrplConfig {
+    /// The rows shared with BBRL-PPO (sampling, epochs, networks, optimiser).
+    pub episodic: EpisodicConfig,
+    /// Bound ε_μ on the mean part of the divergence (0.005).
+    pub epsilon_mean: f64,
+    /// Bound ε_Σ on the covariance part of the divergence (0.0005).
+    pub epsilon_cov: f64,
+    /// Weight α_TR of the trust-region regression loss (25.0).
+    pub trust_region_loss_weight: f64,
+    /// Which divergence the projection bounds (`kl`; also `w2`, `w2_prec`, `frob`).
+    pub projection: trpl_core::ProjectionKind,
+}
+
+impl Default for BbrlTrplConfig {
+    fn default() -> Self {
+        Self {
+            episodic: EpisodicConfig::default(),
+            epsilon_mean: 0.005,
+            epsilon_cov: 0.0005,
+            trust_region_loss_weight: 25.0,
+            projection: trpl_core::ProjectionKind::Kl,
+        }
+    }
+}
+
 impl BbrlTrplConfig {
     /// Checks every field's domain.
     pub fn validate(&self) -> Result<()> {
-        bbrl_common(
-            self.number_samples,
-            self.normalize_advantages,
-            self.learning_rate,
-            self.lr_critic,
-            &self.hidden_layers_policy,
-            &self.hidden_layers_critic,
-            self.initial_std,
-            self.adam_epsilon,
-        )?;
+        self.episodic.validate()?;
         positive("epsilon_mean", self.epsilon_mean)?;
         positive("epsilon_cov", self.epsilon_cov)?;
         non_negative("trust_region_loss_weight", self.trust_region_loss_weight)?;
-        non_negative("entropy_loss_penalty", self.entropy_loss_penalty)?;
         Ok(())
     }
 

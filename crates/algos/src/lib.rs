@@ -40,7 +40,7 @@ pub(crate) mod tensor;
 pub mod testing;
 pub mod trainer;
 
-pub use config::{BbrlPpoConfig, BbrlTrplConfig, NdpConfig, PpoConfig};
+pub use config::{BbrlPpoConfig, BbrlTrplConfig, EpisodicConfig, NdpConfig, PpoConfig};
 pub use error::{AlgoError, Result};
 pub use metrics::{EvalResult, IterationRecord, MetricsSink, NullSink, VecSink};
 pub use trainer::{AlgoConfig, Task, Trainer, TrainerOptions};

@@ -6,7 +6,10 @@ use algos::bbrl_trpl::{BOUND_COV, BOUND_MEAN_MAX};
 use algos::metrics::names;
 use algos::policy::CovarianceKind;
 use algos::testing::QuadraticBandit;
-use algos::{AlgoConfig, BbrlTrplConfig, ProjectionKind, Task, Trainer, TrainerOptions, VecSink};
+use algos::{
+    AlgoConfig, BbrlTrplConfig, EpisodicConfig, ProjectionKind, Task, Trainer, TrainerOptions,
+    VecSink,
+};
 use common::*;
 
 const CONTEXT_DIM: usize = 2;
@@ -122,9 +125,12 @@ fn every_projection_keeps_every_context_inside_its_bounds() {
     for (projection, covariance) in cases {
         let cfg = BbrlTrplConfig {
             projection,
-            covariance,
-            epochs: 40,
-            epochs_critic: 20,
+            episodic: EpisodicConfig {
+                covariance,
+                epochs: 40,
+                epochs_critic: 20,
+                ..bandit_bbrl_trpl().episodic
+            },
             ..bandit_bbrl_trpl()
         };
         let (_, sink) = run(cfg.clone(), BOUND_ITERATIONS, 5);
@@ -140,9 +146,13 @@ const RESET_TOL: f64 = 1e-3;
 fn covariance_parameter_is_reset_to_the_projected_covariance() {
     use algos::bbrl_trpl::BbrlTrpl;
     // A learning rate large enough that the network's own covariance leaves the region.
+    let base = bandit_bbrl_trpl();
     let cfg = BbrlTrplConfig {
-        learning_rate: 1e-2,
-        ..bandit_bbrl_trpl()
+        episodic: EpisodicConfig {
+            learning_rate: 1e-2,
+            ..base.episodic.clone()
+        },
+        ..base
     };
     let env = QuadraticBandit::new(CONTEXT_DIM, NUM_PARAMS, PROBLEM_SEED);
     let mut learner = BbrlTrpl::new(cfg.clone(), CONTEXT_DIM, NUM_PARAMS, 2).unwrap();

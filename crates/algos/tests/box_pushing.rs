@@ -5,7 +5,7 @@ mod common;
 
 use algos::metrics::names;
 use algos::{
-    AlgoConfig, BbrlPpoConfig, BbrlTrplConfig, IterationRecord, PpoConfig, Task, Trainer,
+    AlgoConfig, BbrlPpoConfig, BbrlTrplConfig, EpisodicConfig, IterationRecord, PpoConfig, Task, Trainer,
     TrainerOptions, VecSink,
 };
 use common::*;
@@ -59,12 +59,19 @@ fn check_records(recs: &[IterationRecord], steps_per_iteration: u64) {
     );
 }
 
-#[test]
-fn bbrl_trpl_runs_on_box_pushing_identically_with_one_and_two_threads() {
-    let cfg = AlgoConfig::BbrlTrpl(BbrlTrplConfig {
+fn small_episodic() -> EpisodicConfig {
+    EpisodicConfig {
         number_samples: EPISODES,
         epochs: 20,
         epochs_critic: 20,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn bbrl_trpl_runs_on_box_pushing_identically_with_one_and_two_threads() {
+    let cfg = AlgoConfig::BbrlTrpl(BbrlTrplConfig {
+        episodic: small_episodic(),
         ..Default::default()
     });
     let one = run(cfg.clone(), bbrl_task(1));
@@ -76,9 +83,7 @@ fn bbrl_trpl_runs_on_box_pushing_identically_with_one_and_two_threads() {
 #[test]
 fn bbrl_ppo_runs_on_box_pushing() {
     let cfg = AlgoConfig::BbrlPpo(BbrlPpoConfig {
-        number_samples: EPISODES,
-        epochs: 20,
-        epochs_critic: 20,
+        episodic: small_episodic(),
         ..Default::default()
     });
     check_records(&run(cfg, bbrl_task(0)), EPISODES as u64 * EPISODE_STEPS);

@@ -2,14 +2,19 @@
 
 use algos::nn::Activation;
 use algos::policy::CovarianceKind;
-use algos::{AlgoConfig, AlgoError, BbrlPpoConfig, BbrlTrplConfig, PpoConfig, ProjectionKind};
+use algos::{
+    AlgoConfig, AlgoError, BbrlPpoConfig, BbrlTrplConfig, EpisodicConfig, PpoConfig, ProjectionKind,
+};
 
 #[test]
 fn every_variant_round_trips_through_toml() {
     let cfgs = [
         AlgoConfig::Ppo(PpoConfig::default()),
         AlgoConfig::BbrlPpo(BbrlPpoConfig {
-            covariance: CovarianceKind::Full,
+            episodic: EpisodicConfig {
+                covariance: CovarianceKind::Full,
+                ..Default::default()
+            },
             ..Default::default()
         }),
         AlgoConfig::BbrlTrpl(BbrlTrplConfig {
@@ -30,25 +35,27 @@ fn a_table_column_needs_only_the_rows_that_differ_from_the_defaults() {
     // Table 1 (reacher), BBRL-TRPL column.
     let text = r#"
         [bbrl_trpl]
-        number_samples = 64
         epsilon_mean = 0.05
+        trust_region_loss_weight = 10.0
+        projection = "kl"
+
+        [bbrl_trpl.episodic]
+        number_samples = 64
         learning_rate = 3e-4
         use_critic = false
-        trust_region_loss_weight = 10.0
         hidden_layers_policy = [32, 32]
         hidden_activation = "relu"
-        projection = "kl"
         covariance = "diagonal"
     "#;
     let AlgoConfig::BbrlTrpl(c) = toml::from_str::<AlgoConfig>(text).unwrap() else {
         panic!("wrong variant")
     };
-    assert_eq!(c.number_samples, 64);
+    assert_eq!(c.episodic.number_samples, 64);
     assert_eq!(c.epsilon_mean, 0.05);
     assert_eq!(c.epsilon_cov, 0.0005, "default kept");
-    assert_eq!(c.epochs, 100, "default kept");
-    assert!(!c.use_critic);
-    assert_eq!(c.hidden_activation, Activation::Relu);
+    assert_eq!(c.episodic.epochs, 100, "default kept");
+    assert!(!c.episodic.use_critic);
+    assert_eq!(c.episodic.hidden_activation, Activation::Relu);
     assert_eq!(c.projection_config().eps_mean, 0.05);
 }
 
@@ -95,7 +102,10 @@ fn out_of_domain_values_name_their_field() {
     );
     assert_eq!(
         field_of(AlgoConfig::BbrlPpo(BbrlPpoConfig {
-            initial_std: 0.0,
+            episodic: EpisodicConfig {
+                initial_std: 0.0,
+                ..Default::default()
+            },
             ..Default::default()
         })),
         "initial_std"
@@ -109,14 +119,20 @@ fn out_of_domain_values_name_their_field() {
     );
     assert_eq!(
         field_of(AlgoConfig::BbrlTrpl(BbrlTrplConfig {
-            number_samples: 1,
+            episodic: EpisodicConfig {
+                number_samples: 1,
+                ..Default::default()
+            },
             ..Default::default()
         })),
         "number_samples"
     );
     assert_eq!(
         field_of(AlgoConfig::BbrlTrpl(BbrlTrplConfig {
-            hidden_layers_policy: vec![0],
+            episodic: EpisodicConfig {
+                hidden_layers_policy: vec![0],
+                ..Default::default()
+            },
             ..Default::default()
         })),
         "hidden_layers_policy"

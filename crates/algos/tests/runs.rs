@@ -13,20 +13,25 @@ use common::*;
 
 const ITERATIONS: u64 = 3;
 
-fn small_trpl() -> AlgoConfig {
-    AlgoConfig::BbrlTrpl(algos::BbrlTrplConfig {
+fn small_episodic() -> algos::EpisodicConfig {
+    algos::EpisodicConfig {
         epochs: 20,
         epochs_critic: 10,
         number_samples: 32,
+        ..bandit_episodic()
+    }
+}
+
+fn small_trpl() -> AlgoConfig {
+    AlgoConfig::BbrlTrpl(algos::BbrlTrplConfig {
+        episodic: small_episodic(),
         ..bandit_bbrl_trpl()
     })
 }
 
 fn small_bbrl_ppo() -> AlgoConfig {
     AlgoConfig::BbrlPpo(algos::BbrlPpoConfig {
-        epochs: 20,
-        epochs_critic: 10,
-        number_samples: 32,
+        episodic: small_episodic(),
         ..bandit_bbrl_ppo()
     })
 }
@@ -202,12 +207,15 @@ fn corrupt_foreign_or_missing_checkpoints_are_errors() {
         unreachable!()
     };
     let other = AlgoConfig::BbrlTrpl(algos::BbrlTrplConfig {
-        learning_rate: c.learning_rate * 2.0,
+        episodic: algos::EpisodicConfig {
+            learning_rate: c.episodic.learning_rate * 2.0,
+            ..c.episodic.clone()
+        },
         ..c.clone()
     });
     match resume(other, 5) {
         Err(AlgoError::CheckpointMismatch { field, .. }) => {
-            assert_eq!(field, "config.bbrl_trpl.learning_rate")
+            assert_eq!(field, "config.bbrl_trpl.episodic.learning_rate")
         }
         Err(e) => panic!("unexpected error {e}"),
         Ok(_) => panic!("a different configuration was accepted"),

@@ -192,6 +192,76 @@ pub struct Hyper {
     pub entropy_coefficient: f64,
 }
 
+impl Hyper {
+    /// The rows that are set but would do nothing for `method`: every row either acts or
+    /// is refused. The critic's rows act only when a critic is learned.
+    pub fn idle_rows(&self, method: Method) -> Vec<&'static str> {
+        let step_based = !method.is_black_box();
+        let critic = self.use_critic;
+        let rows: [(&str, bool, bool); 18] = [
+            // (row, set, acts)
+            ("eps_mean", self.eps_mean.is_some(), method == Method::BbrlTrpl),
+            ("eps_cov", self.eps_cov.is_some(), method == Method::BbrlTrpl),
+            (
+                "trust_region_loss_weight",
+                self.trust_region_loss_weight.is_some(),
+                method == Method::BbrlTrpl,
+            ),
+            ("epochs_critic", self.epochs_critic.is_some(), critic),
+            ("lr_critic", self.lr_critic.is_some(), critic),
+            (
+                "hidden_layers_critic",
+                self.hidden_layers_critic.is_some(),
+                critic,
+            ),
+            (
+                "number_minibatches",
+                self.number_minibatches.is_some(),
+                step_based,
+            ),
+            (
+                "basis_functions",
+                self.basis_functions.is_some(),
+                method != Method::Ppo,
+            ),
+            ("zero_basis", self.zero_basis.is_some(), !step_based),
+            ("zero_goal_basis", self.zero_goal_basis.is_some(), !step_based),
+            ("weight_scale", self.weight_scale.is_some(), method != Method::Ppo),
+            ("gae_lambda", self.gae_lambda.is_some(), step_based),
+            ("discount", self.discount.is_some(), step_based),
+            (
+                "normalize_observations",
+                self.normalize_observations.is_some(),
+                step_based,
+            ),
+            (
+                "normalize_rewards",
+                self.normalize_rewards.is_some(),
+                step_based,
+            ),
+            (
+                "normalization_clip",
+                self.normalization_clip.is_some(),
+                step_based,
+            ),
+            (
+                "critic_clip",
+                self.critic_clip.is_some(),
+                method != Method::BbrlTrpl && critic,
+            ),
+            (
+                "ratio_clip",
+                self.ratio_clip.is_some(),
+                method != Method::BbrlTrpl,
+            ),
+        ];
+        rows.iter()
+            .filter(|(_, set, acts)| *set && !*acts)
+            .map(|(row, _, _)| *row)
+            .collect()
+    }
+}
+
 /// One experiment file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -266,6 +336,18 @@ impl ExperimentConfig {
         }
         if h.use_critic && (h.epochs_critic.is_none() || h.lr_critic.is_none()) {
             return Err("use_critic = true needs epochs_critic and lr_critic".into());
+        }
+        if let Some(row) = h.idle_rows(self.method).first() {
+            return Err(format!(
+                "hyper.{row} does nothing for {} (remove the row; the table reads n.a. there)",
+                self.method.display_name()
+            ));
+        }
+        if !self.method.is_black_box() && !h.use_critic {
+            return Err(format!(
+                "hyper.use_critic = false: {} always learns a critic",
+                self.method.display_name()
+            ));
         }
         Ok(())
     }

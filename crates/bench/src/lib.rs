@@ -6,6 +6,7 @@ pub mod provenance;
 pub mod report;
 pub mod reproduce;
 pub mod rundir;
+pub mod setup;
 pub mod stats;
 pub mod sweep;
 pub mod tensorboard;
@@ -73,10 +74,11 @@ pub enum BenchError {
     /// The experiment cannot run (unsupported method, unregistered task, ...).
     #[error("{0}")]
     Unsupported(String),
-    /// A run directory holds a checkpoint trained with other hyper-parameter rows than
-    /// the experiment file now gives; resuming it would mix two configurations.
+    /// A run directory holds a checkpoint trained with another resolved configuration
+    /// (algorithm or task setup) than the experiment file now gives; resuming it would mix
+    /// two configurations.
     #[error(
-        "{} was started with other hyper-parameters (rows {}: {}); use another results \
+        "{} was started with another configuration ({}: {}); use another results \
          folder or remove the run directory",
         dir.display(),
         rows.join(", "),
@@ -85,7 +87,8 @@ pub enum BenchError {
     ResumeMismatch {
         /// The run directory.
         dir: PathBuf,
-        /// The rows that differ.
+        /// The settings that differ, as dotted paths into the resolved configuration
+        /// (`algorithm.bbrl_trpl.epsilon_mean`, `task.black_box.mp.weight_scale`).
         rows: Vec<String>,
         /// Stored and new values of the first differing row.
         detail: String,

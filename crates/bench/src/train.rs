@@ -10,15 +10,13 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use algos::{
-    AlgoConfig, BbrlPpoConfig, IterationRecord, MetricsSink, PpoConfig, Task, Trainer,
-    TrainerOptions,
-};
+use algos::{AlgoConfig, IterationRecord, MetricsSink, Trainer, TrainerOptions};
 use serde::{Deserialize, Serialize};
 
 use crate::BenchError;
-use crate::config::{BudgetLevel, ExperimentConfig, Hyper, Method, TaskVariant};
+use crate::config::{BudgetLevel, ExperimentConfig, TaskVariant};
 use crate::provenance::Provenance;
+use crate::setup::{TaskSetup, algo_config, resolve_task};
 use crate::report::{INTERACTIONS_KEY, SUCCESS_KEY};
 use crate::rundir::{
     self, CHECKPOINT_DIR, CONFIG_TOML, DONE_JSON, METRICS_CSV, METRICS_JSONL, MetricRecord,
@@ -67,6 +65,8 @@ pub struct ResolvedConfig {
     pub threads: usize,
     /// The algorithm's full configuration, defaults included.
     pub algorithm: AlgoConfig,
+    /// The task it trains on, with the table's task rows applied.
+    pub task: TaskSetup,
     /// The experiment file as read.
     pub experiment: ExperimentConfig,
 }
@@ -90,167 +90,6 @@ pub fn select_variant(
                 ))
             }),
     }
-}
-
-/// The number of parallel environment copies for PPO: about `number_samples / horizon`,
-/// adjusted down to a divisor of `number_samples`.
-pub fn ppo_num_envs(number_samples: u64, horizon: usize) -> usize {
-    let target = number_samples.div_ceil(horizon.max(1) as u64).max(1);
-    (1..=target)
-        .rev()
-        .find(|n| number_samples.is_multiple_of(*n))
-        .unwrap_or(1) as usize
-}
-
-fn need<T: Copy>(value: Option<T>, row: &str, method: Method) -> Result<T, BenchError> {
-    value.ok_or_else(|| {
-        BenchError::Unsupported(format!("{} needs the row `{row}`", method.display_name()))
-    })
-}
-
-fn activation(a: crate::config::Activation) -> algos::nn::Activation {
-    match a {
-        crate::config::Activation::Tanh => algos::nn::Activation::Tanh,
-        crate::config::Activation::Relu => algos::nn::Activation::Relu,
-    }
-}
-
-/// Turns a table column into the algorithm's configuration.
-pub fn algo_config(
-    method: Method,
-    h: &Hyper,
-    task: &envs::TaskInfo,
-    iterations: u64,
-) -> Result<AlgoConfig, BenchError> {
-    let critic_layers = h.hidden_layers_critic.clone().unwrap_or_default();
-    match method {
-        Method::Ppo => Ok(AlgoConfig::Ppo(ppo_config(method, h, task, iterations)?)),
-        Method::BbrlPpo => Ok(AlgoConfig::BbrlPpo(BbrlPpoConfig {
-            number_samples: h.number_samples as usize,
-            epochs: h.epochs as usize,
-            learning_rate: h.learning_rate,
-            use_critic: h.use_critic,
-            epochs_critic: h.epochs_critic.unwrap_or(0) as usize,
-            lr_critic: h.lr_critic.unwrap_or(h.learning_rate),
-            hidden_layers_policy: h.hidden_layers_policy.clone(),
-            hidden_layers_critic: critic_layers,
-            hidden_activation: activation(h.hidden_activation),
-            initial_std: h.initial_std,
-            ratio_clip: need(h.ratio_clip, "ratio_clip", method)?,
-            critic_clip: h.critic_clip.unwrap_or(0.0),
-            entropy_loss_penalty: h.entropy_coefficient,
-            ..BbrlPpoConfig::default()
-        })),
-        Method::BbrlTrpl => bbrl_trpl_config(h, critic_layers),
-        Method::Ndp => Ok(AlgoConfig::Ndp(algos::NdpConfig {
-            ppo: ppo_config(method, h, task, iterations)?,
-            num_basis: need(h.basis_functions, "basis_functions", method)? as usize,
-            weight_scale: need(h.weight_scale, "weight_scale", method)?,
-            ..algos::NdpConfig::default()
-        })),
-    }
-}
-
-/// The PPO part of a step-based column (PPO, and NDP's PPO settings).
-fn ppo_config(
-    method: Method,
-    h: &Hyper,
-    task: &envs::TaskInfo,
-    iterations: u64,
-) -> Result<PpoConfig, BenchError> {
-    let critic_layers = h.hidden_layers_critic.clone().unwrap_or_default();
-    let clip = need(h.normalization_clip, "normalization_clip", method)?;
-    Ok(PpoConfig {
-        number_samples: h.number_samples as usize,
-        num_envs: ppo_num_envs(h.number_samples, task.max_steps),
-        epochs: h.epochs as usize,
-        learning_rate: h.learning_rate,
-        epochs_critic: need(h.epochs_critic, "epochs_critic", method)? as usize,
-        lr_critic: need(h.lr_critic, "lr_critic", method)?,
-        number_minibatches: need(h.number_minibatches, "number_minibatches", method)? as usize,
-        hidden_layers_policy: h.hidden_layers_policy.clone(),
-        hidden_layers_critic: critic_layers,
-        hidden_activation: activation(h.hidden_activation),
-        initial_std: h.initial_std,
-        discount: need(h.discount, "discount", method)?,
-        gae_lambda: need(h.gae_lambda, "gae_lambda", method)?,
-        ratio_clip: need(h.ratio_clip, "ratio_clip", method)?,
-        critic_clip: need(h.critic_clip, "critic_clip", method)?,
-        entropy_loss_penalty: h.entropy_coefficient,
-        normalize_observations: need(h.normalize_observations, "normalize_observations", method)?,
-        normalize_rewards: need(h.normalize_rewards, "normalize_rewards", method)?,
-        clip_observations: clip,
-        clip_rewards: clip,
-        // The learning rate decays linearly to zero over the run.
-        lr_decay_iterations: iterations,
-        ..PpoConfig::default()
-    })
-}
-
-fn bbrl_trpl_config(h: &Hyper, critic_layers: Vec<usize>) -> Result<AlgoConfig, BenchError> {
-    let method = Method::BbrlTrpl;
-    Ok(AlgoConfig::BbrlTrpl(algos::BbrlTrplConfig {
-        number_samples: h.number_samples as usize,
-        epsilon_mean: need(h.eps_mean, "eps_mean", method)?,
-        epsilon_cov: need(h.eps_cov, "eps_cov", method)?,
-        epochs: h.epochs as usize,
-        learning_rate: h.learning_rate,
-        use_critic: h.use_critic,
-        epochs_critic: h.epochs_critic.unwrap_or(0) as usize,
-        lr_critic: h.lr_critic.unwrap_or(h.learning_rate),
-        trust_region_loss_weight: need(
-            h.trust_region_loss_weight,
-            "trust_region_loss_weight",
-            method,
-        )?,
-        hidden_layers_policy: h.hidden_layers_policy.clone(),
-        hidden_layers_critic: critic_layers,
-        hidden_activation: activation(h.hidden_activation),
-        initial_std: h.initial_std,
-        entropy_loss_penalty: h.entropy_coefficient,
-        ..algos::BbrlTrplConfig::default()
-    }))
-}
-
-/// Checks the movement-primitive rows of the table against the registered task.
-fn check_task_rows(method: Method, h: &Hyper, task: &envs::TaskInfo) -> Result<(), BenchError> {
-    if !method.is_black_box() {
-        return Ok(());
-    }
-    if let (Some(basis), Some(zero)) = (h.basis_functions, h.zero_basis) {
-        let per_dof = basis + zero + h.zero_goal_basis.unwrap_or(0);
-        tracing::debug!(
-            per_dof,
-            params = task.num_params,
-            "movement primitive of {}",
-            task.name
-        );
-    }
-    Ok(())
-}
-
-/// The task object an algorithm trains on. For the black-box methods the table's
-/// `weight_scale` row, when present, replaces the weight scale of the task's movement
-/// primitive (Table 3's BBRL columns: 1 as in the paper-era code, 10 as in later code);
-/// NDP's `weight_scale` is its own output scale and is part of its algorithm config.
-pub fn make_task(
-    config: &AlgoConfig,
-    task: &str,
-    threads: usize,
-    h: &Hyper,
-) -> Result<Task, BenchError> {
-    Ok(match config {
-        AlgoConfig::Ppo(c) => Task::Step(envs::make_vec_env(task, c.num_envs)?),
-        AlgoConfig::Ndp(c) => Task::Step(envs::make_vec_env(task, c.ppo.num_envs)?),
-        _ => {
-            let task_config = envs::default_config(task)?;
-            let mut bb = envs::default_black_box(&task_config);
-            if let Some(scale) = h.weight_scale {
-                bb.mp = bb.mp.with_weights_scale(scale);
-            }
-            Task::Episodic(envs::make_episodic_with(task, &task_config, bb, threads)?)
-        }
-    })
 }
 
 /// Appends every record to `metrics.jsonl` and `metrics.csv`, and drives the progress bar.
@@ -417,9 +256,9 @@ fn train_in(
     info: &envs::TaskInfo,
     dir: &Path,
 ) -> Result<RunSummary, BenchError> {
-    // Checked here, not before the run directory exists, so that a config the task
-    // cannot take is recorded in `failed.txt` and reported like any other failure.
-    check_task_rows(spec.method, &req.experiment.hyper, info)?;
+    // Resolved here, not before the run directory exists, so that rows the task cannot
+    // take are recorded in `failed.txt` and reported like any other failure.
+    let setup = resolve_task(spec.method, &req.experiment.hyper, &spec.task)?;
     let threads = if req.threads == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     } else {
@@ -440,9 +279,10 @@ fn train_in(
         run: spec.clone(),
         threads,
         algorithm: algorithm.clone(),
+        task: setup.clone(),
         experiment: req.experiment.clone(),
     };
-    check_resumed_rows(dir, &req.experiment.hyper)?;
+    check_resumed_config(dir, &resolved)?;
     let toml_text = toml::to_string(&resolved).map_err(|e| BenchError::Corrupt {
         path: dir.join(CONFIG_TOML),
         message: e.to_string(),
@@ -455,7 +295,7 @@ fn train_in(
         rundir::write_json(&dir.join(PROVENANCE_JSON), &provenance)?;
     }
 
-    let task = make_task(&algorithm, &spec.task, threads, &req.experiment.hyper)?;
+    let task = setup.build(&algorithm, threads)?;
     let options = TrainerOptions {
         checkpoint_dir: Some(dir.join(CHECKPOINT_DIR)),
         checkpoint_every: spec.iterations.div_ceil(CHECKPOINTS_PER_RUN).max(1),
@@ -519,11 +359,11 @@ fn train_in(
     Ok(summary)
 }
 
-/// Refuses to resume a run directory whose checkpoint was trained with other
-/// hyper-parameter rows (the algorithm's own checkpoint check does not see the rows that
-/// configure the task, such as the black-box `weight_scale`). The thread count may differ:
-/// results do not depend on it.
-fn check_resumed_rows(dir: &Path, hyper: &Hyper) -> Result<(), BenchError> {
+/// Refuses to resume a run directory whose checkpoint was trained with another resolved
+/// configuration: another algorithm configuration or another task setup (the rows that
+/// configure the task, such as the black-box `weight_scale`, are not in the algorithm's
+/// checkpoint). The thread count may differ: results do not depend on it.
+fn check_resumed_config(dir: &Path, resolved: &ResolvedConfig) -> Result<(), BenchError> {
     let path = dir.join(CONFIG_TOML);
     if !algos::checkpoint::exists(&dir.join(CHECKPOINT_DIR)) {
         return Ok(());
@@ -535,8 +375,8 @@ fn check_resumed_rows(dir: &Path, hyper: &Hyper) -> Result<(), BenchError> {
     if !path.is_file() {
         // Every version writes the config before the first checkpoint.
         return Err(corrupt(
-            "missing beside a checkpoint, so the rows the run was started with cannot be \
-             checked; remove the run directory to run it anew"
+            "missing beside a checkpoint, so the configuration the run was started with \
+             cannot be checked; remove the run directory to run it anew"
                 .into(),
         ));
     }
@@ -550,34 +390,50 @@ fn check_resumed_rows(dir: &Path, hyper: &Hyper) -> Result<(), BenchError> {
             e.to_string().trim_end()
         ))
     })?;
-    let table = |h: &Hyper| match toml::Value::try_from(h) {
-        Ok(toml::Value::Table(t)) => Ok(t),
-        Ok(_) => Err(corrupt("hyper-parameters are not a table".into())),
-        Err(e) => Err(corrupt(e.to_string())),
+    let value = |r: &ResolvedConfig| {
+        let part = |v: Result<toml::Value, toml::ser::Error>| v.map_err(|e| corrupt(e.to_string()));
+        let mut t = toml::map::Map::new();
+        t.insert("algorithm".into(), part(toml::Value::try_from(&r.algorithm))?);
+        t.insert("task".into(), part(toml::Value::try_from(&r.task))?);
+        Ok::<_, BenchError>(toml::Value::Table(t))
     };
-    let (old, new) = (table(&stored.experiment.hyper)?, table(hyper)?);
-    let mut rows: Vec<String> = old
-        .keys()
-        .chain(new.keys())
-        .filter(|k| old.get(*k) != new.get(*k))
-        .cloned()
-        .collect();
-    rows.sort();
-    rows.dedup();
-    let Some(first) = rows.first() else {
+    let (old, new) = (value(&stored)?, value(resolved)?);
+    let mut rows = Vec::new();
+    differing_paths(Some(&old), Some(&new), String::new(), &mut rows);
+    let Some((first, was, now)) = rows.first().cloned() else {
         return Ok(());
     };
-    let show = |v: Option<&toml::Value>| v.map_or_else(|| "absent".to_string(), |v| v.to_string());
-    let detail = format!(
-        "`{first}` was {}, is now {}",
-        show(old.get(first)),
-        show(new.get(first))
-    );
     Err(BenchError::ResumeMismatch {
         dir: dir.to_path_buf(),
-        rows,
-        detail,
+        rows: rows.into_iter().map(|(p, _, _)| p).collect(),
+        detail: format!("`{first}` was {was}, is now {now}"),
     })
+}
+
+/// The dotted paths where two TOML values differ, with both values as text (`absent`
+/// where a side has none), in key order.
+fn differing_paths(
+    a: Option<&toml::Value>,
+    b: Option<&toml::Value>,
+    path: String,
+    out: &mut Vec<(String, String, String)>,
+) {
+    if let (Some(toml::Value::Table(x)), Some(toml::Value::Table(y))) = (a, b) {
+        let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+        keys.sort();
+        keys.dedup();
+        for k in keys {
+            let sub = if path.is_empty() {
+                k.clone()
+            } else {
+                format!("{path}.{k}")
+            };
+            differing_paths(x.get(k), y.get(k), sub, out);
+        }
+    } else if a != b {
+        let show = |v: Option<&toml::Value>| v.map_or_else(|| "absent".to_string(), |v| v.to_string());
+        out.push((path, show(a), show(b)));
+    }
 }
 
 fn algo_error(e: algos::AlgoError) -> BenchError {
@@ -603,12 +459,7 @@ pub fn evaluate_run(
         path: dir.join(CONFIG_TOML),
         message: e.to_string(),
     })?;
-    let task = make_task(
-        &resolved.algorithm,
-        &resolved.run.task,
-        resolved.threads,
-        &resolved.experiment.hyper,
-    )?;
+    let task = resolved.task.build(&resolved.algorithm, resolved.threads)?;
     let options = TrainerOptions {
         checkpoint_dir: Some(dir.join(CHECKPOINT_DIR)),
         checkpoint_every: 0,
@@ -646,6 +497,9 @@ pub fn rollout(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::Hyper;
+    use crate::setup::ppo_num_envs;
+    use algos::Task;
 
     #[test]
     fn ppo_env_count_divides_the_samples() {
@@ -678,7 +532,8 @@ mod tests {
             assert_eq!(c.ppo.lr_decay_iterations, 7);
             assert_eq!(c.ppo.num_envs * info.max_steps, c.ppo.number_samples);
             cfg.validate().unwrap();
-            let Task::Step(env) = make_task(&cfg, &task, 1, &exp.hyper).unwrap() else {
+            let setup = resolve_task(exp.method, &exp.hyper, &task).unwrap();
+            let Task::Step(env) = setup.build(&cfg, 1).unwrap() else {
                 panic!("table {table}: NDP trains on the step-based task")
             };
             let controller = env.controller().expect("a tracking controller");
@@ -701,7 +556,11 @@ mod tests {
         let cfg = algo_config(exp.method, &exp.hyper, &info, 1).unwrap();
         let mut ten = exp.hyper.clone();
         ten.weight_scale = Some(10.0);
-        let episodic = |h: &Hyper| match make_task(&cfg, &task, 1, h).unwrap() {
+        let episodic = |h: &Hyper| match resolve_task(exp.method, h, &task)
+            .unwrap()
+            .build(&cfg, 1)
+            .unwrap()
+        {
             Task::Episodic(e) => e,
             Task::Step(_) => panic!("BBRL trains on the black-box task"),
         };
@@ -759,7 +618,7 @@ mod tests {
         let err = train(&request(other, 2, 1)).unwrap_err();
         match &err {
             BenchError::ResumeMismatch { rows, detail, .. } => {
-                assert_eq!(rows, &["weight_scale".to_string()], "{err}");
+                assert_eq!(rows, &["task.black_box.mp.weight_scale".to_string()], "{err}");
                 assert!(detail.contains("1.0") && detail.contains("10.0"), "{err}");
             }
             e => panic!("expected a mismatch, got {e}"),
@@ -771,6 +630,75 @@ mod tests {
 
         let resumed = train(&request(experiment, 2, 2)).unwrap();
         assert_eq!(resumed.iterations, 2);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// `bbrl train` writes events beside `metrics.jsonl` that hold the same values at the
+    /// same steps; a resume drops the events written after the checkpoint together with
+    /// their metric records, so each step appears once.
+    #[test]
+    fn train_writes_events_matching_metrics_jsonl_across_a_resume() {
+        use crate::rundir::{METRICS_JSONL, read_metrics};
+        use crate::tensorboard::{
+            EVENT_FILE_PREFIX, FILE_VERSION, What, event_files, event_of, read_events,
+            read_scalars, tfrecord,
+        };
+        use prost::Message;
+
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+        let config_path = root.join("table1/bbrl_trpl.toml");
+        let experiment = ExperimentConfig::load(&config_path).unwrap();
+        let dir = std::env::temp_dir().join(format!("bbrl-tensorboard-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let request = |iterations: u64| TrainRequest {
+            config_path: config_path.clone(),
+            experiment: experiment.clone(),
+            task: None,
+            seed: 0,
+            budget: BudgetLevel::Smoke,
+            iterations: Some(iterations),
+            out: Some(dir.clone()),
+            results: dir.clone(),
+            threads: 1,
+            progress: false,
+        };
+        let check = |n: usize| {
+            let records = read_metrics(&dir, None).unwrap();
+            assert_eq!(records.len(), n);
+            let files = event_files(&dir).unwrap();
+            assert_eq!(files.len(), 1, "{files:?}");
+            let first = read_events(&files[0]).unwrap();
+            assert_eq!(first[0].what, Some(What::FileVersion(FILE_VERSION.into())));
+            let scalars = read_scalars(&dir).unwrap();
+            assert_eq!(scalars.len(), records.len());
+            for (r, (step, values)) in records.iter().zip(&scalars) {
+                assert_eq!(*step, r.values[INTERACTIONS_KEY] as i64);
+                assert_eq!(values.len(), r.values.len());
+                for (tag, v) in &r.values {
+                    assert_eq!(values[tag], *v as f32, "{tag} at iteration {}", r.iteration);
+                }
+            }
+            let mut steps: Vec<i64> = scalars.iter().map(|s| s.0).collect();
+            steps.dedup();
+            assert_eq!(steps.len(), n, "a step appears twice");
+        };
+        train(&request(1)).unwrap();
+        check(1);
+        // An interrupted second invocation: a metric record and an event file written
+        // after the checkpoint of iteration 1 (here faked; the checkpoint stays at 1).
+        std::fs::remove_file(dir.join(DONE_JSON)).unwrap();
+        let mut extra = read_metrics(&dir, None).unwrap()[0].clone();
+        extra.iteration = 2;
+        let line = serde_json::to_string(&extra).unwrap();
+        let mut jsonl = std::fs::read_to_string(dir.join(METRICS_JSONL)).unwrap();
+        jsonl.push_str(&line);
+        jsonl.push('\n');
+        std::fs::write(dir.join(METRICS_JSONL), jsonl).unwrap();
+        let stale = dir.join(format!("{EVENT_FILE_PREFIX}1.bbrl.0"));
+        std::fs::write(&stale, tfrecord(&event_of(&extra, 1.0).encode_to_vec())).unwrap();
+        train(&request(2)).unwrap();
+        assert!(!stale.exists());
+        check(2);
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

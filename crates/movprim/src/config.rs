@@ -56,6 +56,48 @@ impl MpConfig {
         self
     }
 
+    /// The same configuration with another weight scale (validated by [`build`]).
+    ///
+    /// [`build`]: MpConfig::build
+    pub fn with_weight_scale(self, scale: f64) -> Self {
+        self.with_weights_scale(scale)
+    }
+
+    /// The factor the learned weights are multiplied by.
+    pub fn weight_scale(&self) -> f64 {
+        self.weights_scale()
+    }
+
+    /// Basis functions per degree of freedom: learned ones, zero-start ones and
+    /// zero-goal ones (the tables' `basis_functions`, `zero_basis`, `zero_goal_basis`).
+    pub fn basis_counts(&self) -> (usize, usize, usize) {
+        let c = self.common();
+        (c.num_basis, c.num_basis_zero_start, c.num_basis_zero_goal)
+    }
+
+    /// The same configuration with other basis counts (see [`basis_counts`]; validated by
+    /// [`build`]).
+    ///
+    /// [`basis_counts`]: MpConfig::basis_counts
+    /// [`build`]: MpConfig::build
+    pub fn with_basis_counts(mut self, learned: usize, zero_start: usize, zero_goal: usize) -> Self {
+        match &mut self {
+            MpConfig::Promp(c) => {
+                (c.num_basis, c.num_basis_zero_start, c.num_basis_zero_goal) =
+                    (learned, zero_start, zero_goal)
+            }
+            MpConfig::Dmp(c) => {
+                (c.num_basis, c.num_basis_zero_start, c.num_basis_zero_goal) =
+                    (learned, zero_start, zero_goal)
+            }
+            MpConfig::Prodmp(c) => {
+                (c.num_basis, c.num_basis_zero_start, c.num_basis_zero_goal) =
+                    (learned, zero_start, zero_goal)
+            }
+        }
+        self
+    }
+
     /// The fields every generator shares.
     pub(crate) fn common(&self) -> Common {
         match self {

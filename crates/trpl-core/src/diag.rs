@@ -38,7 +38,7 @@ use crate::config::{ProjectionConfig, ProjectionKind};
 use crate::divergence::{cov_part_diag, kl_cov_part_diag, mean_part_diag};
 use crate::kl_solver;
 use crate::numeric::Real;
-use crate::{ProjectionStats, TrplError};
+use crate::TrplError;
 
 /// Relative slack of the activity test: a part `p` counts as inside the trust region when
 /// `p ≤ ε (1 + ACTIVE_REL_TOL)`. Without it, a projected input (whose part equals ε up to
@@ -873,3 +873,30 @@ pub(crate) fn for_each_chunk<S, W, F, M>(
             f(c * CHUNK_STATES, o, s, &mut scratch);
         });
 }
+
+/// Summary of a batch projection, for logging.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ProjectionStats {
+    /// States whose mean was projected.
+    pub mean_active: usize,
+    /// Covariance rows that were projected (a shared covariance counts once).
+    pub cov_active: usize,
+    /// Covariance rows where the KL solver hit its iteration cap and returned the best
+    /// feasible iterate instead of the exact solution.
+    pub cov_not_converged: usize,
+    /// The largest number of KL solver iterations over the batch.
+    pub max_iterations: u32,
+}
+
+impl ProjectionStats {
+    /// Summarises per-state records.
+    pub fn from_steps(mean_steps: &[MeanStep], cov_steps: &[CovStep]) -> Self {
+        Self {
+            mean_active: mean_steps.iter().filter(|s| s.active).count(),
+            cov_active: cov_steps.iter().filter(|s| s.active).count(),
+            cov_not_converged: cov_steps.iter().filter(|s| !s.converged).count(),
+            max_iterations: cov_steps.iter().map(|s| s.iterations).max().unwrap_or(0),
+        }
+    }
+}
+

@@ -52,7 +52,7 @@ pub mod numeric;
 pub mod burn_ops;
 
 pub use config::{MeanMetric, ProjectionConfig, ProjectionKind};
-pub use diag::{CovStep, DiagProjection, MeanStep};
+pub use diag::{CovStep, DiagProjection, MeanStep, ProjectionStats};
 pub use divergence::{
     cov_part_diag, cov_part_full, entropy_diag, entropy_full, log_density_diag, log_density_full,
     mean_part_diag, mean_part_full,
@@ -64,32 +64,6 @@ pub use loss::{
     DivergenceParts, divergence_parts_diag, divergence_parts_full, kl_parts_diag, kl_parts_full,
 };
 pub use numeric::Real;
-
-/// Summary of a batch projection, for logging.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct ProjectionStats {
-    /// States whose mean was projected.
-    pub mean_active: usize,
-    /// Covariance rows that were projected (a shared covariance counts once).
-    pub cov_active: usize,
-    /// Covariance rows where the KL solver hit its iteration cap and returned the best
-    /// feasible iterate instead of the exact solution.
-    pub cov_not_converged: usize,
-    /// The largest number of KL solver iterations over the batch.
-    pub max_iterations: u32,
-}
-
-impl ProjectionStats {
-    /// Summarises per-state records.
-    pub fn from_steps(mean_steps: &[MeanStep], cov_steps: &[CovStep]) -> Self {
-        Self {
-            mean_active: mean_steps.iter().filter(|s| s.active).count(),
-            cov_active: cov_steps.iter().filter(|s| s.active).count(),
-            cov_not_converged: cov_steps.iter().filter(|s| !s.converged).count(),
-            max_iterations: cov_steps.iter().map(|s| s.iterations).max().unwrap_or(0),
-        }
-    }
-}
 
 /// `docs/trpl.md`, compiled here so that its example is run as a doctest and cannot drift
 /// from the API.

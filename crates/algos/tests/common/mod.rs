@@ -23,10 +23,9 @@ pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T 
         .install(f)
 }
 
-/// Small BBRL-PPO settings for the bandit: faster learning rates than the tables' so
-/// that tests finish in seconds.
-pub fn bandit_bbrl_ppo() -> BbrlPpoConfig {
-    BbrlPpoConfig {
+/// The shared BBRL settings of the bandit tests.
+pub fn bandit_episodic() -> algos::EpisodicConfig {
+    algos::EpisodicConfig {
         number_samples: 64,
         epochs: 100,
         learning_rate: 1e-3,
@@ -36,6 +35,15 @@ pub fn bandit_bbrl_ppo() -> BbrlPpoConfig {
         hidden_layers_policy: vec![32, 32],
         hidden_layers_critic: vec![16, 16],
         hidden_activation: Activation::Tanh,
+        ..algos::EpisodicConfig::default()
+    }
+}
+
+/// Small BBRL-PPO settings for the bandit: faster learning rates than the tables' so
+/// that tests finish in seconds.
+pub fn bandit_bbrl_ppo() -> BbrlPpoConfig {
+    BbrlPpoConfig {
+        episodic: bandit_episodic(),
         critic_clip: 0.0,
         ..BbrlPpoConfig::default()
     }
@@ -90,18 +98,10 @@ pub fn bbrl_ppo(c: BbrlPpoConfig) -> AlgoConfig {
 /// tests finish in seconds.
 pub fn bandit_bbrl_trpl() -> algos::BbrlTrplConfig {
     algos::BbrlTrplConfig {
-        number_samples: 64,
+        episodic: bandit_episodic(),
         epsilon_mean: 0.05,
         epsilon_cov: 0.005,
-        epochs: 100,
-        learning_rate: 1e-3,
-        use_critic: true,
-        epochs_critic: 50,
-        lr_critic: 3e-3,
         trust_region_loss_weight: 10.0,
-        hidden_layers_policy: vec![32, 32],
-        hidden_layers_critic: vec![16, 16],
-        hidden_activation: Activation::Tanh,
         ..algos::BbrlTrplConfig::default()
     }
 }

@@ -2,7 +2,10 @@
 //! last iteration beats the first by a margin, and the mean policy ends closer to its goals.
 
 use algos::metrics::names;
-use algos::{AlgoConfig, BbrlTrplConfig, EpisodicBatchEnv, Task, Trainer, TrainerOptions, VecSink};
+use algos::{
+    AlgoConfig, BbrlTrplConfig, EpisodicBatchEnv, EpisodicConfig, Task, Trainer, TrainerOptions,
+    VecSink,
+};
 use downstream_reaching_task::Reaching;
 
 /// Training iterations (a few seconds in the test profile).
@@ -18,16 +21,18 @@ fn bbrl_trpl_learns_to_reach() {
     let task = Reaching::new().expect("valid primitive");
     assert_eq!(task.num_params(), 4);
     let config = BbrlTrplConfig {
-        number_samples: 48,
+        episodic: EpisodicConfig {
+            number_samples: 48,
+            epochs: 30,
+            learning_rate: 3e-3,
+            use_critic: false,
+            hidden_layers_policy: vec![16],
+            initial_std: 0.5,
+            ..EpisodicConfig::default()
+        },
         epsilon_mean: 0.1,
         epsilon_cov: 0.01,
-        epochs: 30,
-        learning_rate: 3e-3,
-        use_critic: false,
         trust_region_loss_weight: 10.0,
-        hidden_layers_policy: vec![16],
-        initial_std: 0.5,
-        ..BbrlTrplConfig::default()
     };
     let mut trainer = Trainer::new(
         AlgoConfig::BbrlTrpl(config),

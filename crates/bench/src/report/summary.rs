@@ -1,0 +1,293 @@
+//! The numbers of a report: per-row statistics over seeds, the aggregate over tasks, and
+//! the verdict on each of the paper's claims.
+
+
+use crate::claims::{Check, Claim, Measure};
+use crate::config::Method;
+use crate::plot::MethodAggregate;
+use crate::rundir::RunSummary;
+use crate::stats::{
+    Bootstrap, Interval, MIN_SEEDS_FOR_IMPROVEMENT, RowStats,
+    mean,
+};
+use super::data::{PROFILE_STEPS, RunState, labels_in_order, methods_in_order};
+
+/// One report row: a task variant × method over its seeds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RowSummary {
+    /// Task variant label.
+    pub label: String,
+    /// Method.
+    pub method: Method,
+    /// Final success of the finished seeds.
+    pub success: Vec<f64>,
+    /// Final return of the finished seeds.
+    pub returns: Vec<f64>,
+    /// Statistics of `success`.
+    pub success_stats: Option<RowStats>,
+    /// Statistics of `returns`.
+    pub return_stats: Option<RowStats>,
+    /// Mean interactions of the finished seeds.
+    pub interactions: Option<f64>,
+    /// Mean wall time of the finished seeds, seconds.
+    pub wall_time_s: Option<f64>,
+    /// Finished seeds.
+    pub finished: usize,
+    /// Planned seeds.
+    pub planned: usize,
+}
+
+impl RowSummary {
+    /// `(interactions, n seeds)`, the qualifier every number of this row carries.
+    pub(super) fn qualifier(&self) -> String {
+        format!(
+            "{}, {}",
+            self.interactions
+                .map_or("–".into(), |i| format!("{} interactions", sci(i))),
+            seeds_text(self.finished)
+        )
+    }
+
+    pub(super) fn stats(&self, m: Measure) -> Option<&RowStats> {
+        match m {
+            Measure::Success => self.success_stats.as_ref(),
+            Measure::Return => self.return_stats.as_ref(),
+        }
+    }
+}
+
+pub(super) fn seeds_text(n: usize) -> String {
+    if n == 1 {
+        "1 seed".into()
+    } else {
+        format!("{n} seeds")
+    }
+}
+
+/// `1.0e7`-style interactions.
+pub(super) fn sci(x: f64) -> String {
+    format!("{x:.1e}")
+}
+
+/// Everything the report computes from the runs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TableSummary {
+    /// Rows in report order (label, then method).
+    pub rows: Vec<RowSummary>,
+    /// Per method with finished runs: aggregate IQM of final success over tasks × seeds
+    /// and the performance profile.
+    pub aggregates: Vec<MethodAggregate>,
+    /// Per method: tasks and runs in its aggregate.
+    pub aggregate_counts: Vec<(usize, usize)>,
+    /// Probability of improvement per ordered method pair (first over second): success
+    /// and return, over the task variants where both have at least
+    /// [`MIN_SEEDS_FOR_IMPROVEMENT`] finished seeds, with the count of such variants.
+    pub improvements: Vec<Improvement>,
+}
+
+/// `P(first > second)` on the final measures.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Improvement {
+    /// The method hoped to be better.
+    pub first: Method,
+    /// The other one.
+    pub second: Method,
+    /// Task variants compared.
+    pub tasks: usize,
+    /// On final success.
+    pub success: Interval,
+    /// On final return (scale-free within a task, so averaged over tasks too).
+    pub returns: Interval,
+}
+
+impl TableSummary {
+    /// Computes rows, aggregates and improvements with the report's bootstrap.
+    pub fn of(runs: &[RunState]) -> Self {
+        let boot = Bootstrap::default();
+        let mut rows = Vec::new();
+        for label in labels_in_order(runs) {
+            for method in methods_in_order(runs) {
+                let cell: Vec<&RunState> = runs
+                    .iter()
+                    .filter(|r| r.spec.label == label && r.spec.method == method)
+                    .collect();
+                if cell.is_empty() {
+                    continue;
+                }
+                let finished: Vec<&RunSummary> =
+                    cell.iter().filter_map(|r| r.summary.as_ref()).collect();
+                let success: Vec<f64> = finished.iter().map(|s| s.final_success_rate).collect();
+                let returns: Vec<f64> = finished.iter().map(|s| s.final_return).collect();
+                let inter: Vec<f64> = finished.iter().map(|s| s.interactions as f64).collect();
+                let wall: Vec<f64> = finished.iter().map(|s| s.wall_time_s).collect();
+                rows.push(RowSummary {
+                    label: label.clone(),
+                    method,
+                    success_stats: RowStats::of(&success),
+                    return_stats: RowStats::of(&returns),
+                    success,
+                    returns,
+                    interactions: mean(&inter),
+                    wall_time_s: mean(&wall),
+                    finished: finished.len(),
+                    planned: cell.len(),
+                });
+            }
+        }
+        let taus: Vec<f64> = (0..=PROFILE_STEPS)
+            .map(|i| i as f64 / PROFILE_STEPS as f64)
+            .collect();
+        let mut aggregates = Vec::new();
+        let mut aggregate_counts = Vec::new();
+        for method in methods_in_order(runs) {
+            let per_task: Vec<&[f64]> = rows
+                .iter()
+                .filter(|r| r.method == method && !r.success.is_empty())
+                .map(|r| r.success.as_slice())
+                .collect();
+            let Some(iqm) = boot.aggregate_iqm(&per_task) else {
+                continue;
+            };
+            let profile = taus
+                .iter()
+                .copied()
+                .zip(boot.profile(&per_task, &taus))
+                .collect();
+            aggregates.push(MethodAggregate {
+                method: method.display_name().to_string(),
+                iqm,
+                profile,
+            });
+            aggregate_counts.push((per_task.len(), per_task.iter().map(|t| t.len()).sum()));
+        }
+        let mut improvements = Vec::new();
+        let methods = methods_in_order(runs);
+        for (i, &a) in methods.iter().enumerate() {
+            for &b in &methods[i + 1..] {
+                for (first, second) in [(b, a), (a, b)] {
+                    let pairs = |m: Measure| -> Vec<(&[f64], &[f64])> {
+                        labels_in_order(runs)
+                            .iter()
+                            .filter_map(|l| {
+                                let x = rows.iter().find(|r| &r.label == l && r.method == first)?;
+                                let y =
+                                    rows.iter().find(|r| &r.label == l && r.method == second)?;
+                                let (x, y) = match m {
+                                    Measure::Success => (&x.success, &y.success),
+                                    Measure::Return => (&x.returns, &y.returns),
+                                };
+                                (x.len() >= MIN_SEEDS_FOR_IMPROVEMENT
+                                    && y.len() >= MIN_SEEDS_FOR_IMPROVEMENT)
+                                    .then_some((x.as_slice(), y.as_slice()))
+                            })
+                            .collect()
+                    };
+                    let (ps, pr) = (pairs(Measure::Success), pairs(Measure::Return));
+                    if let (Some(success), Some(returns)) =
+                        (boot.improvement(&ps), boot.improvement(&pr))
+                    {
+                        improvements.push(Improvement {
+                            first,
+                            second,
+                            tasks: ps.len(),
+                            success,
+                            returns,
+                        });
+                    }
+                }
+            }
+        }
+        TableSummary {
+            rows,
+            aggregates,
+            aggregate_counts,
+            improvements,
+        }
+    }
+
+    pub(super) fn row(&self, label: &str, method: Method) -> Option<&RowSummary> {
+        self.rows
+            .iter()
+            .find(|r| r.label == label && r.method == method)
+    }
+}
+
+/// Our number and the verdict for one claim.
+pub(super) fn judge(claim: &Claim, summary: &TableSummary) -> (String, String) {
+    let digits = |m: Measure| if m == Measure::Success { 2 } else { 1 };
+    let mut ours = Vec::new();
+    let mut verdicts: Vec<Option<bool>> = Vec::new();
+    for label in claim.labels {
+        let cell = |method: Method, m: Measure| -> Option<(&RowSummary, f64, String)> {
+            let row = summary.row(label, method)?;
+            let stats = row.stats(m)?;
+            Some((row, stats.iqm.point, stats.iqm_cell(digits(m))))
+        };
+        match claim.check {
+            Check::AtLeast(method, m, _)
+            | Check::AtMost(method, m, _)
+            | Check::Reference(method, m) => match cell(method, m) {
+                Some((row, v, text)) => {
+                    ours.push(format!(
+                        "{label}: {} {} {text} ({})",
+                        method.display_name(),
+                        m.name(),
+                        row.qualifier()
+                    ));
+                    verdicts.push(match claim.check {
+                        Check::AtLeast(_, _, t) => Some(v >= t),
+                        Check::AtMost(_, _, t) => Some(v <= t),
+                        _ => None,
+                    });
+                }
+                None => {
+                    ours.push(format!("{label}: {} not run", method.display_name()));
+                    verdicts.push(None);
+                }
+            },
+            Check::Above(a, b, m) => match (cell(a, m), cell(b, m)) {
+                (Some((ra, va, ta)), Some((rb, vb, tb))) => {
+                    ours.push(format!(
+                        "{label} {}: {} {ta} ({}) vs {} {tb} ({})",
+                        m.name(),
+                        a.display_name(),
+                        ra.qualifier(),
+                        b.display_name(),
+                        rb.qualifier()
+                    ));
+                    verdicts.push(Some(va > vb));
+                }
+                _ => {
+                    ours.push(format!(
+                        "{label}: {} or {} not run",
+                        a.display_name(),
+                        b.display_name()
+                    ));
+                    verdicts.push(None);
+                }
+            },
+        }
+    }
+    let verdict = if matches!(claim.check, Check::Reference(..)) {
+        "reference only (other setting)".to_string()
+    } else if verdicts.iter().all(|v| v.is_none()) {
+        "not run".to_string()
+    } else if verdicts.iter().all(|v| *v == Some(true)) {
+        "**holds**".to_string()
+    } else if verdicts.iter().all(|v| *v == Some(false)) {
+        "**does not hold**".to_string()
+    } else {
+        let held = verdicts.iter().filter(|v| **v == Some(true)).count();
+        let not_run = verdicts.iter().filter(|v| v.is_none()).count();
+        let not_run = if not_run > 0 {
+            format!(", {not_run} not run")
+        } else {
+            String::new()
+        };
+        format!(
+            "partly: holds on {held} of {} variants{not_run}",
+            verdicts.len()
+        )
+    };
+    (ours.join("; "), verdict)
+}
