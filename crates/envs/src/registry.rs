@@ -21,6 +21,7 @@
 //! configuration (e.g. another reward preset), which a run records.
 
 use std::path::PathBuf;
+use std::sync::OnceLock;
 
 use serde::{Deserialize, Serialize};
 
@@ -97,11 +98,30 @@ pub struct TaskInfo {
     pub model_file: String,
 }
 
+#[derive(Clone, Copy)]
 struct Entry {
     name: &'static str,
     kind: TaskKind,
     model_file: &'static str,
-    config: fn() -> TaskConfig,
+    config: EntryConfig,
+}
+
+/// Where an entry's default configuration comes from.
+#[derive(Clone, Copy)]
+enum EntryConfig {
+    /// A fixed constructor.
+    Fixed(fn() -> TaskConfig),
+    /// A Meta-World task's default configuration.
+    MetaWorld(MetaWorldTask),
+}
+
+impl Entry {
+    fn config(&self) -> TaskConfig {
+        match self.config {
+            EntryConfig::Fixed(config) => config(),
+            EntryConfig::MetaWorld(task) => metaworld(task),
+        }
+    }
 }
 
 fn box_pushing(reward: BoxPushingReward) -> TaskConfig {
@@ -140,18 +160,24 @@ macro_rules! bb_config {
 macro_rules! entries {
     ($( $name:literal, $bb:literal, $model:expr, $cfg:expr $(, $bb_cfg:expr)?; )*) => {
         &[ $(
-            Entry { name: $name, kind: TaskKind::StepBased, model_file: $model, config: || $cfg },
+            Entry {
+                name: $name,
+                kind: TaskKind::StepBased,
+                model_file: $model,
+                config: EntryConfig::Fixed(|| $cfg),
+            },
             Entry {
                 name: $bb,
                 kind: TaskKind::BlackBox,
                 model_file: $model,
-                config: || bb_config!($cfg $(, $bb_cfg)?),
+                config: EntryConfig::Fixed(|| bb_config!($cfg $(, $bb_cfg)?)),
             },
         )* ]
     };
 }
 
-static ENTRIES: &[Entry] = entries! {
+/// The rows of the families other than Meta-World.
+static FIXED_ENTRIES: &[Entry] = entries! {
     "box_pushing_dense", "box_pushing_dense_bb", assets::model_files::BOX_PUSHING,
         box_pushing(BoxPushingReward::Dense);
     "box_pushing_temporal_sparse", "box_pushing_temporal_sparse_bb", assets::model_files::BOX_PUSHING,
@@ -168,114 +194,33 @@ static ENTRIES: &[Entry] = entries! {
         beer_pong(BeerPongForm::StepBased), beer_pong(BeerPongForm::Episodic);
     "table_tennis_4d", "table_tennis_4d_bb", assets::model_files::TABLE_TENNIS,
         TaskConfig::TableTennis(TableTennisConfig::default());
-    "metaworld_reach", "metaworld_reach_bb", assets::model_files::METAWORLD_REACH,
-        metaworld(MetaWorldTask::Reach);
-    "metaworld_push", "metaworld_push_bb", assets::model_files::METAWORLD_PUSH,
-        metaworld(MetaWorldTask::Push);
-    "metaworld_pick_place", "metaworld_pick_place_bb", assets::model_files::METAWORLD_PICK_PLACE,
-        metaworld(MetaWorldTask::PickPlace);
-    "metaworld_door_open", "metaworld_door_open_bb", assets::model_files::METAWORLD_DOOR,
-        metaworld(MetaWorldTask::DoorOpen);
-    "metaworld_drawer_close", "metaworld_drawer_close_bb", assets::model_files::METAWORLD_DRAWER,
-        metaworld(MetaWorldTask::DrawerClose);
-    "metaworld_button_press", "metaworld_button_press_bb",
-        assets::model_files::METAWORLD_BUTTON_PRESS, metaworld(MetaWorldTask::ButtonPress);
-    "metaworld_window_open", "metaworld_window_open_bb", assets::model_files::METAWORLD_WINDOW,
-        metaworld(MetaWorldTask::WindowOpen);
-    "metaworld_peg_insert_side", "metaworld_peg_insert_side_bb",
-        assets::model_files::METAWORLD_PEG_INSERT_SIDE, metaworld(MetaWorldTask::PegInsertSide);
-    "metaworld_reach_wall", "metaworld_reach_wall_bb", assets::model_files::METAWORLD_REACH_WALL,
-        metaworld(MetaWorldTask::ReachWall);
-    "metaworld_push_wall", "metaworld_push_wall_bb", assets::model_files::METAWORLD_PUSH_WALL,
-        metaworld(MetaWorldTask::PushWall);
-    "metaworld_pick_place_wall", "metaworld_pick_place_wall_bb",
-        assets::model_files::METAWORLD_PICK_PLACE_WALL, metaworld(MetaWorldTask::PickPlaceWall);
-    "metaworld_drawer_open", "metaworld_drawer_open_bb", assets::model_files::METAWORLD_DRAWER,
-        metaworld(MetaWorldTask::DrawerOpen);
-    "metaworld_window_close", "metaworld_window_close_bb", assets::model_files::METAWORLD_WINDOW,
-        metaworld(MetaWorldTask::WindowClose);
-    "metaworld_button_press_wall", "metaworld_button_press_wall_bb",
-        assets::model_files::METAWORLD_BUTTON_PRESS_WALL, metaworld(MetaWorldTask::ButtonPressWall);
-    "metaworld_button_press_topdown", "metaworld_button_press_topdown_bb",
-        assets::model_files::METAWORLD_BUTTON_PRESS_TOPDOWN,
-        metaworld(MetaWorldTask::ButtonPressTopdown);
-    "metaworld_button_press_topdown_wall", "metaworld_button_press_topdown_wall_bb",
-        assets::model_files::METAWORLD_BUTTON_PRESS_TOPDOWN_WALL,
-        metaworld(MetaWorldTask::ButtonPressTopdownWall);
-    "metaworld_door_close", "metaworld_door_close_bb", assets::model_files::METAWORLD_DOOR,
-        metaworld(MetaWorldTask::DoorClose);
-    "metaworld_plate_slide", "metaworld_plate_slide_bb", assets::model_files::METAWORLD_PLATE_SLIDE,
-        metaworld(MetaWorldTask::PlateSlide);
-    "metaworld_handle_press", "metaworld_handle_press_bb",
-        assets::model_files::METAWORLD_HANDLE_PRESS, metaworld(MetaWorldTask::HandlePress);
-    "metaworld_handle_press_side", "metaworld_handle_press_side_bb",
-        assets::model_files::METAWORLD_HANDLE_PRESS_SIDE,
-        metaworld(MetaWorldTask::HandlePressSide);
-    "metaworld_plate_slide_side", "metaworld_plate_slide_side_bb",
-        assets::model_files::METAWORLD_PLATE_SLIDE_SIDE, metaworld(MetaWorldTask::PlateSlideSide);
-    "metaworld_plate_slide_back", "metaworld_plate_slide_back_bb",
-        assets::model_files::METAWORLD_PLATE_SLIDE, metaworld(MetaWorldTask::PlateSlideBack);
-    "metaworld_plate_slide_back_side", "metaworld_plate_slide_back_side_bb",
-        assets::model_files::METAWORLD_PLATE_SLIDE_SIDE,
-        metaworld(MetaWorldTask::PlateSlideBackSide);
-    "metaworld_handle_pull", "metaworld_handle_pull_bb", assets::model_files::METAWORLD_HANDLE_PRESS,
-        metaworld(MetaWorldTask::HandlePull);
-    "metaworld_handle_pull_side", "metaworld_handle_pull_side_bb",
-        assets::model_files::METAWORLD_HANDLE_PRESS_SIDE, metaworld(MetaWorldTask::HandlePullSide);
-    "metaworld_coffee_button", "metaworld_coffee_button_bb", assets::model_files::METAWORLD_COFFEE,
-        metaworld(MetaWorldTask::CoffeeButton);
-    "metaworld_faucet_open", "metaworld_faucet_open_bb", assets::model_files::METAWORLD_FAUCET,
-        metaworld(MetaWorldTask::FaucetOpen);
-    "metaworld_faucet_close", "metaworld_faucet_close_bb", assets::model_files::METAWORLD_FAUCET,
-        metaworld(MetaWorldTask::FaucetClose);
-    "metaworld_dial_turn", "metaworld_dial_turn_bb", assets::model_files::METAWORLD_DIAL,
-        metaworld(MetaWorldTask::DialTurn);
-    "metaworld_hand_insert", "metaworld_hand_insert_bb",
-        assets::model_files::METAWORLD_TABLE_WITH_HOLE, metaworld(MetaWorldTask::HandInsert);
-    "metaworld_pick_out_of_hole", "metaworld_pick_out_of_hole_bb",
-        assets::model_files::METAWORLD_PICK_OUT_OF_HOLE, metaworld(MetaWorldTask::PickOutOfHole);
-    "metaworld_push_back", "metaworld_push_back_bb", assets::model_files::METAWORLD_PUSH_BACK,
-        metaworld(MetaWorldTask::PushBack);
-    "metaworld_sweep", "metaworld_sweep_bb", assets::model_files::METAWORLD_SWEEP,
-        metaworld(MetaWorldTask::Sweep);
-    "metaworld_sweep_into", "metaworld_sweep_into_bb",
-        assets::model_files::METAWORLD_TABLE_WITH_HOLE, metaworld(MetaWorldTask::SweepInto);
-    "metaworld_soccer", "metaworld_soccer_bb", assets::model_files::METAWORLD_SOCCER,
-        metaworld(MetaWorldTask::Soccer);
-    "metaworld_coffee_push", "metaworld_coffee_push_bb", assets::model_files::METAWORLD_COFFEE,
-        metaworld(MetaWorldTask::CoffeePush);
-    "metaworld_coffee_pull", "metaworld_coffee_pull_bb", assets::model_files::METAWORLD_COFFEE,
-        metaworld(MetaWorldTask::CoffeePull);
-    "metaworld_stick_push", "metaworld_stick_push_bb", assets::model_files::METAWORLD_STICK,
-        metaworld(MetaWorldTask::StickPush);
-    "metaworld_stick_pull", "metaworld_stick_pull_bb", assets::model_files::METAWORLD_STICK,
-        metaworld(MetaWorldTask::StickPull);
-    "metaworld_basketball", "metaworld_basketball_bb", assets::model_files::METAWORLD_BASKETBALL,
-        metaworld(MetaWorldTask::Basketball);
-    "metaworld_bin_picking", "metaworld_bin_picking_bb",
-        assets::model_files::METAWORLD_BIN_PICKING, metaworld(MetaWorldTask::BinPicking);
-    "metaworld_door_lock", "metaworld_door_lock_bb", assets::model_files::METAWORLD_DOOR_LOCK,
-        metaworld(MetaWorldTask::DoorLock);
-    "metaworld_door_unlock", "metaworld_door_unlock_bb", assets::model_files::METAWORLD_DOOR_LOCK,
-        metaworld(MetaWorldTask::DoorUnlock);
-    "metaworld_box_close", "metaworld_box_close_bb", assets::model_files::METAWORLD_BOX,
-        metaworld(MetaWorldTask::BoxClose);
-    "metaworld_peg_unplug_side", "metaworld_peg_unplug_side_bb",
-        assets::model_files::METAWORLD_PEG_UNPLUG_SIDE, metaworld(MetaWorldTask::PegUnplugSide);
-    "metaworld_shelf_place", "metaworld_shelf_place_bb",
-        assets::model_files::METAWORLD_SHELF_PLACE, metaworld(MetaWorldTask::ShelfPlace);
-    "metaworld_hammer", "metaworld_hammer_bb", assets::model_files::METAWORLD_HAMMER,
-        metaworld(MetaWorldTask::Hammer);
-    "metaworld_lever_pull", "metaworld_lever_pull_bb", assets::model_files::METAWORLD_LEVER_PULL,
-        metaworld(MetaWorldTask::LeverPull);
-    "metaworld_disassemble", "metaworld_disassemble_bb", assets::model_files::METAWORLD_ASSEMBLY,
-        metaworld(MetaWorldTask::Disassemble);
-    "metaworld_assembly", "metaworld_assembly_bb", assets::model_files::METAWORLD_ASSEMBLY,
-        metaworld(MetaWorldTask::Assembly);
 };
 
+/// Every row: the fixed ones, then per Meta-World task (in [`MetaWorldTask::ALL`] order)
+/// its step-based and black-box rows, named and modelled by the task's own description.
+fn entries() -> &'static [Entry] {
+    static ALL: OnceLock<Vec<Entry>> = OnceLock::new();
+    ALL.get_or_init(|| {
+        let mut all = FIXED_ENTRIES.to_vec();
+        for task in MetaWorldTask::ALL {
+            let spec = task.spec();
+            // The black-box name lives as long as the registry (built once per process).
+            let bb: &'static str = Box::leak(format!("{}_bb", spec.name).into_boxed_str());
+            for (name, kind) in [(spec.name, TaskKind::StepBased), (bb, TaskKind::BlackBox)] {
+                all.push(Entry {
+                    name,
+                    kind,
+                    model_file: spec.model_file,
+                    config: EntryConfig::MetaWorld(task),
+                });
+            }
+        }
+        all
+    })
+}
+
 fn entry(name: &str) -> Result<&'static Entry, EnvError> {
-    ENTRIES
+    entries()
         .iter()
         .find(|e| e.name == name)
         .ok_or_else(|| EnvError::UnknownTask(name.to_string()))
@@ -296,12 +241,12 @@ fn entry_of_kind(name: &str, kind: TaskKind) -> Result<&'static Entry, EnvError>
 
 /// Every registered name, step-based and black-box.
 pub fn task_names() -> Vec<&'static str> {
-    ENTRIES.iter().map(|e| e.name).collect()
+    entries().iter().map(|e| e.name).collect()
 }
 
 /// The registered names of one kind.
 pub fn task_names_of(kind: TaskKind) -> Vec<&'static str> {
-    ENTRIES
+    entries()
         .iter()
         .filter(|e| e.kind == kind)
         .map(|e| e.name)
@@ -310,13 +255,13 @@ pub fn task_names_of(kind: TaskKind) -> Vec<&'static str> {
 
 /// The default configuration of a registered task.
 pub fn default_config(name: &str) -> Result<TaskConfig, EnvError> {
-    Ok((entry(name)?.config)())
+    Ok(entry(name)?.config())
 }
 
 /// A batch of `num_envs` copies of a step-based task with its default configuration.
 pub fn make_vec_env(name: &str, num_envs: usize) -> Result<Box<dyn VecEnv>, EnvError> {
     let e = entry_of_kind(name, TaskKind::StepBased)?;
-    make_vec_env_with(name, &(e.config)(), num_envs)
+    make_vec_env_with(name, &e.config(), num_envs)
 }
 
 /// A batch of `num_envs` copies of a step-based task with an explicit configuration
@@ -342,7 +287,7 @@ pub fn make_vec_env_with(
 /// caller's rayon pool (one thread per core by default), n > 0 on a pool of n threads.
 pub fn make_episodic(name: &str, threads: usize) -> Result<Box<dyn EpisodicBatchEnv>, EnvError> {
     let e = entry_of_kind(name, TaskKind::BlackBox)?;
-    let config = (e.config)();
+    let config = e.config();
     let bb = default_black_box(&config);
     make_episodic_with(name, &config, bb, threads)
 }
@@ -410,7 +355,7 @@ fn check_family(name: &str, config: &TaskConfig) -> Result<(), EnvError> {
 /// numbers are those of the loaded model.
 pub fn task_info(name: &str) -> Result<TaskInfo, EnvError> {
     let e = entry(name)?;
-    let config = (e.config)();
+    let config = e.config();
     let (spec, context_dim) = match &config {
         TaskConfig::BoxPushing(c) => spec_of::<BoxPushing>(c)?,
         TaskConfig::Reacher(c) => spec_of::<Reacher>(c)?,

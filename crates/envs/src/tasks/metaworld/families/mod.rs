@@ -1,0 +1,97 @@
+//! The Meta-World task families: one file per family owns its tasks' spec data (model,
+//! hand start, reset box, bounds, observed object) and their reward and success, behind
+//! [`Family`]. [`MetaWorldTask::family`] picks a task's family.
+
+pub mod assembly;
+pub mod bins_shelf;
+pub mod buttons;
+pub mod coffee;
+pub mod doors;
+pub mod drawers;
+pub mod faucets_dials;
+pub mod hammer_lever;
+pub mod handles;
+pub mod pegs;
+pub mod pick_place;
+pub mod plates;
+pub mod reach_push;
+pub mod sticks;
+pub mod sweep_soccer;
+pub mod windows;
+
+use super::tasks::{MetaWorldTask, MwEpisode, MwEval, MwState, TaskSpec};
+
+#[cfg(test)]
+mod routing_tests {
+    use super::*;
+
+    #[test]
+    fn every_task_has_one_family_that_lists_it() {
+        let mut listed = Vec::new();
+        for task in MetaWorldTask::ALL {
+            let family = task.family();
+            assert!(family.tasks().contains(&task), "{task:?}");
+            assert_eq!(family.spec(task), task.spec(), "{task:?}");
+            if family.tasks()[0] == task {
+                listed.extend_from_slice(family.tasks());
+            }
+        }
+        listed.sort_by_key(|t| MetaWorldTask::ALL.iter().position(|a| a == t));
+        assert_eq!(listed, MetaWorldTask::ALL);
+    }
+}
+
+/// What a family of Meta-World tasks provides for each of its tasks.
+pub trait Family: Sync {
+    /// The family's tasks, in [`MetaWorldTask::ALL`] order.
+    fn tasks(&self) -> &'static [MetaWorldTask];
+    /// The constant description of one of the family's tasks.
+    fn spec(&self, task: MetaWorldTask) -> TaskSpec;
+    /// The reward and success of one of the family's tasks at state `s` of episode `e`.
+    fn evaluate(&self, task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval;
+}
+
+/// What every family file reads: the shared shaping, the reward helpers, the task types.
+mod prelude {
+    pub(super) use super::Family;
+    pub(super) use crate::assets::model_files;
+    pub(super) use crate::math::dist3;
+    pub(super) use crate::tasks::metaworld::reward::*;
+    pub(super) use crate::tasks::metaworld::shaping::*;
+    pub(super) use crate::tasks::metaworld::tasks::{
+        FAUCET_HAND_LOW, HAND_HIGH, HAND_MID_F32, HAND_NEAR_F32, MetaWorldTask, MwEpisode, MwEval,
+        MwState, PosSource, QuatSource, TaskSpec, WALL_PUCK_GOAL_AIR_HIGH, WALL_PUCK_GOAL_AIR_LOW,
+        base_spec,
+    };
+}
+
+/// The reward tests' shared values.
+#[cfg(test)]
+pub(crate) mod test_util {
+    use crate::tasks::metaworld::tasks::MwEpisode;
+
+    pub(crate) const TOL: f64 = 1e-12;
+
+    /// long tail at normalised distance d.
+    pub(crate) fn lt(d: f64) -> f64 {
+        1.0 / (9.0 * d * d + 1.0)
+    }
+
+    pub(crate) fn episode() -> MwEpisode {
+        MwEpisode {
+            target: [0.0, 0.85, 0.2],
+            obj_init: [0.0, 0.65, 0.02],
+            init_tcp: [0.0, 0.6, 0.2],
+            hand_init: [0.0, 0.6, 0.2],
+            init_left_pad: [0.0, 0.62, 0.2],
+            init_right_pad: [0.0, 0.58, 0.2],
+            aux_init: [0.0, 0.0, 0.0],
+            button_travel: 0.1,
+        }
+    }
+
+    /// Gaussian sigmoid at normalised distance d.
+    pub(crate) fn gauss(d: f64) -> f64 {
+        (-0.5 * d * d * (-2.0 * 0.1f64.ln())).exp()
+    }
+}
