@@ -7,8 +7,7 @@
 
 use envs::Env;
 use envs::tasks::metaworld::{
-    ACT_DIM, MetaWorld, MetaWorldConfig, MetaWorldTask, MwEpisode, MwEval, MwState, OBS_DIM,
-    tasks,
+    ACT_DIM, MetaWorld, MetaWorldConfig, MetaWorldTask, MwEpisode, MwEval, MwState, OBS_DIM, tasks,
 };
 
 /// Seeds of the episodes per task.
@@ -181,56 +180,256 @@ fn evaluate_hash(task: MetaWorldTask) -> u64 {
 /// The golden hashes, one line per task in [`MetaWorldTask::ALL`] order: the rollout
 /// hash and the reward-function hash.
 const GOLDEN: &[(MetaWorldTask, u64, u64)] = &[
-    (MetaWorldTask::Reach, 0x9d64_8169_35b2_0df2, 0xa4ed_0898_d73a_b732),
-    (MetaWorldTask::Push, 0xeae8_8ade_569e_92ef, 0x465c_9543_19b0_816f),
-    (MetaWorldTask::PickPlace, 0x7d96_818d_361b_f8f3, 0x353a_0394_da11_97d5),
-    (MetaWorldTask::DoorOpen, 0x6a5e_51a1_812d_db20, 0x88de_394f_24f9_87a8),
-    (MetaWorldTask::DrawerClose, 0x8d57_a578_aa60_2b50, 0xb907_938c_77af_d6a2),
-    (MetaWorldTask::ButtonPress, 0xc474_6bd7_60d2_fe45, 0xae6c_303d_b4b6_c460),
-    (MetaWorldTask::WindowOpen, 0x4dda_1653_3813_d948, 0x02ee_f29f_3a70_0644),
-    (MetaWorldTask::PegInsertSide, 0x05cd_1c43_cbfc_63a4, 0xebd5_d519_301e_baef),
-    (MetaWorldTask::ReachWall, 0xaf59_8bc7_5237_30ea, 0xb615_6e1a_35df_c329),
-    (MetaWorldTask::PushWall, 0xe70f_aa04_5c45_807e, 0xbef1_c658_a7ee_94cd),
-    (MetaWorldTask::PickPlaceWall, 0x6476_ad64_97b0_d773, 0xd89f_db39_8c2f_85a1),
-    (MetaWorldTask::DrawerOpen, 0xdeac_0441_4a5b_ddb1, 0x7856_a321_d2bf_be02),
-    (MetaWorldTask::WindowClose, 0xbae9_d1a8_96ad_33a8, 0x2019_3456_8d2a_d4ab),
-    (MetaWorldTask::ButtonPressWall, 0x6794_10d5_19a4_248b, 0x2a59_9a5e_8673_7b7e),
-    (MetaWorldTask::ButtonPressTopdown, 0x1b70_90bb_4ef0_c5d4, 0x6d79_eb60_097f_4f3a),
-    (MetaWorldTask::ButtonPressTopdownWall, 0x5490_1ab1_455f_bbf8, 0xc053_5242_4f31_f911),
-    (MetaWorldTask::DoorClose, 0xce32_5653_04ab_cd44, 0x0476_c095_3cc8_7ff2),
-    (MetaWorldTask::PlateSlide, 0x282f_eca9_712d_fc4f, 0x7ef5_0db9_b539_9c75),
-    (MetaWorldTask::HandlePress, 0xc62d_f17f_c06c_4db2, 0x635a_21e7_ccf4_4973),
-    (MetaWorldTask::HandlePressSide, 0x8c33_7090_74e1_879b, 0xea58_54ff_a97f_f36e),
-    (MetaWorldTask::PlateSlideSide, 0xbb4e_8ca7_5011_f3ce, 0x5365_b9f6_df5c_1772),
-    (MetaWorldTask::PlateSlideBack, 0xfb43_5155_6967_2d75, 0x54dd_fec6_3b4b_1da9),
-    (MetaWorldTask::PlateSlideBackSide, 0xf8c2_129f_d4e2_17cd, 0xc870_0b64_e753_30da),
-    (MetaWorldTask::HandlePull, 0x6166_62e3_590c_924d, 0xb936_955c_7981_3e52),
-    (MetaWorldTask::HandlePullSide, 0x991e_0172_5dad_aa25, 0x82bd_ee26_75e2_8917),
-    (MetaWorldTask::CoffeeButton, 0x5d27_b107_f358_826a, 0x539b_cb54_e443_cd14),
-    (MetaWorldTask::FaucetOpen, 0x4fa2_eac8_dbbe_5220, 0x5f60_4e7a_e5c4_b17e),
-    (MetaWorldTask::FaucetClose, 0x9d16_ecf7_d32a_b13b, 0xf696_baf2_7b29_f06a),
-    (MetaWorldTask::DialTurn, 0xbacc_b848_8cce_03fb, 0xfce5_35dd_0c4a_e5fb),
-    (MetaWorldTask::HandInsert, 0x4bda_4eba_ae46_7685, 0x39e5_c77b_e635_878f),
-    (MetaWorldTask::PickOutOfHole, 0x5777_5fe4_9c57_d861, 0xeb99_ea2e_34d5_a8e9),
-    (MetaWorldTask::PushBack, 0xe9d1_d92f_b514_b648, 0x8a1c_2408_7834_7a07),
-    (MetaWorldTask::Sweep, 0x3a3d_e56f_5c44_bd5e, 0x0744_e004_1b14_ba51),
-    (MetaWorldTask::SweepInto, 0x2fc1_50a3_71ac_8139, 0x02e5_8285_b228_3ac5),
-    (MetaWorldTask::Soccer, 0xcf37_c963_e1a4_68be, 0xbc6c_f92d_4d52_0fca),
-    (MetaWorldTask::CoffeePush, 0x4c1d_defc_a626_5644, 0x7f60_2cfd_a1aa_0e46),
-    (MetaWorldTask::CoffeePull, 0xccaa_9f28_017c_3737, 0xdf19_8d21_429d_def1),
-    (MetaWorldTask::StickPush, 0xa088_5ab8_c954_7eee, 0xd2bc_5476_02a9_52f5),
-    (MetaWorldTask::StickPull, 0xdb5f_822e_89f5_69fd, 0x9fe4_4d54_90e7_2dae),
-    (MetaWorldTask::Basketball, 0xba96_19a1_ce91_a81c, 0xfc53_74c5_1698_146a),
-    (MetaWorldTask::BinPicking, 0xa7c0_17c2_d0c0_6e70, 0xe2ee_a6fa_cd6b_1679),
-    (MetaWorldTask::DoorLock, 0x231a_794f_eb06_1180, 0xd1c7_c4b3_a683_a526),
-    (MetaWorldTask::DoorUnlock, 0xf9a4_4b15_7547_9d89, 0xac90_e811_f35d_5035),
-    (MetaWorldTask::BoxClose, 0x0a65_6e80_7a80_4f70, 0x0b3b_aa5c_9e76_479a),
-    (MetaWorldTask::PegUnplugSide, 0xdc5c_8fe3_c52c_926f, 0x1537_0093_5289_ddf6),
-    (MetaWorldTask::ShelfPlace, 0xae61_effa_638e_6a08, 0xee05_5e79_6d01_6aa1),
-    (MetaWorldTask::Hammer, 0x044a_0397_4013_3fd7, 0x9f88_6220_a4ef_a352),
-    (MetaWorldTask::LeverPull, 0x081c_d000_d184_7982, 0x29df_f471_839c_83b3),
-    (MetaWorldTask::Disassemble, 0xe184_ef62_1fc1_529b, 0x1cfa_fbde_2a87_f279),
-    (MetaWorldTask::Assembly, 0x0ec6_e449_3b2e_ad0b, 0xd258_57a6_c625_2265),
+    (
+        MetaWorldTask::Reach,
+        0x9d64_8169_35b2_0df2,
+        0xa4ed_0898_d73a_b732,
+    ),
+    (
+        MetaWorldTask::Push,
+        0xeae8_8ade_569e_92ef,
+        0x465c_9543_19b0_816f,
+    ),
+    (
+        MetaWorldTask::PickPlace,
+        0x7d96_818d_361b_f8f3,
+        0x353a_0394_da11_97d5,
+    ),
+    (
+        MetaWorldTask::DoorOpen,
+        0x6a5e_51a1_812d_db20,
+        0x88de_394f_24f9_87a8,
+    ),
+    (
+        MetaWorldTask::DrawerClose,
+        0x8d57_a578_aa60_2b50,
+        0xb907_938c_77af_d6a2,
+    ),
+    (
+        MetaWorldTask::ButtonPress,
+        0xc474_6bd7_60d2_fe45,
+        0xae6c_303d_b4b6_c460,
+    ),
+    (
+        MetaWorldTask::WindowOpen,
+        0x4dda_1653_3813_d948,
+        0x02ee_f29f_3a70_0644,
+    ),
+    (
+        MetaWorldTask::PegInsertSide,
+        0x05cd_1c43_cbfc_63a4,
+        0xebd5_d519_301e_baef,
+    ),
+    (
+        MetaWorldTask::ReachWall,
+        0xaf59_8bc7_5237_30ea,
+        0xb615_6e1a_35df_c329,
+    ),
+    (
+        MetaWorldTask::PushWall,
+        0xe70f_aa04_5c45_807e,
+        0xbef1_c658_a7ee_94cd,
+    ),
+    (
+        MetaWorldTask::PickPlaceWall,
+        0x6476_ad64_97b0_d773,
+        0xd89f_db39_8c2f_85a1,
+    ),
+    (
+        MetaWorldTask::DrawerOpen,
+        0xdeac_0441_4a5b_ddb1,
+        0x7856_a321_d2bf_be02,
+    ),
+    (
+        MetaWorldTask::WindowClose,
+        0xbae9_d1a8_96ad_33a8,
+        0x2019_3456_8d2a_d4ab,
+    ),
+    (
+        MetaWorldTask::ButtonPressWall,
+        0x6794_10d5_19a4_248b,
+        0x2a59_9a5e_8673_7b7e,
+    ),
+    (
+        MetaWorldTask::ButtonPressTopdown,
+        0x1b70_90bb_4ef0_c5d4,
+        0x6d79_eb60_097f_4f3a,
+    ),
+    (
+        MetaWorldTask::ButtonPressTopdownWall,
+        0x5490_1ab1_455f_bbf8,
+        0xc053_5242_4f31_f911,
+    ),
+    (
+        MetaWorldTask::DoorClose,
+        0xce32_5653_04ab_cd44,
+        0x0476_c095_3cc8_7ff2,
+    ),
+    (
+        MetaWorldTask::PlateSlide,
+        0x282f_eca9_712d_fc4f,
+        0x7ef5_0db9_b539_9c75,
+    ),
+    (
+        MetaWorldTask::HandlePress,
+        0xc62d_f17f_c06c_4db2,
+        0x635a_21e7_ccf4_4973,
+    ),
+    (
+        MetaWorldTask::HandlePressSide,
+        0x8c33_7090_74e1_879b,
+        0xea58_54ff_a97f_f36e,
+    ),
+    (
+        MetaWorldTask::PlateSlideSide,
+        0xbb4e_8ca7_5011_f3ce,
+        0x5365_b9f6_df5c_1772,
+    ),
+    (
+        MetaWorldTask::PlateSlideBack,
+        0xfb43_5155_6967_2d75,
+        0x54dd_fec6_3b4b_1da9,
+    ),
+    (
+        MetaWorldTask::PlateSlideBackSide,
+        0xf8c2_129f_d4e2_17cd,
+        0xc870_0b64_e753_30da,
+    ),
+    (
+        MetaWorldTask::HandlePull,
+        0x6166_62e3_590c_924d,
+        0xb936_955c_7981_3e52,
+    ),
+    (
+        MetaWorldTask::HandlePullSide,
+        0x991e_0172_5dad_aa25,
+        0x82bd_ee26_75e2_8917,
+    ),
+    (
+        MetaWorldTask::CoffeeButton,
+        0x5d27_b107_f358_826a,
+        0x539b_cb54_e443_cd14,
+    ),
+    (
+        MetaWorldTask::FaucetOpen,
+        0x4fa2_eac8_dbbe_5220,
+        0x5f60_4e7a_e5c4_b17e,
+    ),
+    (
+        MetaWorldTask::FaucetClose,
+        0x9d16_ecf7_d32a_b13b,
+        0xf696_baf2_7b29_f06a,
+    ),
+    (
+        MetaWorldTask::DialTurn,
+        0xbacc_b848_8cce_03fb,
+        0xfce5_35dd_0c4a_e5fb,
+    ),
+    (
+        MetaWorldTask::HandInsert,
+        0x4bda_4eba_ae46_7685,
+        0x39e5_c77b_e635_878f,
+    ),
+    (
+        MetaWorldTask::PickOutOfHole,
+        0x5777_5fe4_9c57_d861,
+        0xeb99_ea2e_34d5_a8e9,
+    ),
+    (
+        MetaWorldTask::PushBack,
+        0xe9d1_d92f_b514_b648,
+        0x8a1c_2408_7834_7a07,
+    ),
+    (
+        MetaWorldTask::Sweep,
+        0x3a3d_e56f_5c44_bd5e,
+        0x0744_e004_1b14_ba51,
+    ),
+    (
+        MetaWorldTask::SweepInto,
+        0x2fc1_50a3_71ac_8139,
+        0x02e5_8285_b228_3ac5,
+    ),
+    (
+        MetaWorldTask::Soccer,
+        0xcf37_c963_e1a4_68be,
+        0xbc6c_f92d_4d52_0fca,
+    ),
+    (
+        MetaWorldTask::CoffeePush,
+        0x4c1d_defc_a626_5644,
+        0x7f60_2cfd_a1aa_0e46,
+    ),
+    (
+        MetaWorldTask::CoffeePull,
+        0xccaa_9f28_017c_3737,
+        0xdf19_8d21_429d_def1,
+    ),
+    (
+        MetaWorldTask::StickPush,
+        0xa088_5ab8_c954_7eee,
+        0xd2bc_5476_02a9_52f5,
+    ),
+    (
+        MetaWorldTask::StickPull,
+        0xdb5f_822e_89f5_69fd,
+        0x9fe4_4d54_90e7_2dae,
+    ),
+    (
+        MetaWorldTask::Basketball,
+        0xba96_19a1_ce91_a81c,
+        0xfc53_74c5_1698_146a,
+    ),
+    (
+        MetaWorldTask::BinPicking,
+        0xa7c0_17c2_d0c0_6e70,
+        0xe2ee_a6fa_cd6b_1679,
+    ),
+    (
+        MetaWorldTask::DoorLock,
+        0x231a_794f_eb06_1180,
+        0xd1c7_c4b3_a683_a526,
+    ),
+    (
+        MetaWorldTask::DoorUnlock,
+        0xf9a4_4b15_7547_9d89,
+        0xac90_e811_f35d_5035,
+    ),
+    (
+        MetaWorldTask::BoxClose,
+        0x0a65_6e80_7a80_4f70,
+        0x0b3b_aa5c_9e76_479a,
+    ),
+    (
+        MetaWorldTask::PegUnplugSide,
+        0xdc5c_8fe3_c52c_926f,
+        0x1537_0093_5289_ddf6,
+    ),
+    (
+        MetaWorldTask::ShelfPlace,
+        0xae61_effa_638e_6a08,
+        0xee05_5e79_6d01_6aa1,
+    ),
+    (
+        MetaWorldTask::Hammer,
+        0x044a_0397_4013_3fd7,
+        0x9f88_6220_a4ef_a352,
+    ),
+    (
+        MetaWorldTask::LeverPull,
+        0x081c_d000_d184_7982,
+        0x29df_f471_839c_83b3,
+    ),
+    (
+        MetaWorldTask::Disassemble,
+        0xe184_ef62_1fc1_529b,
+        0x1cfa_fbde_2a87_f279,
+    ),
+    (
+        MetaWorldTask::Assembly,
+        0x0ec6_e449_3b2e_ad0b,
+        0xd258_57a6_c625_2265,
+    ),
 ];
 
 fn check(name: &str, f: fn(MetaWorldTask) -> u64, pick: fn(&(MetaWorldTask, u64, u64)) -> u64) {
@@ -243,7 +442,11 @@ fn check(name: &str, f: fn(MetaWorldTask) -> u64, pick: fn(&(MetaWorldTask, u64,
             wrong.push(format!("{task:?}: {got:#018x}, golden {want:x?}"));
         }
     }
-    assert!(wrong.is_empty(), "{name} hashes changed:\n{}", wrong.join("\n"));
+    assert!(
+        wrong.is_empty(),
+        "{name} hashes changed:\n{}",
+        wrong.join("\n")
+    );
 }
 
 #[test]
