@@ -396,3 +396,35 @@ pub fn model_files_sha256(name: &str) -> Result<Vec<(PathBuf, String)>, EnvError
 pub fn model_file(name: &str) -> Result<&'static str, EnvError> {
     Ok(entry(name)?.model_file)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn metaworld_rows_come_from_the_task_list_in_its_order() {
+        let names = task_names();
+        assert_eq!(names[0], "box_pushing_dense");
+        let first = names.iter().position(|n| n.starts_with("metaworld_"));
+        assert_eq!(
+            first,
+            Some(FIXED_ENTRIES.len()),
+            "the other families' rows first"
+        );
+        let mw = &names[FIXED_ENTRIES.len()..];
+        assert_eq!(mw.len(), 2 * MetaWorldTask::ALL.len());
+        for (k, task) in MetaWorldTask::ALL.into_iter().enumerate() {
+            let spec = task.spec();
+            let bb = format!("{}_bb", spec.name);
+            assert_eq!(mw[2 * k], spec.name);
+            assert_eq!(mw[2 * k + 1], bb);
+            for (name, kind) in [(spec.name, TaskKind::StepBased), (&bb, TaskKind::BlackBox)] {
+                let e = entry(name).unwrap();
+                assert_eq!(e.kind, kind, "{name}");
+                assert_eq!(model_file(name).unwrap(), spec.model_file, "{name}");
+                let want = TaskConfig::MetaWorld(MetaWorldConfig::new(task));
+                assert_eq!(default_config(name).unwrap(), want, "{name}");
+            }
+        }
+    }
+}
