@@ -31,79 +31,15 @@
 
 use std::sync::Mutex;
 
-use movprim::{MovementPrimitive, MpConfig};
+use movprim::MovementPrimitive;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::env::{EpisodicTask, PdGains, StepInfo, TrajectoryCheck, check_finite, check_len};
+use crate::env::{EpisodicTask, StepInfo, TrajectoryCheck, check_finite, check_len};
+use crate::episodic::PdGains;
+pub use crate::episodic::{BlackBoxConfig, DesiredVelocity, TimeGrid};
 use crate::rng::context_rng;
 use crate::{EnvError, EpisodeJob, EpisodeOutcome, EpisodicBatchEnv, Metric};
-
-/// Which times the desired trajectory is evaluated at.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum TimeGrid {
-    /// `dt, 2dt, …, T·dt`: control step i tracks the point at (i+1)·dt (fancy_gym 0.3.0,
-    /// checked against its recorded black-box episodes; the default for every task).
-    #[default]
-    FromDt,
-    /// `linspace(0, duration, T)`: step 0 tracks t = 0 (the paper-era wrapper of hopper
-    /// jump and beer pong).
-    Linspace,
-}
-
-/// Which desired velocities the controller tracks.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum DesiredVelocity {
-    /// Forward differences of the desired positions, the last one repeated (the reference).
-    #[default]
-    ForwardDifference,
-    /// The primitive's analytic time derivative.
-    Analytic,
-}
-
-/// The black-box settings of a task: trajectory generator, controller gains, grid.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BlackBoxConfig {
-    /// The movement primitive (its `duration` and `dt` must be the task's).
-    pub mp: MpConfig,
-    /// PD gains of the tracking controller, one per controlled joint.
-    pub gains: PdGains,
-    /// The time grid of the desired trajectory.
-    #[serde(default)]
-    pub time_grid: TimeGrid,
-    /// The desired velocities the controller tracks.
-    #[serde(default)]
-    pub desired_velocity: DesiredVelocity,
-}
-
-impl BlackBoxConfig {
-    /// The paper's ProMP of reacher, hopper jump and Meta-World: per degree of freedom
-    /// 5 learned basis functions plus 1 zero-start one, bandwidth factor 3, weights
-    /// scale 1 (`mp.with_weights_scale` changes it), over `num_steps` control steps of
-    /// `dt` seconds; the reference's `dt, 2dt, …` grid and forward-difference desired
-    /// velocities.
-    pub fn zero_start_promp(num_dof: usize, num_steps: usize, dt: f64, gains: PdGains) -> Self {
-        Self {
-            mp: MpConfig::Promp(movprim::ProMpConfig {
-                num_dof,
-                num_basis: 5,
-                num_basis_zero_start: 1,
-                num_basis_zero_goal: 0,
-                basis_bandwidth_factor: 3.0,
-                weights_scale: 1.0,
-                duration: num_steps as f64 * dt,
-                dt,
-                ..movprim::ProMpConfig::default()
-            }),
-            gains,
-            time_grid: TimeGrid::FromDt,
-            desired_velocity: DesiredVelocity::ForwardDifference,
-        }
-    }
-}
 
 /// A fixed affine change of coordinates of the parameter vector: the vector the task and
 /// the primitive see is `offset + scale ⊙ params`, where `params` is what the policy

@@ -1,8 +1,8 @@
 //! The task-level traits: a step-based [`Env`] and its episodic side [`EpisodicTask`].
 //!
 //! One type per task family implements both. The batched interfaces of [`crate::api`]
-//! (what the algorithms see) are built from these by [`crate::VecOf`] and
-//! [`crate::BlackBox`], so a new task (hopper jump, beer pong, table tennis, Meta-World)
+//! (what the algorithms see) are built from these by [`crate::VecOf`] and the black-box
+//! wrapper (`BlackBox`), so a new task (hopper jump, beer pong, table tennis, Meta-World)
 //! only implements these two traits and adds registry entries.
 //!
 //! Seeds: an environment is built with a seed, and every [`Env::reset`] starts the next
@@ -16,6 +16,8 @@ use std::fmt::Debug;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
+use crate::episodic::BlackBoxConfig;
+pub use crate::episodic::PdGains;
 use crate::rng::{SeedStream, context_rng};
 use crate::{EnvError, Metric, StepSpec};
 
@@ -122,7 +124,7 @@ pub enum TrajectoryCheck {
 pub trait EpisodicTask: Env {
     /// The task's black-box settings from the paper (primitive, gains, grid) for a task
     /// configuration.
-    fn default_black_box(config: &Self::Config) -> crate::blackbox::BlackBoxConfig;
+    fn default_black_box(config: &Self::Config) -> BlackBoxConfig;
 
     /// Number of controlled degrees of freedom (the trajectory's dimension).
     fn num_dof(&self) -> usize;
@@ -170,26 +172,6 @@ pub trait EpisodicTask: Env {
         for i in 0..action.len() {
             let a = gains.p[i] * (des_pos[i] - pos[i]) + gains.d[i] * (des_vel[i] - vel[i]);
             action[i] = a.clamp(-1.0, 1.0);
-        }
-    }
-}
-
-/// Gains of the PD tracking controller, one per degree of freedom.
-#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PdGains {
-    /// Proportional gains (action units per rad).
-    pub p: Vec<f64>,
-    /// Derivative gains (action units per rad/s).
-    pub d: Vec<f64>,
-}
-
-impl PdGains {
-    /// The same gains for every degree of freedom.
-    pub fn uniform(dof: usize, p: f64, d: f64) -> Self {
-        Self {
-            p: vec![p; dof],
-            d: vec![d; dof],
         }
     }
 }

@@ -18,6 +18,7 @@ pub mod api;
 pub mod assets;
 pub mod blackbox;
 mod env;
+mod episodic;
 mod error;
 pub mod executor;
 pub mod math;
@@ -35,7 +36,8 @@ pub use api::{
 pub use blackbox::{
     BlackBox, BlackBoxConfig, DesiredVelocity, EpisodeRecord, StepRecord, TimeGrid,
 };
-pub use env::{Env, EpisodicTask, PdGains, Step, StepInfo, TrajectoryCheck};
+pub use env::{Env, EpisodicTask, Step, StepInfo, TrajectoryCheck};
+pub use episodic::PdGains;
 pub use error::EnvError;
 pub use executor::{StepEpisodeJob, StepEpisodeOutcome, run_step_episodes};
 pub use registry::{
