@@ -246,7 +246,7 @@ pub fn make_task(
             let task_config = envs::default_config(task)?;
             let mut bb = envs::default_black_box(&task_config);
             if let Some(scale) = h.weight_scale {
-                bb.mp = bb.mp.with_weights_scale(scale);
+                bb.mp = bb.mp.with_weight_scale(scale);
             }
             Task::Episodic(envs::make_episodic_with(task, &task_config, bb, threads)?)
         }

@@ -47,8 +47,8 @@ pub struct BlackBoxConfig {
 
 impl BlackBoxConfig {
     /// The paper's ProMP of reacher, hopper jump and Meta-World: per degree of freedom
-    /// 5 learned basis functions plus 1 zero-start one, bandwidth factor 3, weights
-    /// scale 1 (`mp.with_weights_scale` changes it), over `num_steps` control steps of
+    /// 5 learned basis functions plus 1 zero-start one, bandwidth factor 3, weight
+    /// scale 1 (`mp.with_weight_scale` changes it), over `num_steps` control steps of
     /// `dt` seconds; the reference's `dt, 2dt, …` grid and forward-difference desired
     /// velocities.
     pub fn zero_start_promp(num_dof: usize, num_steps: usize, dt: f64, gains: PdGains) -> Self {
@@ -59,7 +59,7 @@ impl BlackBoxConfig {
                 num_basis_zero_start: 1,
                 num_basis_zero_goal: 0,
                 basis_bandwidth_factor: 3.0,
-                weights_scale: 1.0,
+                weight_scale: 1.0,
                 duration: num_steps as f64 * dt,
                 dt,
                 ..movprim::ProMpConfig::default()

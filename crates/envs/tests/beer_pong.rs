@@ -382,7 +382,7 @@ fn median_throw_return(scale: f64, n: usize) -> f64 {
     let c = config(BeerPongForm::Episodic);
     let bb_cfg = BeerPong::default_black_box(&c);
     let bb_cfg = envs::BlackBoxConfig {
-        mp: bb_cfg.mp.clone().with_weights_scale(scale),
+        mp: bb_cfg.mp.clone().with_weight_scale(scale),
         ..bb_cfg
     };
     let bb: BlackBox<BeerPong> = BlackBox::new("beer_pong_bb", &c, bb_cfg, 1).expect("bb");

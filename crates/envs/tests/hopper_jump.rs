@@ -293,7 +293,7 @@ fn initial_jump_fraction(scale: f64, n: usize) -> f64 {
     use rand_distr::{Distribution, StandardNormal};
     let config = HopperJumpConfig::new(HopperReward::Episodic, HopperPreset::Code);
     let mut black_box = HopperJump::default_black_box(&config);
-    black_box.mp = black_box.mp.with_weights_scale(scale);
+    black_box.mp = black_box.mp.with_weight_scale(scale);
     let bb = BlackBox::<HopperJump>::new("hopper_jump_bb", &config, black_box, 0).unwrap();
     let seeds: Vec<u64> = (0..n as u64).map(|k| 1000 + k).collect();
     let contexts = bb.sample_contexts(&seeds).unwrap();

@@ -286,7 +286,7 @@ fn the_weight_scale_option_reaches_the_primitive() {
     };
     match MetaWorld::default_black_box(&c).mp {
         movprim::MpConfig::Promp(p) => {
-            assert_eq!(p.weights_scale, 10.0);
+            assert_eq!(p.weight_scale, 10.0);
             assert_eq!((p.num_basis, p.num_basis_zero_start), (5, 1));
             assert!((p.duration - 6.25).abs() < 1e-12);
         }

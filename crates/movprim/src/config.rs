@@ -6,9 +6,6 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::MpError;
-use crate::primitive::MovementPrimitive;
-
 /// Default episode duration in seconds (fancy_gym's ProDMP default; box pushing runs 2 s).
 pub const DEFAULT_DURATION: f64 = 2.0;
 /// Default control time step in seconds (box pushing: 10 MuJoCo steps of 2 ms).
@@ -27,31 +24,24 @@ pub enum MpConfig {
 }
 
 impl MpConfig {
-    /// Validates the configuration and precomputes everything that does not depend on the
-    /// parameters (basis centres and widths, ProDMP integrals, the basis matrix on the
-    /// default time grid when τ and the delay are fixed).
-    pub fn build(&self) -> Result<MovementPrimitive, MpError> {
-        MovementPrimitive::new(self.clone())
-    }
-
     /// Number of degrees of freedom.
     pub fn num_dof(&self) -> usize {
         self.common().num_dof
     }
 
     /// The factor the learned weights are multiplied by before they shape the trajectory.
-    pub fn weights_scale(&self) -> f64 {
-        self.common().weights_scale
+    pub fn weight_scale(&self) -> f64 {
+        self.common().weight_scale
     }
 
     /// The same configuration with another weight scale (validated by [`build`]).
     ///
     /// [`build`]: MpConfig::build
-    pub fn with_weights_scale(mut self, scale: f64) -> Self {
+    pub fn with_weight_scale(mut self, scale: f64) -> Self {
         match &mut self {
-            MpConfig::Promp(c) => c.weights_scale = scale,
-            MpConfig::Dmp(c) => c.weights_scale = scale,
-            MpConfig::Prodmp(c) => c.weights_scale = scale,
+            MpConfig::Promp(c) => c.weight_scale = scale,
+            MpConfig::Dmp(c) => c.weight_scale = scale,
+            MpConfig::Prodmp(c) => c.weight_scale = scale,
         }
         self
     }
@@ -65,7 +55,7 @@ impl MpConfig {
                 num_basis_zero_start: c.num_basis_zero_start,
                 num_basis_zero_goal: c.num_basis_zero_goal,
                 basis_bandwidth_factor: c.basis_bandwidth_factor,
-                weights_scale: c.weights_scale,
+                weight_scale: c.weight_scale,
                 tau: c.tau,
                 delay: c.delay,
                 learn_tau: c.learn_tau,
@@ -81,7 +71,7 @@ impl MpConfig {
                 num_basis_zero_start: c.num_basis_zero_start,
                 num_basis_zero_goal: c.num_basis_zero_goal,
                 basis_bandwidth_factor: c.basis_bandwidth_factor,
-                weights_scale: c.weights_scale,
+                weight_scale: c.weight_scale,
                 tau: c.tau,
                 delay: c.delay,
                 learn_tau: c.learn_tau,
@@ -97,7 +87,7 @@ impl MpConfig {
                 num_basis_zero_start: c.num_basis_zero_start,
                 num_basis_zero_goal: c.num_basis_zero_goal,
                 basis_bandwidth_factor: c.basis_bandwidth_factor,
-                weights_scale: c.weights_scale,
+                weight_scale: c.weight_scale,
                 tau: c.tau,
                 delay: c.delay,
                 learn_tau: c.learn_tau,
@@ -137,7 +127,7 @@ pub(crate) struct Common {
     pub num_basis_zero_start: usize,
     pub num_basis_zero_goal: usize,
     pub basis_bandwidth_factor: f64,
-    pub weights_scale: f64,
+    pub weight_scale: f64,
     pub tau: Option<f64>,
     pub delay: f64,
     pub learn_tau: bool,
@@ -165,7 +155,7 @@ pub struct ProMpConfig {
     /// Width factor b of the RBFs: h = b (N − 1)². Default 3 (box pushing uses 2).
     pub basis_bandwidth_factor: f64,
     /// Scale s multiplying every weight. Default 1.
-    pub weights_scale: f64,
+    pub weight_scale: f64,
     /// Fixed (or initial) phase duration τ in seconds; `None` means `duration`. Default `None`.
     pub tau: Option<f64>,
     /// Fixed start delay in seconds. Default 0.
@@ -192,7 +182,7 @@ impl Default for ProMpConfig {
             num_basis_zero_start: 1,
             num_basis_zero_goal: 0,
             basis_bandwidth_factor: 3.0,
-            weights_scale: 1.0,
+            weight_scale: 1.0,
             tau: None,
             delay: 0.0,
             learn_tau: false,
@@ -221,7 +211,7 @@ pub struct DmpConfig {
     /// Width factor b: hₖ = b / (cₖ₊₁ − cₖ)². Default 3.
     pub basis_bandwidth_factor: f64,
     /// Scale of the forcing weights. Default 1.
-    pub weights_scale: f64,
+    pub weight_scale: f64,
     /// Scale of the goal parameter. Default 1.
     pub goal_scale: f64,
     /// Stiffness α of the transformation system. Default 25.
@@ -254,7 +244,7 @@ impl Default for DmpConfig {
             num_basis_zero_start: 0,
             num_basis_zero_goal: 0,
             basis_bandwidth_factor: 3.0,
-            weights_scale: 1.0,
+            weight_scale: 1.0,
             goal_scale: 1.0,
             alpha: 25.0,
             alpha_phase: 3.0,
@@ -286,7 +276,7 @@ pub struct ProDmpConfig {
     /// Width factor b of the phase-space RBFs. Default 3.
     pub basis_bandwidth_factor: f64,
     /// Scale of the forcing weights. Default 1.
-    pub weights_scale: f64,
+    pub weight_scale: f64,
     /// Scale of the goal parameter. Default 1.
     pub goal_scale: f64,
     /// Stiffness α. Default 10 (fancy_gym's ProDMP; MP_PyTorch's own default is 25).
@@ -328,7 +318,7 @@ impl Default for ProDmpConfig {
             num_basis_zero_start: 0,
             num_basis_zero_goal: 0,
             basis_bandwidth_factor: 3.0,
-            weights_scale: 1.0,
+            weight_scale: 1.0,
             goal_scale: 1.0,
             alpha: 10.0,
             alpha_phase: 3.0,

@@ -15,8 +15,10 @@
 use faer::linalg::solvers::Solve;
 use faer::{Mat, Side};
 
-use crate::MpError;
-use crate::primitive::{Engine, LinearRows, MovementPrimitive};
+use crate::builders::Engine;
+use crate::error::MpError;
+use crate::primitive::MovementPrimitive;
+use crate::shared::{LinearRows, rows_at};
 
 /// Mean and covariance of positions and velocities over time and DoF.
 #[derive(Clone, Debug, PartialEq)]
@@ -180,7 +182,9 @@ impl MovementPrimitive {
         init_time: f64,
         times: &[f64],
     ) -> (Vec<f64>, Vec<f64>) {
-        let (rows_pos, rows_vel, nc) = self.linear_rows_at(e, param_mean, init_time, times);
+        let (tau, delay) = self.layout.phase_of(param_mean);
+        let (rows_pos, rows_vel) = rows_at(e, times, tau, delay, init_time);
+        let nc = e.ncols();
         let (nt, d, wpd) = (times.len(), self.num_dof(), self.weights_per_dof());
         let columns: Vec<(usize, f64)> = (0..wpd).map(|k| e.weight_columns(k)).collect();
         // Rows restricted to the weight columns, scaled: the per-DoF block of A.

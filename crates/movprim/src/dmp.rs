@@ -10,7 +10,7 @@
 
 use crate::basis::NormalizedRbf;
 use crate::phase;
-use crate::primitive::MAX_BASIS;
+use crate::shared::MAX_BASIS;
 
 /// A built DMP (internal; reached through [`crate::MovementPrimitive`]).
 #[derive(Clone, Debug)]
@@ -20,7 +20,7 @@ pub(crate) struct Dmp {
     pub learned: usize,
     pub alpha: f64,
     pub alpha_phase: f64,
-    pub weights_scale: f64,
+    pub weight_scale: f64,
     pub goal_scale: f64,
     /// Forcing rows and Δs on the default grid when τ and delay are fixed.
     pub cache: Option<DmpCache>,
@@ -46,7 +46,7 @@ impl Dmp {
         let x = phase::exponential(s, self.alpha_phase);
         let mut phi = [0.0; MAX_BASIS];
         self.basis.eval(x, &mut phi);
-        let scale = self.weights_scale * x;
+        let scale = self.weight_scale * x;
         for (o, &p) in out[..self.learned]
             .iter_mut()
             .zip(&phi[self.first..self.first + self.learned])

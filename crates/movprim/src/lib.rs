@@ -9,8 +9,17 @@
 //! Gaussian trajectory distribution of ProMP/ProDMP. [`ndp_dmp`] holds the DMP in the
 //! formulation of Neural Dynamic Policies ([`NdpDmp`]), a separate type because its phase,
 //! forcing and integrator differ from the standard DMP's.
+//!
+//! Inside, [`primitive`] is the front door ([`MpConfig::build`], [`MovementPrimitive`]); the
+//! private modules beneath it are the per-generator builders (validation and
+//! precomputation), the generators themselves, the batch engine (the SIMD-lane evaluation
+//! of a batch), and two leaves that import none of their users: the shared limits, row
+//! interface and parameter layout, and the input checks. No two modules import each other.
 
 pub mod basis;
+mod batch;
+mod builders;
+mod check;
 pub mod config;
 pub mod distribution;
 mod dmp;
@@ -21,6 +30,7 @@ pub mod phase;
 pub mod primitive;
 mod prodmp;
 mod promp;
+mod shared;
 
 pub use config::{DmpConfig, MpConfig, ProDmpConfig, ProMpConfig};
 pub use distribution::TrajectoryDistribution;

@@ -22,8 +22,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::MpError;
-use crate::primitive::{MAX_BASIS, check_finite, check_len, positive};
+use crate::check::{check_finite, check_len, positive};
+use crate::error::MpError;
+use crate::shared::MAX_BASIS;
 
 /// Settings of the NDP-formulation DMP. Defaults are NDP's (`ndp.md`): N = 5, T = 5,
 /// l = 8, α = 25, a_x = 1, and a segment of one time unit.

@@ -32,7 +32,7 @@
 
 use crate::basis::NormalizedRbf;
 use crate::phase;
-use crate::primitive::{LinearRows, MAX_BASIS, MAX_COLS, RowCache};
+use crate::shared::{LinearRows, MAX_BASIS, MAX_COLS, RowCache};
 
 /// Upper end of the pre-computation grid in scaled time.
 pub(crate) const S_MAX: f64 = 6.0;

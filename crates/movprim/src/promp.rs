@@ -10,7 +10,7 @@
 
 use crate::basis::NormalizedRbf;
 use crate::phase;
-use crate::primitive::{LinearRows, MAX_BASIS, RowCache};
+use crate::shared::{LinearRows, MAX_BASIS, RowCache};
 
 /// A built ProMP (internal; reached through [`crate::MovementPrimitive`]).
 #[derive(Clone, Debug)]
@@ -20,7 +20,7 @@ pub(crate) struct ProMp {
     pub first: usize,
     /// Number of learned basis functions.
     pub learned: usize,
-    pub weights_scale: f64,
+    pub weight_scale: f64,
     /// Whether y₀ is added (zero-start padding in use).
     pub add_init_pos: bool,
     /// Rows on the default grid when τ and delay are fixed.
@@ -67,7 +67,7 @@ impl LinearRows for ProMp {
     #[inline(always)]
     fn coeffs(&self, _ctx: &ProMpCtx, weights: &[f64], _y0: f64, _v0: f64, out: &mut [f64]) {
         for (o, &w) in out[..self.learned].iter_mut().zip(weights) {
-            *o = self.weights_scale * w;
+            *o = self.weight_scale * w;
         }
     }
 
@@ -85,6 +85,6 @@ impl LinearRows for ProMp {
     }
 
     fn weight_columns(&self, k: usize) -> (usize, f64) {
-        (k, self.weights_scale)
+        (k, self.weight_scale)
     }
 }

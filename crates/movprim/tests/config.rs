@@ -14,7 +14,7 @@ fn documented_defaults() {
         (p.num_basis, p.num_basis_zero_start, p.num_basis_zero_goal),
         (5, 1, 0)
     );
-    assert_eq!((p.basis_bandwidth_factor, p.weights_scale), (3.0, 1.0));
+    assert_eq!((p.basis_bandwidth_factor, p.weight_scale), (3.0, 1.0));
     assert_eq!(
         (p.tau, p.delay, p.learn_tau, p.learn_delay),
         (None, 0.0, false, false)
@@ -274,10 +274,10 @@ fn malformed_arguments() {
     );
 }
 
-/// `with_weights_scale` changes only the scale: for a ProMP, weights `w` under scale `s`
+/// `with_weight_scale` changes only the scale: for a ProMP, weights `w` under scale `s`
 /// give the trajectory of weights `s·w` under scale 1; every generator reads it back.
 #[test]
-fn with_weights_scale_scales_the_weights() {
+fn with_weight_scale_scales_the_weights() {
     const TOL: f64 = 1e-12;
     let base: MpConfig = ProMpConfig {
         num_dof: 2,
@@ -285,8 +285,8 @@ fn with_weights_scale_scales_the_weights() {
     }
     .into();
     let scale = 7.5;
-    let scaled = base.clone().with_weights_scale(scale);
-    assert_eq!(scaled.weights_scale(), scale);
+    let scaled = base.clone().with_weight_scale(scale);
+    assert_eq!(scaled.weight_scale(), scale);
     let (one, many) = (base.build().unwrap(), scaled.build().unwrap());
     let mut r = common::rng(3);
     let w = common::random_params(&one, &mut r, 1.0);
@@ -305,6 +305,24 @@ fn with_weights_scale_scales_the_weights() {
         MpConfig::from(DmpConfig::default()),
         MpConfig::from(ProDmpConfig::default()),
     ] {
-        assert_eq!(c.with_weights_scale(0.25).weights_scale(), 0.25);
+        assert_eq!(c.with_weight_scale(0.25).weight_scale(), 0.25);
+    }
+}
+
+/// The weight scale is spelt `weight_scale`; a file that still writes the former
+/// `weights_scale` is refused with an error naming that key, for every generator and in
+/// both TOML and JSON.
+#[test]
+fn the_former_weight_scale_key_is_refused_by_name() {
+    for kind in ["promp", "dmp", "prodmp"] {
+        let json = format!(r#"{{"kind": "{kind}", "weights_scale": 10.0}}"#);
+        let err = serde_json::from_str::<MpConfig>(&json).unwrap_err();
+        assert!(err.to_string().contains("weights_scale"), "{kind}: {err}");
+        let toml_text = format!("kind = \"{kind}\"\nweights_scale = 10.0\n");
+        let err = toml::from_str::<MpConfig>(&toml_text).unwrap_err();
+        assert!(err.to_string().contains("weights_scale"), "{kind}: {err}");
+        let good: MpConfig = toml::from_str(&format!("kind = \"{kind}\"\nweight_scale = 10.0\n"))
+            .expect("the current key parses");
+        assert_eq!(good.weight_scale(), 10.0);
     }
 }

@@ -17,7 +17,7 @@ fn config() -> DmpConfig {
     DmpConfig {
         num_dof: 2,
         num_basis: 6,
-        weights_scale: 10.0,
+        weight_scale: 10.0,
         goal_scale: 1.0,
         duration: 1.5,
         dt: 0.01,

@@ -174,7 +174,9 @@ fn hash_primitive(fp: &mut Fingerprint, mp: &MovementPrimitive, seed: u64) {
             fp.values("dist vel cov", dist.vel_cov());
             fp.values("dist pos std", &dist.pos_std());
             let observed = uniform(&mut rng, times.len() * d, -1.0, 1.0);
-            let ll = dist.log_likelihood(&observed, 0.01).expect("valid observation");
+            let ll = dist
+                .log_likelihood(&observed, 0.01)
+                .expect("valid observation");
             fp.values("log likelihood", &[ll]);
         }
         Err(e) => fp.text(&format!("dist error {e}")),

@@ -16,7 +16,7 @@ fn config() -> ProDmpConfig {
     ProDmpConfig {
         num_dof: 2,
         num_basis: 5,
-        weights_scale: 10.0,
+        weight_scale: 10.0,
         duration: 2.0,
         dt: 0.01,
         ..Default::default()
@@ -255,7 +255,7 @@ fn relative_and_disabled_goal() {
 fn auto_scaled_basis_peaks_at_one() {
     let c = ProDmpConfig {
         num_dof: 1,
-        weights_scale: 1.0,
+        weight_scale: 1.0,
         goal_scale: 1.0,
         auto_scale_basis: true,
         ..config()

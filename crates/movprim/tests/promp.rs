@@ -43,7 +43,7 @@ fn promp_direct(c: &ProMpConfig, params: &[f64], y0: &[f64], times: &[f64]) -> V
                 0.0
             };
             for k in 0..c.num_basis {
-                y += phi[c.num_basis_zero_start + k] * c.weights_scale * w[d * c.num_basis + k];
+                y += phi[c.num_basis_zero_start + k] * c.weight_scale * w[d * c.num_basis + k];
             }
             out.push(y);
         }
@@ -180,7 +180,7 @@ fn positions_match_the_formula() {
         num_basis: 4,
         num_basis_zero_start: 1,
         num_basis_zero_goal: 1,
-        weights_scale: 0.7,
+        weight_scale: 0.7,
         learn_tau: true,
         learn_delay: true,
         ..Default::default()
@@ -437,7 +437,7 @@ fn random_configurations_match_the_formula() {
                     basis_bandwidth_factor: b,
                     learn_tau,
                     learn_delay,
-                    weights_scale: 0.5,
+                    weight_scale: 0.5,
                     ..Default::default()
                 };
                 let mp = build(c.clone());

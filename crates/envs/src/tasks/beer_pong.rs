@@ -957,7 +957,7 @@ impl EpisodicTask for BeerPong {
                 num_basis_zero_start: 2,
                 num_basis_zero_goal: 0,
                 basis_bandwidth_factor: 3.0,
-                weights_scale: 1.0,
+                weight_scale: 1.0,
                 learn_tau: true,
                 tau_bounds: Some((2.0 * DT, duration)),
                 duration,

@@ -866,7 +866,7 @@ impl EpisodicTask for TableTennis {
                 num_basis_zero_start: 1,
                 num_basis_zero_goal: 1,
                 basis_bandwidth_factor: 3.0,
-                weights_scale: 1.0,
+                weight_scale: 1.0,
                 learn_tau: true,
                 learn_delay: true,
                 tau_bounds: Some(config.tau_bounds),

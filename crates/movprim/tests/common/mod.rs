@@ -76,7 +76,7 @@ pub fn dmp_forcing(c: &DmpConfig, basis: &NormalizedRbf, s: f64, w: &[f64]) -> f
     let mut phi = vec![0.0; basis.len()];
     basis.eval(x, &mut phi);
     let k0 = c.num_basis_zero_start;
-    c.weights_scale * x * (0..c.num_basis).map(|k| phi[k0 + k] * w[k]).sum::<f64>()
+    c.weight_scale * x * (0..c.num_basis).map(|k| phi[k0 + k] * w[k]).sum::<f64>()
 }
 
 /// Classical RK4 on the DMP in scaled time with a fine fixed step, independent of the

@@ -459,7 +459,7 @@ pub const BB_D_GAINS: [f64; 7] = [0.1, 0.1, 0.1, 0.1, 0.06, 0.05, 0.03];
 
 impl EpisodicTask for BoxPushing {
     /// ProMP with 5 learned + 1 zero-start basis functions per joint, bandwidth 2,
-    /// weights scale 1, no learned τ or delay (35 parameters); PD gains
+    /// weight scale 1, no learned τ or delay (35 parameters); PD gains
     /// `P = 0.01 · [120, 120, 120, 120, 50, 30, 10]`, `D = 0.01 · [10, 10, 10, 10, 6, 5, 3]`.
     fn default_black_box(_config: &BoxPushingConfig) -> BlackBoxConfig {
         BlackBoxConfig {
@@ -469,7 +469,7 @@ impl EpisodicTask for BoxPushing {
                 num_basis_zero_start: 1,
                 num_basis_zero_goal: 0,
                 basis_bandwidth_factor: 2.0,
-                weights_scale: 1.0,
+                weight_scale: 1.0,
                 duration: MAX_STEPS as f64 * FRAME_SKIP as f64 * TIMESTEP,
                 dt: FRAME_SKIP as f64 * TIMESTEP,
                 ..ProMpConfig::default()

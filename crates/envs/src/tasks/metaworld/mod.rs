@@ -1210,7 +1210,7 @@ impl EpisodicTask for MetaWorld {
             PdGains::uniform(ACT_DIM, 1.0, 0.0),
         );
         BlackBoxConfig {
-            mp: bb.mp.with_weights_scale(config.weights_scale),
+            mp: bb.mp.with_weight_scale(config.weights_scale),
             ..bb
         }
     }
