@@ -36,7 +36,6 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::env::{EpisodicTask, StepInfo, TrajectoryCheck, check_finite, check_len};
-use crate::episodic::PdGains;
 pub use crate::episodic::{BlackBoxConfig, DesiredVelocity, TimeGrid};
 use crate::rng::context_rng;
 use crate::{EnvError, EpisodeJob, EpisodeOutcome, EpisodicBatchEnv, Metric};
