@@ -68,9 +68,12 @@ fn child_file(parent_file: &Path, parent_is_root: bool, name: &str) -> Option<Pa
     } else {
         parent_file.with_extension("")
     };
-    [dir.join(format!("{name}.rs")), dir.join(name).join("mod.rs")]
-        .into_iter()
-        .find(|p| p.is_file())
+    [
+        dir.join(format!("{name}.rs")),
+        dir.join(name).join("mod.rs"),
+    ]
+    .into_iter()
+    .find(|p| p.is_file())
 }
 
 /// Flattens a use tree into (path, name bound, is glob).
@@ -149,7 +152,12 @@ impl Crate {
         Ok(c)
     }
 
-    fn load_file(&mut self, file: &Path, module: Vec<String>, root: bool) -> Result<(), GraphError> {
+    fn load_file(
+        &mut self,
+        file: &Path,
+        module: Vec<String>,
+        root: bool,
+    ) -> Result<(), GraphError> {
         let ast = parse(file)?;
         let index = self.files.len();
         self.files.push(FileModule {
@@ -389,7 +397,8 @@ pub fn circles(edges: &BTreeSet<(String, String)>) -> Vec<Vec<String>> {
         }
         seen
     };
-    let reaches: BTreeMap<&String, BTreeSet<String>> = nodes.iter().map(|n| (*n, reach(n))).collect();
+    let reaches: BTreeMap<&String, BTreeSet<String>> =
+        nodes.iter().map(|n| (*n, reach(n))).collect();
     let mut groups: BTreeSet<Vec<String>> = BTreeSet::new();
     for n in &nodes {
         let mut group: Vec<String> = nodes

@@ -85,7 +85,11 @@ fn no_source_files_import_each_other() {
         }
     }
     assert!(crates >= 5, "found {crates} crate roots");
-    assert!(found.is_empty(), "files importing each other:\n{}", found.join("\n"));
+    assert!(
+        found.is_empty(),
+        "files importing each other:\n{}",
+        found.join("\n")
+    );
 }
 
 /// Writes a small crate to a temporary folder and returns its lib.rs.
@@ -116,7 +120,10 @@ fn a_circle_through_a_reexport_is_found_and_a_facade_is_not_one() {
                 "blackbox.rs",
                 "pub struct Config; pub fn run() { crate::env::step(&Config); crate::leaf::f(); }",
             ),
-            ("leaf.rs", "pub fn f() {} #[cfg(test)] mod tests { use super::*; }"),
+            (
+                "leaf.rs",
+                "pub fn f() {} #[cfg(test)] mod tests { use super::*; }",
+            ),
         ],
     );
     let base = lib.parent().unwrap().to_path_buf();
@@ -127,7 +134,10 @@ fn a_circle_through_a_reexport_is_found_and_a_facade_is_not_one() {
     assert!(has("blackbox.rs", "leaf.rs"), "{edges:?}");
     assert!(!edges.iter().any(|(_, b)| b == "lib.rs"), "{edges:?}");
     let circles = bbrl_tests::modgraph::circles(&edges);
-    assert_eq!(circles, vec![vec!["blackbox.rs".to_string(), "env.rs".to_string()]]);
+    assert_eq!(
+        circles,
+        vec![vec!["blackbox.rs".to_string(), "env.rs".to_string()]]
+    );
 }
 
 #[test]
@@ -137,8 +147,14 @@ fn a_circle_through_super_and_a_child_module_is_found() {
         "super",
         &[
             ("lib.rs", "pub mod tasks;"),
-            ("tasks/mod.rs", "mod data; pub struct State; pub fn go() { data::spec(); }"),
-            ("tasks/data.rs", "pub fn spec() -> super::State { super::State }"),
+            (
+                "tasks/mod.rs",
+                "mod data; pub struct State; pub fn go() { data::spec(); }",
+            ),
+            (
+                "tasks/data.rs",
+                "pub fn spec() -> super::State { super::State }",
+            ),
         ],
     );
     let base = lib.parent().unwrap().to_path_buf();
@@ -146,7 +162,10 @@ fn a_circle_through_super_and_a_child_module_is_found() {
     let circles = bbrl_tests::modgraph::circles(&edges);
     assert_eq!(
         circles,
-        vec![vec!["tasks/data.rs".to_string(), "tasks/mod.rs".to_string()]],
+        vec![vec![
+            "tasks/data.rs".to_string(),
+            "tasks/mod.rs".to_string()
+        ]],
         "{edges:?}"
     );
 }

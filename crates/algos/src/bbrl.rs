@@ -16,8 +16,8 @@ use crate::common::{
     check_params, check_value, column, explained_variance, inference_copy, normalize_advantages,
     secs,
 };
-use crate::error::{AlgoError, Result};
 use crate::config::EpisodicConfig;
+use crate::error::{AlgoError, Result};
 use crate::metrics::{EpisodeStats, EvalResult, IterationRecord, names};
 use crate::optim::Adam;
 use crate::policy::{Critic, GaussianPolicy, HostScale};
@@ -295,8 +295,8 @@ impl Core {
                 let v = critic.values(x.clone());
                 let err = (v.clone() - target.clone()).square();
                 let loss = if critic_clip > 0.0 {
-                    let v_clipped = v_old_t.clone()
-                        + (v - v_old_t.clone()).clamp(-critic_clip, critic_clip);
+                    let v_clipped =
+                        v_old_t.clone() + (v - v_old_t.clone()).clamp(-critic_clip, critic_clip);
                     err.max_pair((v_clipped - target.clone()).square()).mean()
                 } else {
                     err.mean()

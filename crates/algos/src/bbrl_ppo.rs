@@ -78,7 +78,8 @@ impl BbrlPpo {
     /// Phase 1 of the next iteration: samples its episodes with the current policy and
     /// runs them on `env`. Leaves the learner unchanged.
     pub fn sample_batch(&self, env: &dyn EpisodicBatchEnv) -> Result<SampledBatch> {
-        self.core.sample_batch(env, self.cfg.episodic.number_samples)
+        self.core
+            .sample_batch(env, self.cfg.episodic.number_samples)
     }
 
     /// The rest of the iteration on a batch from [`Self::sample_batch`] of this learner
@@ -90,9 +91,12 @@ impl BbrlPpo {
 
         // 2./3. Advantages from the values at sampling time, then the critic fit.
         let t_critic = Instant::now();
-        let (adv, critic_stats) =
-            self.core
-                .advantages_and_fit_critic(&self.cfg.episodic, self.cfg.critic_clip, &batch, i)?;
+        let (adv, critic_stats) = self.core.advantages_and_fit_critic(
+            &self.cfg.episodic,
+            self.cfg.critic_clip,
+            &batch,
+            i,
+        )?;
         let time_critic = secs(t_critic);
 
         // 4. Policy update: clipped surrogate, full batch.
@@ -165,4 +169,3 @@ impl BbrlPpo {
         self.core.import_state(r)
     }
 }
-

@@ -187,7 +187,8 @@ impl BbrlTrpl {
     /// Phase 1 of the next iteration: samples its episodes with the current policy and
     /// runs them on `env`. Leaves the learner unchanged.
     pub fn sample_batch(&self, env: &dyn EpisodicBatchEnv) -> Result<SampledBatch> {
-        self.core.sample_batch(env, self.cfg.episodic.number_samples)
+        self.core
+            .sample_batch(env, self.cfg.episodic.number_samples)
     }
 
     /// The rest of the iteration on a batch from [`Self::sample_batch`] of this learner
@@ -238,7 +239,8 @@ impl BbrlTrpl {
             let mut policy_loss = (ratio * a.clone()).mean().neg();
             if self.cfg.episodic.entropy_loss_penalty > 0.0 {
                 policy_loss = policy_loss
-                    - entropy_tensor(&proj.scale).mul_scalar(self.cfg.episodic.entropy_loss_penalty);
+                    - entropy_tensor(&proj.scale)
+                        .mul_scalar(self.cfg.episodic.entropy_loss_penalty);
             }
             let tr_loss = trust_region_loss(&proj_cfg, &dist, &proj).mul_scalar(alpha);
             let loss = policy_loss.clone() + tr_loss.clone();
@@ -382,4 +384,3 @@ pub fn bound_parts(
         _ => unreachable!("the projection keeps the parametrisation"),
     }
 }
-

@@ -5,8 +5,8 @@ mod common;
 
 use algos::metrics::names;
 use algos::{
-    AlgoConfig, BbrlPpoConfig, BbrlTrplConfig, EpisodicConfig, IterationRecord, PpoConfig, Task, Trainer,
-    TrainerOptions, VecSink,
+    AlgoConfig, BbrlPpoConfig, BbrlTrplConfig, EpisodicConfig, IterationRecord, PpoConfig, Task,
+    Trainer, TrainerOptions, VecSink,
 };
 use common::*;
 

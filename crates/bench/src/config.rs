@@ -200,8 +200,16 @@ impl Hyper {
         let critic = self.use_critic;
         let rows: [(&str, bool, bool); 18] = [
             // (row, set, acts)
-            ("eps_mean", self.eps_mean.is_some(), method == Method::BbrlTrpl),
-            ("eps_cov", self.eps_cov.is_some(), method == Method::BbrlTrpl),
+            (
+                "eps_mean",
+                self.eps_mean.is_some(),
+                method == Method::BbrlTrpl,
+            ),
+            (
+                "eps_cov",
+                self.eps_cov.is_some(),
+                method == Method::BbrlTrpl,
+            ),
             (
                 "trust_region_loss_weight",
                 self.trust_region_loss_weight.is_some(),
@@ -225,8 +233,16 @@ impl Hyper {
                 method != Method::Ppo,
             ),
             ("zero_basis", self.zero_basis.is_some(), !step_based),
-            ("zero_goal_basis", self.zero_goal_basis.is_some(), !step_based),
-            ("weight_scale", self.weight_scale.is_some(), method != Method::Ppo),
+            (
+                "zero_goal_basis",
+                self.zero_goal_basis.is_some(),
+                !step_based,
+            ),
+            (
+                "weight_scale",
+                self.weight_scale.is_some(),
+                method != Method::Ppo,
+            ),
             ("gae_lambda", self.gae_lambda.is_some(), step_based),
             ("discount", self.discount.is_some(), step_based),
             (

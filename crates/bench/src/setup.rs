@@ -292,13 +292,8 @@ mod tests {
             more.black_box.as_ref().unwrap().mp.basis_counts(),
             (basis + 2, zero, 0)
         );
-        let algorithm = algo_config(
-            exp.method,
-            &exp.hyper,
-            &envs::task_info(&task).unwrap(),
-            1,
-        )
-        .unwrap();
+        let algorithm =
+            algo_config(exp.method, &exp.hyper, &envs::task_info(&task).unwrap(), 1).unwrap();
         let Task::Episodic(env) = more.build(&algorithm, 1).unwrap() else {
             panic!("a black-box task")
         };
@@ -321,7 +316,9 @@ mod tests {
         let task = exp.tasks[0].task_for(exp.method);
         exp.hyper.basis_functions = Some(0);
         exp.hyper.zero_basis = Some(0);
-        let err = resolve_task(exp.method, &exp.hyper, &task).unwrap_err().to_string();
+        let err = resolve_task(exp.method, &exp.hyper, &task)
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("basis_functions = 0"), "{err}");
     }
 
@@ -335,13 +332,8 @@ mod tests {
         assert!(setup.black_box.is_none());
         let bb = column(2, "bbrl_trpl");
         let bb_task = bb.tasks[0].task_for(bb.method);
-        let algorithm = algo_config(
-            bb.method,
-            &bb.hyper,
-            &envs::task_info(&bb_task).unwrap(),
-            1,
-        )
-        .unwrap();
+        let algorithm =
+            algo_config(bb.method, &bb.hyper, &envs::task_info(&bb_task).unwrap(), 1).unwrap();
         assert!(setup.build(&algorithm, 1).is_err());
     }
 }

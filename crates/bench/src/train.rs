@@ -16,12 +16,12 @@ use serde::{Deserialize, Serialize};
 use crate::BenchError;
 use crate::config::{BudgetLevel, ExperimentConfig, TaskVariant};
 use crate::provenance::Provenance;
-use crate::setup::{TaskSetup, algo_config, resolve_task};
 use crate::report::{INTERACTIONS_KEY, SUCCESS_KEY};
 use crate::rundir::{
     self, CHECKPOINT_DIR, CONFIG_TOML, DONE_JSON, METRICS_CSV, METRICS_JSONL, MetricRecord,
     PROVENANCE_JSON, RUN_JSON, RunSpec, RunSummary,
 };
+use crate::setup::{TaskSetup, algo_config, resolve_task};
 
 /// Episodes of the final mean-policy evaluation.
 pub const EVAL_EPISODES: usize = 100;
@@ -393,7 +393,10 @@ fn check_resumed_config(dir: &Path, resolved: &ResolvedConfig) -> Result<(), Ben
     let value = |r: &ResolvedConfig| {
         let part = |v: Result<toml::Value, toml::ser::Error>| v.map_err(|e| corrupt(e.to_string()));
         let mut t = toml::map::Map::new();
-        t.insert("algorithm".into(), part(toml::Value::try_from(&r.algorithm))?);
+        t.insert(
+            "algorithm".into(),
+            part(toml::Value::try_from(&r.algorithm))?,
+        );
         t.insert("task".into(), part(toml::Value::try_from(&r.task))?);
         Ok::<_, BenchError>(toml::Value::Table(t))
     };
@@ -431,7 +434,8 @@ fn differing_paths(
             differing_paths(x.get(k), y.get(k), sub, out);
         }
     } else if a != b {
-        let show = |v: Option<&toml::Value>| v.map_or_else(|| "absent".to_string(), |v| v.to_string());
+        let show =
+            |v: Option<&toml::Value>| v.map_or_else(|| "absent".to_string(), |v| v.to_string());
         out.push((path, show(a), show(b)));
     }
 }
@@ -618,7 +622,11 @@ mod tests {
         let err = train(&request(other, 2, 1)).unwrap_err();
         match &err {
             BenchError::ResumeMismatch { rows, detail, .. } => {
-                assert_eq!(rows, &["task.black_box.mp.weight_scale".to_string()], "{err}");
+                assert_eq!(
+                    rows,
+                    &["task.black_box.mp.weight_scale".to_string()],
+                    "{err}"
+                );
                 assert!(detail.contains("1.0") && detail.contains("10.0"), "{err}");
             }
             e => panic!("expected a mismatch, got {e}"),

@@ -278,25 +278,24 @@ fn black_box_episodes_with_zero_weights_hold_the_hand_and_replay() {
     );
 }
 
+/// The black-box form's primitive: the paper's ProMP with weight scale 1; the one knob
+/// for another scale is the primitive's own `weight_scale` (a config file's old
+/// `weights_scale` key of the task is refused by name).
 #[test]
-fn the_weight_scale_option_reaches_the_primitive() {
-    let c = MetaWorldConfig {
-        weights_scale: 10.0,
-        ..MetaWorldConfig::new(MetaWorldTask::Push)
-    };
+fn the_black_box_primitive_has_one_weight_scale_knob() {
+    let c = MetaWorldConfig::new(MetaWorldTask::Push);
     match MetaWorld::default_black_box(&c).mp {
         movprim::MpConfig::Promp(p) => {
-            assert_eq!(p.weights_scale, 10.0);
+            assert_eq!(p.weight_scale, 1.0);
             assert_eq!((p.num_basis, p.num_basis_zero_start), (5, 1));
             assert!((p.duration - 6.25).abs() < 1e-12);
         }
         other => panic!("not a ProMP: {other:?}"),
     }
-    let bad = MetaWorldConfig {
-        weights_scale: 0.0,
-        ..c
-    };
-    assert!(MetaWorld::new(&bad, 0).is_err());
+    let err = serde_json::from_str::<MetaWorldConfig>(r#"{"task": "push", "weights_scale": 10}"#)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("weights_scale"), "{err}");
 }
 
 #[test]

@@ -34,11 +34,11 @@
 
 use rayon::prelude::*;
 
+use crate::TrplError;
 use crate::config::{ProjectionConfig, ProjectionKind};
 use crate::divergence::{cov_part_diag, kl_cov_part_diag, mean_part_diag};
 use crate::kl_solver;
 use crate::numeric::Real;
-use crate::TrplError;
 
 /// Relative slack of the activity test: a part `p` counts as inside the trust region when
 /// `p ≤ ε (1 + ACTIVE_REL_TOL)`. Without it, a projected input (whose part equals ε up to
@@ -899,4 +899,3 @@ impl ProjectionStats {
         }
     }
 }
-

@@ -4,14 +4,12 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
+use super::data::{INTERACTIONS_KEY, RETURN_KEY, RunMetrics, RunState, SUCCESS_KEY};
 use crate::BenchError;
 use crate::config::Method;
-use crate::plot::{
-    CURVE_BINS, Curve, CurveRow, binned_curve, plot_curves,
-};
+use crate::plot::{CURVE_BINS, Curve, CurveRow, binned_curve, plot_curves};
 use crate::rundir::MetricRecord;
 use crate::stats::Bootstrap;
-use super::data::{RETURN_KEY, RunMetrics, RunState, SUCCESS_KEY, INTERACTIONS_KEY};
 
 /// Writes `curves.png` and `curves.svg` into `out`: success rate (top row) and mean
 /// return (bottom row) of the sampled episodes, binned (see [`curves_of`]).

@@ -3,14 +3,12 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
+use super::data::{ReportInput, RunState, labels_in_order};
+use super::summary::{RowSummary, TableSummary, judge, sci, seeds_text};
 use crate::claims::{Measure, table_claims};
 use crate::config::BudgetLevel;
 use crate::plot::CURVE_BINS;
-use crate::stats::{
-    BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, MIN_SEEDS_FOR_IMPROVEMENT, RowStats,
-};
-use super::data::{ReportInput, RunState, labels_in_order};
-use super::summary::{RowSummary, TableSummary, sci, seeds_text, judge};
+use crate::stats::{BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, MIN_SEEDS_FOR_IMPROVEMENT, RowStats};
 
 /// The Markdown report.
 pub fn report_markdown(input: &ReportInput<'_>) -> String {

@@ -67,8 +67,8 @@ mod tests {
     use super::*;
     use crate::config::{BudgetLevel, Method};
     use crate::plot::{CURVE_BINS, MethodAggregate};
-    use crate::rundir::{DONE_JSON, MetricRecord, RunSpec, RunSummary};
     use crate::plot::{Layout, Rect, curve_figure};
+    use crate::rundir::{DONE_JSON, MetricRecord, RunSpec, RunSummary};
     use crate::rundir::{RUN_JSON, write_json, write_metrics};
 
     fn spec(label: &str, method: Method, seed: u64) -> RunSpec {

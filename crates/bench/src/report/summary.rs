@@ -1,16 +1,12 @@
 //! The numbers of a report: per-row statistics over seeds, the aggregate over tasks, and
 //! the verdict on each of the paper's claims.
 
-
+use super::data::{PROFILE_STEPS, RunState, labels_in_order, methods_in_order};
 use crate::claims::{Check, Claim, Measure};
 use crate::config::Method;
 use crate::plot::MethodAggregate;
 use crate::rundir::RunSummary;
-use crate::stats::{
-    Bootstrap, Interval, MIN_SEEDS_FOR_IMPROVEMENT, RowStats,
-    mean,
-};
-use super::data::{PROFILE_STEPS, RunState, labels_in_order, methods_in_order};
+use crate::stats::{Bootstrap, Interval, MIN_SEEDS_FOR_IMPROVEMENT, RowStats, mean};
 
 /// One report row: a task variant × method over its seeds.
 #[derive(Clone, Debug, PartialEq)]

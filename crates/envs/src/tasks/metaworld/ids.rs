@@ -1,7 +1,7 @@
 //! The element ids a Meta-World task's model is resolved to once, at construction: the
 //! Sawyer base's bodies, sites and joints, and the task's object, fixture and extras.
 
-use super::tasks::{MetaWorldTask, PosSource, QuatSource, TaskSpec};
+use super::types::{MetaWorldTask, PosSource, QuatSource, TaskSpec};
 use crate::EnvError;
 use crate::sim::Sim;
 

@@ -36,6 +36,7 @@ mod ids;
 pub mod reward;
 pub mod shaping;
 pub mod tasks;
+pub mod types;
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
@@ -165,11 +166,9 @@ pub fn mat_to_quat_xyzw(m: &[f64; 9]) -> [f64; 4] {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MetaWorldConfig {
-    /// Which task.
+    /// Which task. (The black-box form's weight scale is the primitive's own
+    /// `weight_scale`, in the black-box settings; Table 3's rows set it.)
     pub task: MetaWorldTask,
-    /// The ProMP's weight scale in the black-box form: 1 (the paper-era code, default)
-    /// or 10 (later code).
-    pub weights_scale: f64,
 }
 
 impl Default for MetaWorldConfig {
@@ -181,10 +180,7 @@ impl Default for MetaWorldConfig {
 impl MetaWorldConfig {
     /// The default configuration of a task.
     pub fn new(task: MetaWorldTask) -> Self {
-        Self {
-            task,
-            weights_scale: 1.0,
-        }
+        Self { task }
     }
 }
 
@@ -486,11 +482,6 @@ impl Env for MetaWorld {
     type Info = MetaWorldInfo;
 
     fn new(config: &MetaWorldConfig, seed: u64) -> Result<Self, EnvError> {
-        if !(config.weights_scale.is_finite() && config.weights_scale > 0.0) {
-            return Err(EnvError::InvalidConfig {
-                what: format!("meta-world weights scale {}", config.weights_scale),
-            });
-        }
         let task = config.task;
         let tspec = task.spec();
         let model = load_fixed_model(tspec.model_file)?;
@@ -928,22 +919,18 @@ impl Env for MetaWorld {
 impl EpisodicTask for MetaWorld {
     /// ProMP over the mocap position in centimetres and the gripper: 5 learned + 1
     /// zero-start basis functions per degree of freedom (20 parameters), bandwidth 3,
-    /// linear phase, duration 6.25 s, the configured weight scale (1 by default). The PD
+    /// linear phase, duration 6.25 s, weight scale 1 (Table 3's rows set 10). The PD
     /// gains are not used (the controller is the end-effector delta of [`track`]).
     ///
     /// [`track`]: EpisodicTask::track
-    fn default_black_box(config: &MetaWorldConfig) -> BlackBoxConfig {
+    fn default_black_box(_config: &MetaWorldConfig) -> BlackBoxConfig {
         let dt = FRAME_SKIP as f64 * TIMESTEP;
-        let bb = BlackBoxConfig::zero_start_promp(
+        BlackBoxConfig::zero_start_promp(
             ACT_DIM,
             MAX_STEPS,
             dt,
             PdGains::uniform(ACT_DIM, 1.0, 0.0),
-        );
-        BlackBoxConfig {
-            mp: bb.mp.with_weights_scale(config.weights_scale),
-            ..bb
-        }
+        )
     }
 
     /// The step-based form's controller (for NDP): the end-effector delta with gain 1 per

@@ -6,7 +6,7 @@ use super::reward::{
     CagingDensity, CagingParams, CagingState, Sigmoid, gripper_caging_reward, hamacher_product,
     tolerance,
 };
-use super::tasks::{MwEpisode, MwState};
+use super::types::{MwEpisode, MwState};
 use crate::math::dist3;
 
 pub(crate) fn add3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {

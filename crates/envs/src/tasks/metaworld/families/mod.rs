@@ -19,11 +19,9 @@ pub mod sticks;
 pub mod sweep_soccer;
 pub mod windows;
 
-use super::tasks::{MetaWorldTask, MwEpisode, MwEval, MwState, TaskSpec};
-
 #[cfg(test)]
 mod routing_tests {
-    use super::*;
+    use crate::tasks::metaworld::types::MetaWorldTask;
 
     #[test]
     fn every_task_has_one_family_that_lists_it() {
@@ -41,24 +39,14 @@ mod routing_tests {
     }
 }
 
-/// What a family of Meta-World tasks provides for each of its tasks.
-pub trait Family: Sync {
-    /// The family's tasks, in [`MetaWorldTask::ALL`] order.
-    fn tasks(&self) -> &'static [MetaWorldTask];
-    /// The constant description of one of the family's tasks.
-    fn spec(&self, task: MetaWorldTask) -> TaskSpec;
-    /// The reward and success of one of the family's tasks at state `s` of episode `e`.
-    fn evaluate(&self, task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval;
-}
-
 /// What every family file reads: the shared shaping, the reward helpers, the task types.
 mod prelude {
-    pub(super) use super::Family;
     pub(super) use crate::assets::model_files;
     pub(super) use crate::math::dist3;
     pub(super) use crate::tasks::metaworld::reward::*;
     pub(super) use crate::tasks::metaworld::shaping::*;
-    pub(super) use crate::tasks::metaworld::tasks::{
+    pub(super) use crate::tasks::metaworld::types::Family;
+    pub(super) use crate::tasks::metaworld::types::{
         FAUCET_HAND_LOW, HAND_HIGH, HAND_MID_F32, HAND_NEAR_F32, MetaWorldTask, MwEpisode, MwEval,
         MwState, PosSource, QuatSource, TaskSpec, WALL_PUCK_GOAL_AIR_HIGH, WALL_PUCK_GOAL_AIR_LOW,
         base_spec,
@@ -68,7 +56,7 @@ mod prelude {
 /// The reward tests' shared values.
 #[cfg(test)]
 pub(crate) mod test_util {
-    use crate::tasks::metaworld::tasks::MwEpisode;
+    use crate::tasks::metaworld::types::MwEpisode;
 
     pub(crate) const TOL: f64 = 1e-12;
 
@@ -95,3 +83,5 @@ pub(crate) mod test_util {
         (-0.5 * d * d * (-2.0 * 0.1f64.ln())).exp()
     }
 }
+
+pub use super::types::Family;

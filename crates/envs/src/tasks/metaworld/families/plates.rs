@@ -141,7 +141,15 @@ pub fn plate_slide_other(s: &MwState, e: &MwEpisode) -> MwEval {
 mod tests {
     use super::*;
     use crate::tasks::metaworld::families::test_util::{episode, lt};
-    use crate::tasks::metaworld::tasks::evaluate;
+
+    /// The task's reward and success through its family, as the environment asks.
+    fn evaluate(
+        task: crate::tasks::metaworld::types::MetaWorldTask,
+        s: &crate::tasks::metaworld::types::MwState,
+        e: &crate::tasks::metaworld::types::MwEpisode,
+    ) -> crate::tasks::metaworld::types::MwEval {
+        task.family().evaluate(task, s, e)
+    }
 
     #[test]
     fn plate_slide_reward_matches_hand_values() {
