@@ -371,10 +371,10 @@ pub fn file_edges(root_file: &Path, base: &Path) -> Result<BTreeSet<(String, Str
         };
         collector.visit_file(&fm.ast);
         for path in collector.out {
-            if let Some(j) = krate.resolve(&path, 0) {
-                if j != i {
-                    edges.insert((rel(i), rel(j)));
-                }
+            if let Some(j) = krate.resolve(&path, 0)
+                && j != i
+            {
+                edges.insert((rel(i), rel(j)));
             }
         }
     }

@@ -33,6 +33,7 @@ fn bbrl_trpl_learns_to_reach() {
         epsilon_mean: 0.1,
         epsilon_cov: 0.01,
         trust_region_loss_weight: 10.0,
+        ..BbrlTrplConfig::default()
     };
     let mut trainer = Trainer::new(
         AlgoConfig::BbrlTrpl(config),
