@@ -187,3 +187,41 @@ fn the_table2_reading_variants_change_only_their_row() {
         &|c| c.hyper.number_samples = 160_000,
     );
 }
+
+/// Every row either acts or is refused: a row the method does not read (here PPO's
+/// `ratio_clip` in a BBRL-TRPL file, a critic row without a critic, a movement-primitive
+/// row in a PPO file) is a load error naming the row, and PPO cannot be told to drop its
+/// critic.
+#[test]
+fn a_row_the_method_does_not_read_is_refused_by_name() {
+    let read = |table: u8, method: &str| {
+        let path = workspace_root().join(format!("configs/table{table}/{method}.toml"));
+        std::fs::read_to_string(path).unwrap()
+    };
+    let trpl = read(2, "bbrl_trpl");
+    let with_clip = trpl.replace("[hyper]\n", "[hyper]\nratio_clip = 0.2\n");
+    assert_ne!(with_clip, trpl, "the file has a [hyper] table");
+    let err = ExperimentConfig::parse(&with_clip).unwrap_err();
+    assert!(
+        err.contains("hyper.ratio_clip") && err.contains("BBRL-TRPL"),
+        "{err}"
+    );
+
+    let table1 = read(1, "bbrl_trpl");
+    assert!(
+        table1.contains("use_critic = false"),
+        "Table 1's BBRL-TRPL has no critic"
+    );
+    let with_critic_row = table1.replace("[hyper]\n", "[hyper]\nlr_critic = 0.001\n");
+    let err = ExperimentConfig::parse(&with_critic_row).unwrap_err();
+    assert!(err.contains("hyper.lr_critic"), "{err}");
+
+    let ppo = read(2, "ppo");
+    let with_basis = ppo.replace("[hyper]\n", "[hyper]\nbasis_functions = 5\n");
+    let err = ExperimentConfig::parse(&with_basis).unwrap_err();
+    assert!(err.contains("hyper.basis_functions"), "{err}");
+    let no_critic = ppo.replace("use_critic = true", "use_critic = false");
+    assert_ne!(no_critic, ppo);
+    let err = ExperimentConfig::parse(&no_critic).unwrap_err();
+    assert!(err.contains("use_critic"), "{err}");
+}

@@ -197,7 +197,8 @@ impl Hyper {
     /// is refused. The critic's rows act only when a critic is learned.
     pub fn idle_rows(&self, method: Method) -> Vec<&'static str> {
         let step_based = !method.is_black_box();
-        let critic = self.use_critic;
+        // PPO and NDP always learn a critic (a `use_critic = false` there is refused).
+        let critic = self.use_critic || step_based;
         let rows: [(&str, bool, bool); 18] = [
             // (row, set, acts)
             (
