@@ -155,16 +155,8 @@ pub fn button_press_topdown(s: &MwState, e: &MwEpisode, closed: f64) -> MwEval {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::tasks::metaworld::families::test_util::evaluate;
     use crate::tasks::metaworld::families::test_util::{TOL, episode, lt};
-
-    /// The task's reward and success through its family, as the environment asks.
-    fn evaluate(
-        task: crate::tasks::metaworld::types::MetaWorldTask,
-        s: &crate::tasks::metaworld::types::MwState,
-        e: &crate::tasks::metaworld::types::MwEpisode,
-    ) -> crate::tasks::metaworld::types::MwEval {
-        task.family().evaluate(task, s, e)
-    }
 
     #[test]
     fn button_press_pays_the_press_only_near_the_button() {

@@ -107,16 +107,8 @@ pub fn coffee_push_pull(s: &MwState, e: &MwEpisode) -> MwEval {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::tasks::metaworld::families::test_util::evaluate;
     use crate::tasks::metaworld::families::test_util::{episode, lt};
-
-    /// The task's reward and success through its family, as the environment asks.
-    fn evaluate(
-        task: crate::tasks::metaworld::types::MetaWorldTask,
-        s: &crate::tasks::metaworld::types::MwState,
-        e: &crate::tasks::metaworld::types::MwEpisode,
-    ) -> crate::tasks::metaworld::types::MwEval {
-        task.family().evaluate(task, s, e)
-    }
 
     #[test]
     fn coffee_button_presses_against_its_three_cm_travel() {

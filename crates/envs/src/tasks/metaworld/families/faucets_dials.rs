@@ -145,16 +145,8 @@ pub fn faucet(s: &MwState, e: &MwEpisode, offset: [f64; 3]) -> MwEval {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::tasks::metaworld::families::test_util::evaluate;
     use crate::tasks::metaworld::families::test_util::{TOL, episode, gauss, lt};
-
-    /// The task's reward and success through its family, as the environment asks.
-    fn evaluate(
-        task: crate::tasks::metaworld::types::MetaWorldTask,
-        s: &crate::tasks::metaworld::types::MwState,
-        e: &crate::tasks::metaworld::types::MwEpisode,
-    ) -> crate::tasks::metaworld::types::MwEval {
-        task.family().evaluate(task, s, e)
-    }
 
     #[test]
     fn faucet_rewards_match_hand_values() {

@@ -56,7 +56,12 @@ mod prelude {
 /// The reward tests' shared values.
 #[cfg(test)]
 pub(crate) mod test_util {
-    use crate::tasks::metaworld::types::MwEpisode;
+    use crate::tasks::metaworld::types::{MetaWorldTask, MwEpisode, MwEval, MwState};
+
+    /// The task's reward and success through its family, as the environment asks.
+    pub(crate) fn evaluate(task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
+        task.family().evaluate(task, s, e)
+    }
 
     pub(crate) const TOL: f64 = 1e-12;
 

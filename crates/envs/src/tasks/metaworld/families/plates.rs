@@ -140,16 +140,8 @@ pub fn plate_slide_other(s: &MwState, e: &MwEpisode) -> MwEval {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::tasks::metaworld::families::test_util::evaluate;
     use crate::tasks::metaworld::families::test_util::{episode, lt};
-
-    /// The task's reward and success through its family, as the environment asks.
-    fn evaluate(
-        task: crate::tasks::metaworld::types::MetaWorldTask,
-        s: &crate::tasks::metaworld::types::MwState,
-        e: &crate::tasks::metaworld::types::MwEpisode,
-    ) -> crate::tasks::metaworld::types::MwEval {
-        task.family().evaluate(task, s, e)
-    }
 
     #[test]
     fn plate_slide_reward_matches_hand_values() {
