@@ -10,7 +10,8 @@
 # each step, every finished run directory is copied, without its checkpoint/ folder, to
 # docs/results/runs/<results folder>/tableN/runs/... and committed (only those paths), so
 # `bbrl report tableN --results docs/results/runs/<results folder> ...` can rewrite the
-# reports from committed files alone.
+# reports from committed files alone. On a new machine, the committed finished runs are
+# copied back into the results folder first, so they are not run again.
 set -uo pipefail
 cd "$(git rev-parse --show-toplevel)"
 
@@ -22,6 +23,7 @@ STEPS=(
   "results-weight-scale-1-initial-std-10|table3|--configs configs/variants/weight-scale-1-initial-std-10 --budget paper --seeds 1 --methods bbrl_trpl --tasks reach"
   "results|table3|--budget paper --seeds 1 --methods bbrl_trpl --tasks door-open,pick-place,peg-insert-side"
   "results|table1|--budget paper --seeds 3 --methods bbrl_trpl,bbrl_ppo"
+  "results|table3|--budget paper --seeds 3 --methods bbrl_trpl --tasks pick-place"
   "results|table3|--budget paper --seeds 1 --methods bbrl_trpl --tasks reach,push,drawer-close,button-press,window-open"
   "results|table2|--budget short --seeds 1 --methods bbrl_trpl --tasks box_pushing_temporal_sparse,box_pushing_temporal_spatial_sparse"
 )
@@ -55,8 +57,26 @@ export_runs() {
   fi
 }
 
+# Copies committed finished runs back into a results folder where that folder lacks them
+# (a fresh clone), so `reproduce` counts them as done instead of running them again.
+import_runs() {
+  local results=$1 table=$2
+  local src="docs/results/runs/$results/$table/runs" dst="$results/$table/runs"
+  [[ -d "$src" ]] || return 0
+  local done_file run rel
+  while IFS= read -r done_file; do
+    run=$(dirname "$done_file")
+    rel=${run#"$src"/}
+    [[ -f "$dst/$rel/done.json" ]] && continue
+    mkdir -p "$dst/$rel"
+    cp -p "$run"/* "$dst/$rel/"
+    echo "campaign: imported the committed finished run $dst/$rel"
+  done < <(find "$src" -name done.json | sort)
+}
+
 for line in "${STEPS[@]}"; do
   IFS='|' read -r results table opts <<<"$line"
+  import_runs "$results" "$table"
   echo "campaign: $(date -u +%FT%TZ) start: $results $table $opts"
   # shellcheck disable=SC2086
   "$BBRL" reproduce "$table" $opts --results "$results" --jobs 1 \
