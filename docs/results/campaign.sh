@@ -6,8 +6,9 @@
 #
 # Each step is one `bbrl reproduce` command with its own results folder. `reproduce`
 # skips finished runs (done.json) and resumes the others from their checkpoints, so the
-# script can be stopped at any moment and started again, on another machine too. After
-# each step, every finished run directory is copied, without its checkpoint/ folder, to
+# script can be stopped at any moment and started again, on another machine too. Every
+# five minutes and after each step, every finished run directory is copied, without its
+# checkpoint/ folder, to
 # docs/results/runs/<results folder>/tableN/runs/... and committed (only those paths), so
 # `bbrl report tableN --results docs/results/runs/<results folder> ...` can rewrite the
 # reports from committed files alone. On a new machine, the committed finished runs are
@@ -78,9 +79,14 @@ for line in "${STEPS[@]}"; do
   IFS='|' read -r results table opts <<<"$line"
   import_runs "$results" "$table"
   echo "campaign: $(date -u +%FT%TZ) start: $results $table $opts"
+  # Each run is committed within minutes of finishing, not only at the end of its step.
+  ( while sleep 300; do export_runs "$results" "$table"; done ) &
+  exporter=$!
   # shellcheck disable=SC2086
   "$BBRL" reproduce "$table" $opts --results "$results" --jobs 1 \
     || echo "campaign: $(date -u +%FT%TZ) step failed or incomplete: $results $table"
+  kill "$exporter" 2>/dev/null
+  wait "$exporter" 2>/dev/null
   export_runs "$results" "$table"
   echo "campaign: $(date -u +%FT%TZ) end: $results $table"
 done
