@@ -340,8 +340,22 @@ fn fitted_range(fixed: Option<(f64, f64)>, values: impl Iterator<Item = f64>) ->
     (lo - m, hi + m)
 }
 
-/// The learning-curve figure: one row per [`CurveRow`], one column per label; the x
-/// axis of a panel runs from 0 to its largest interactions (+2 %).
+/// Columns of a curve figure with `labels` panels per quantity: all of them up to four;
+/// beyond that four or three when they divide the count, so that each quantity's panels
+/// fill whole grid rows (Meta-World's eight tasks: two rows of four); else all in one row.
+pub fn curve_columns(labels: usize) -> usize {
+    match labels {
+        0 => 1,
+        n if n <= 4 => n,
+        n if n % 4 == 0 => 4,
+        n if n % 3 == 0 => 3,
+        n => n,
+    }
+}
+
+/// The learning-curve figure: the panels of each [`CurveRow`] in whole grid rows of
+/// [`curve_columns`], one panel per label (captioned "no runs" where it has none); the
+/// x axis of a panel runs from 0 to its largest interactions (+2 %).
 pub fn curve_figure(title: &str, labels: &[String], rows: &[CurveRow]) -> Figure {
     let mut legend: Vec<String> = Vec::new();
     for c in rows.iter().flat_map(|r| &r.curves) {
@@ -371,8 +385,13 @@ pub fn curve_figure(title: &str, labels: &[String], rows: &[CurveRow]) -> Figure
                 .filter(|x| x.is_finite())
                 .fold(0.0f64, f64::max);
             let x_max = if x_max > 0.0 { x_max * 1.02 } else { 1.0 };
+            let caption = if mine.is_empty() {
+                format!("{label} (no runs)")
+            } else {
+                label.clone()
+            };
             panels.push(Panel {
-                caption: label.clone(),
+                caption,
                 x_desc: "environment interactions".into(),
                 y_desc: row.y_desc.into(),
                 x_range: (0.0, x_max),
@@ -392,7 +411,7 @@ pub fn curve_figure(title: &str, labels: &[String], rows: &[CurveRow]) -> Figure
     Figure {
         title: title.to_string(),
         legend,
-        cols: labels.len().max(1),
+        cols: curve_columns(labels.len()),
         panels,
     }
 }

@@ -453,4 +453,35 @@ mod tests {
         assert!(layout.title.contains(&drawn.title));
         std::fs::remove_dir_all(&dir).unwrap();
     }
+
+    #[test]
+    fn eight_tasks_fill_two_grid_rows_per_quantity_and_empty_panels_say_so() {
+        let runs = noisy_runs();
+        let labels: Vec<String> = [
+            "reach", "push", "window-open", "a", "b", "c", "d", "e",
+        ]
+        .map(String::from)
+        .to_vec();
+        let rows = curve_rows(&runs);
+        let figure = curve_figure("Meta-World ML1", &labels, &rows);
+        assert_eq!(figure.cols, 4);
+        assert_eq!(figure.panels.len(), 16);
+        let layout = Layout::of(&figure);
+        assert_eq!(layout.size.0, 4 * 480);
+        // Success panels first (rows 1-2, axes [0, 1]), then the return panels.
+        for (k, panel) in figure.panels.iter().enumerate() {
+            assert_eq!(panel.y_range == (0.0, 1.0), k < 8, "{}", panel.caption);
+            let label = &labels[k % 8];
+            if k % 8 < 3 {
+                assert_eq!(&panel.caption, label);
+                assert!(!panel.series.is_empty());
+            } else {
+                assert_eq!(panel.caption, format!("{label} (no runs)"));
+                assert!(panel.series.is_empty());
+            }
+        }
+        for (n, cols) in [(1, 1), (2, 2), (3, 3), (4, 4), (5, 5), (6, 3), (8, 4), (12, 4)] {
+            assert_eq!(crate::plot::curve_columns(n), cols, "{n} labels");
+        }
+    }
 }
