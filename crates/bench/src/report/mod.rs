@@ -457,11 +457,9 @@ mod tests {
     #[test]
     fn eight_tasks_fill_two_grid_rows_per_quantity_and_empty_panels_say_so() {
         let runs = noisy_runs();
-        let labels: Vec<String> = [
-            "reach", "push", "window-open", "a", "b", "c", "d", "e",
-        ]
-        .map(String::from)
-        .to_vec();
+        let labels: Vec<String> = ["reach", "push", "window-open", "a", "b", "c", "d", "e"]
+            .map(String::from)
+            .to_vec();
         let rows = curve_rows(&runs);
         let figure = curve_figure("Meta-World ML1", &labels, &rows);
         assert_eq!(figure.cols, 4);
@@ -480,7 +478,16 @@ mod tests {
                 assert!(panel.series.is_empty());
             }
         }
-        for (n, cols) in [(1, 1), (2, 2), (3, 3), (4, 4), (5, 5), (6, 3), (8, 4), (12, 4)] {
+        for (n, cols) in [
+            (1, 1),
+            (2, 2),
+            (3, 3),
+            (4, 4),
+            (5, 5),
+            (6, 3),
+            (8, 4),
+            (12, 4),
+        ] {
             assert_eq!(crate::plot::curve_columns(n), cols, "{n} labels");
         }
     }
