@@ -22,8 +22,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+use bbrl_tests::runs::{metrics_without_times, summary_without_time};
 use bbrl_tests::workspace_root;
-use serde_json::Value;
 
 const BBRL: &str = env!("CARGO_BIN_EXE_bbrl-e2e");
 /// Iterations of the run (one checkpoint after each).
@@ -133,20 +133,15 @@ fn sigkill(child: &mut Child) {
 
 /// A run's per-iteration metrics without the timing ones, by iteration; every value as
 /// its bit pattern.
-fn metrics_without_times(dir: &Path) -> Vec<(u64, BTreeMap<String, u64>)> {
-    let body = fs::read_to_string(dir.join("metrics.jsonl")).unwrap();
-    assert!(body.ends_with('\n'), "{}: torn last line", dir.display());
-    body.lines()
-        .map(|l| {
-            let v: Value = serde_json::from_str(l).unwrap();
-            let values = v["values"]
-                .as_object()
-                .unwrap()
-                .iter()
-                .filter(|(k, _)| !k.starts_with("time/"))
-                .map(|(k, v)| (k.clone(), v.as_f64().unwrap().to_bits()))
+fn metrics_bits_without_times(dir: &Path) -> Vec<(u64, BTreeMap<String, u64>)> {
+    metrics_without_times(dir)
+        .into_iter()
+        .map(|(iteration, values)| {
+            let bits = values
+                .into_iter()
+                .map(|(k, v)| (k, v.as_f64().unwrap().to_bits()))
                 .collect();
-            (v["iteration"].as_u64().unwrap(), values)
+            (iteration, bits)
         })
         .collect()
 }
@@ -161,14 +156,6 @@ fn csv_without_times(dir: &Path) -> Vec<Vec<String>> {
     rows.iter()
         .map(|r| keep.iter().map(|&i| r[i].to_string()).collect())
         .collect()
-}
-
-/// `done.json` without the wall time.
-fn summary_without_time(dir: &Path) -> Value {
-    let mut v: Value = serde_json::from_str(&fs::read_to_string(dir.join("done.json")).unwrap())
-        .expect("done.json parses");
-    v.as_object_mut().unwrap().remove("wall_time_s");
-    v
 }
 
 /// One interrupted invocation.
@@ -342,8 +329,8 @@ fn a_run_killed_at_random_moments_ends_as_an_uninterrupted_one() {
     assert!(out.status.success(), "{}", text(&out));
 
     let (a, b) = (
-        metrics_without_times(&reference),
-        metrics_without_times(&killed),
+        metrics_bits_without_times(&reference),
+        metrics_bits_without_times(&killed),
     );
     assert_eq!(a.len() as u64, ITERATIONS);
     assert!(a.iter().map(|(i, _)| *i).eq(1..=ITERATIONS));

@@ -3,6 +3,7 @@
 use serde_json::Value;
 
 pub mod modgraph;
+pub mod runs;
 
 /// The layer of each library crate: a crate may depend only on crates of a lower layer.
 pub const LAYERS: &[(&str, u32)] = &[

@@ -1,12 +1,15 @@
 //! End to end: `bbrl reproduce table2 --budget smoke` produces the report, the plots and
 //! the metrics with all twelve rows (three rewards × PPO, NDP, BBRL-PPO, BBRL-TRPL);
 //! killing it part-way and running it again finishes without redoing the runs that had
-//! finished.
+//! finished. The runs' metrics (timing aside) equal the golden values in
+//! `tests/golden/`, taken from an earlier build, so a refactor that changes behaviour
+//! fails here; so does Table 3's smoke run of pick-place (its four methods).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+use bbrl_tests::runs::{check_golden, finished_runs};
 use bbrl_tests::workspace_root;
 
 const BBRL: &str = env!("CARGO_BIN_EXE_bbrl-e2e");
@@ -35,10 +38,14 @@ fn done_files(results: &Path) -> Vec<PathBuf> {
 }
 
 fn reproduce(results: &Path) -> Command {
+    reproduce_table(results, "table2", &[])
+}
+
+fn reproduce_table(results: &Path, table: &str, extra: &[&str]) -> Command {
     let mut cmd = Command::new(BBRL);
     cmd.args([
         "reproduce",
-        "table2",
+        table,
         "--budget",
         "smoke",
         "--seeds",
@@ -46,6 +53,7 @@ fn reproduce(results: &Path) -> Command {
         "--jobs",
         "2",
     ])
+    .args(extra)
     .arg("--configs")
     .arg(workspace_root().join("configs"))
     .arg("--results")
@@ -132,4 +140,37 @@ fn smoke_reproduction_survives_a_kill_and_reports_twelve_rows() {
     let csv = std::fs::read_to_string(table.join("metrics.csv")).unwrap();
     // Three smoke iterations per run.
     assert_eq!(csv.lines().count(), 1 + RUNS * 3, "{csv}");
+
+    // The same behaviour as the build the golden values were taken from, the kill and
+    // resume above included.
+    assert_eq!(finished_runs(&table).len(), RUNS);
+    check_golden(&table, "table2-smoke.json");
+}
+
+#[test]
+fn table3_smoke_runs_of_pick_place_keep_their_golden_metrics() {
+    let results = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("reproduce-smoke-table3");
+    let _ = std::fs::remove_dir_all(&results);
+    let out = reproduce_table(&results, "table3", &["--tasks", "pick-place"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "reproduce failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = results.join("table3");
+    // Step-based and black-box pick-place, each method once.
+    let runs: Vec<String> = finished_runs(&table).into_keys().collect();
+    assert_eq!(
+        runs,
+        [
+            "metaworld_pick_place/ndp/seed_0",
+            "metaworld_pick_place/ppo/seed_0",
+            "metaworld_pick_place_bb/bbrl_ppo/seed_0",
+            "metaworld_pick_place_bb/bbrl_trpl/seed_0",
+        ]
+    );
+    check_golden(&table, "table3-smoke-pick-place.json");
 }

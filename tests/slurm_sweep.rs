@@ -11,13 +11,13 @@
 //!
 //! SLURM missing is a failure, not a skip: `.ci/run` installs it.
 
-use std::collections::BTreeMap;
 use std::io::Write;
 use std::os::unix::fs::OpenOptionsExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+use bbrl_tests::runs::{metrics_without_times, summary_without_time};
 use bbrl_tests::workspace_root;
 use serde_json::Value;
 
@@ -303,31 +303,6 @@ fn sweep_runs() -> Vec<(&'static str, &'static str)> {
 fn read_json(path: &Path) -> Value {
     let body = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     serde_json::from_str(&body).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
-
-/// A run's per-iteration metrics without the timing ones (`time/*`), by iteration.
-fn metrics_without_times(dir: &Path) -> Vec<(u64, BTreeMap<String, Value>)> {
-    let body = std::fs::read_to_string(dir.join("metrics.jsonl")).unwrap();
-    body.lines()
-        .map(|l| {
-            let v: Value = serde_json::from_str(l).unwrap();
-            let values = v["values"]
-                .as_object()
-                .unwrap()
-                .iter()
-                .filter(|(k, _)| !k.starts_with("time/"))
-                .map(|(k, v)| (k.clone(), v.clone()))
-                .collect();
-            (v["iteration"].as_u64().unwrap(), values)
-        })
-        .collect()
-}
-
-/// The final summary without the wall time.
-fn summary_without_time(dir: &Path) -> Value {
-    let mut v = read_json(&dir.join("done.json"));
-    v.as_object_mut().unwrap().remove("wall_time_s");
-    v
 }
 
 /// The combined `metrics.csv` of a table with the timing columns removed.
