@@ -6,8 +6,13 @@
 //! change it. A change of any task's behaviour changes its hash.
 
 use envs::Env;
+use envs::tasks::metaworld::families::{
+    assembly::NutReadings, doors::DoorReadings, hammer_lever::JointReading, pegs::PegReadings,
+    sticks::StickReadings,
+};
 use envs::tasks::metaworld::{
-    ACT_DIM, MetaWorld, MetaWorldConfig, MetaWorldTask, MwEpisode, MwEval, MwState, OBS_DIM, tasks,
+    ACT_DIM, EXTRA_DIM, MetaWorld, MetaWorldConfig, MetaWorldTask, MwEpisode, MwEval, MwState,
+    OBS_DIM, tasks,
 };
 
 /// Seeds of the episodes per task.
@@ -127,8 +132,10 @@ fn rollout_hash(task: MetaWorldTask) -> u64 {
 }
 
 /// A random state near the task's goal and object (so that the rewards' staged branches
-/// are reached), with every field the reward functions read.
-fn random_state(rng: &mut Rng, e: &MwEpisode) -> MwState {
+/// are reached), with every value the reward functions read: the shared readings, and the
+/// task's family's own readings through its typed view (the values are drawn in one fixed
+/// order for every task, whichever the task reads).
+fn random_state(rng: &mut Rng, task: MetaWorldTask, e: &MwEpisode) -> MwState {
     let near = |rng: &mut Rng, p: [f64; 3], r: f64| {
         let d = rng.v3(-r, r);
         [p[0] + d[0], p[1] + d[1], p[2] + d[2]]
@@ -140,23 +147,50 @@ fn random_state(rng: &mut Rng, e: &MwEpisode) -> MwState {
         near(rng, e.obj_init, r)
     };
     let tcp = near(rng, obj, r);
+    let hand = near(rng, tcp, 0.05);
+    let gripper_opening = rng.uniform(0.0, 1.0);
+    let left_pad = near(rng, tcp, 0.05);
+    let right_pad = near(rng, tcp, 0.05);
+    let grip = rng.uniform(-1.0, 1.0);
+    let door_hinge = rng.uniform(-2.0, 0.2);
+    let peg_head = near(rng, obj, 0.05);
+    let hole_boxes = [0, 1, 2, 3].map(|_| near(rng, e.target, 0.1));
+    let obj2 = near(rng, e.target, r);
+    let stick_end = near(rng, obj, 0.1);
+    let touching = rng.uniform(0.0, 1.0) < 0.5;
+    let obj_quat = [0, 1, 2, 3].map(|_| rng.uniform(-1.0, 1.0));
+    let joint = rng.uniform(-0.2, 1.6);
+    let nut_centre = near(rng, obj, 0.1);
+    use MetaWorldTask::*;
+    let extra = match task {
+        DoorOpen | DoorClose | DoorLock | DoorUnlock => {
+            DoorReadings { hinge: door_hinge }.into_extra()
+        }
+        PegInsertSide | PegUnplugSide => PegReadings {
+            head: peg_head,
+            hole_boxes,
+        }
+        .into_extra(),
+        StickPush | StickPull => StickReadings {
+            end: stick_end,
+            touching,
+        }
+        .into_extra(),
+        Hammer | LeverPull => JointReading { joint }.into_extra(),
+        Disassemble | Assembly => NutReadings { centre: nut_centre }.into_extra(),
+        _ => [0.0; EXTRA_DIM],
+    };
     MwState {
-        hand: near(rng, tcp, 0.05),
-        gripper_opening: rng.uniform(0.0, 1.0),
+        hand,
+        gripper_opening,
         obj,
+        obj_quat,
+        obj2,
         tcp,
-        left_pad: near(rng, tcp, 0.05),
-        right_pad: near(rng, tcp, 0.05),
-        grip: rng.uniform(-1.0, 1.0),
-        door_angle: rng.uniform(-2.0, 0.2),
-        peg_head: near(rng, obj, 0.05),
-        hole_boxes: [0, 1, 2, 3].map(|_| near(rng, e.target, 0.1)),
-        obj2: near(rng, e.target, r),
-        stick_end: near(rng, obj, 0.1),
-        touching: rng.uniform(0.0, 1.0) < 0.5,
-        obj_quat: [0, 1, 2, 3].map(|_| rng.uniform(-1.0, 1.0)),
-        obj_joint: rng.uniform(-0.2, 1.6),
-        aux: near(rng, obj, 0.1),
+        left_pad,
+        right_pad,
+        grip,
+        extra,
     }
 }
 
@@ -170,7 +204,7 @@ fn evaluate_hash(task: MetaWorldTask) -> u64 {
         let e = *env.episode();
         let mut rng = Rng(seed.wrapping_mul(31) ^ 0xe7a1);
         for _ in 0..STATES {
-            let s = random_state(&mut rng, &e);
+            let s = random_state(&mut rng, task, &e);
             hash_eval(&mut h, &tasks::evaluate(task, &s, &e));
         }
     }

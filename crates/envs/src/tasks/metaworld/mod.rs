@@ -32,7 +32,8 @@
 //!   functions, action = (x_d − x, g_d) ([`EpisodicTask::track`] overridden).
 
 pub mod families;
-mod ids;
+pub mod family;
+pub mod ids;
 pub mod reward;
 pub mod shaping;
 pub mod tasks;
@@ -51,9 +52,15 @@ use crate::env::{Env, EpisodicTask, PdGains, Step, StepInfo, check_finite, check
 use crate::rng::{SeedStream, TaskRng, uniform};
 use crate::sim::Sim;
 use crate::{EnvError, Metric};
-use ids::{Ids, Resolved, ResolvedQuat, resolve};
+use family::TaskModel;
+use ids::{BaseIds, quat_of, resolve};
 
-pub use tasks::{MetaWorldTask, MwEpisode, MwEval, MwState, PosSource, QuatSource, TaskSpec};
+pub use ids::mat_to_quat_xyzw;
+
+pub use families::doors::{DOOR_CLOSE_START_ANGLE, UNLOCK_START_ANGLE};
+pub use tasks::{
+    EXTRA_DIM, JointRef, MetaWorldTask, MwEpisode, MwEval, MwState, PosSource, QuatSource, TaskSpec,
+};
 
 /// Control steps per episode.
 pub const MAX_STEPS: usize = 500;
@@ -82,13 +89,6 @@ pub const HAND_OBS_LOW: [f64; 3] = [-0.525, 0.348, -0.0525];
 pub const HAND_OBS_HIGH: [f64; 3] = [0.525, 1.025, 0.7];
 /// The gripper opening is the claw distance divided by this (m).
 pub const GRIPPER_NORM: f64 = 0.1;
-/// Door-close's initial hinge angle (rad): open by 90°, the reference's rounded value.
-#[allow(clippy::approx_constant)]
-pub const DOOR_CLOSE_START_ANGLE: f64 = -1.5708;
-/// Door-unlock's initial lock hinge angle (rad): the bar hanging down, the reference's
-/// rounded quarter turn (the hinge's upper limit is 1.57).
-#[allow(clippy::approx_constant)]
-pub const UNLOCK_START_ANGLE: f64 = 1.5708;
 /// Longest random vector (context) of the tasks here.
 pub const MAX_CONTEXT_DIM: usize = 6;
 
@@ -129,37 +129,6 @@ pub fn load_fixed_model(relative: &'static str) -> Result<Arc<MjModel>, EnvError
     let model = Arc::new(spec.compile().map_err(|e| err(e.to_string()))?);
     guard.insert(relative, Arc::clone(&model));
     Ok(model)
-}
-
-/// The quaternion (x y z w) of a row-major rotation matrix, by the largest of the
-/// diagonal and the trace (the component chosen by that maximum comes out positive).
-pub fn mat_to_quat_xyzw(m: &[f64; 9]) -> [f64; 4] {
-    let at = |i: usize, j: usize| m[3 * i + j];
-    let trace = at(0, 0) + at(1, 1) + at(2, 2);
-    let decision = [at(0, 0), at(1, 1), at(2, 2), trace];
-    let mut choice = 0;
-    for k in 1..4 {
-        if decision[k] > decision[choice] {
-            choice = k;
-        }
-    }
-    let mut q = [0.0; 4];
-    if choice == 3 {
-        q[0] = at(2, 1) - at(1, 2);
-        q[1] = at(0, 2) - at(2, 0);
-        q[2] = at(1, 0) - at(0, 1);
-        q[3] = 1.0 + trace;
-    } else {
-        let i = choice;
-        let j = (i + 1) % 3;
-        let k = (j + 1) % 3;
-        q[i] = 1.0 - trace + 2.0 * at(i, i);
-        q[j] = at(j, i) + at(i, j);
-        q[k] = at(k, i) + at(i, k);
-        q[3] = at(k, j) - at(j, k);
-    }
-    let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
-    q.map(|x| x / n)
 }
 
 /// Configuration of a Meta-World task.
@@ -218,7 +187,8 @@ pub struct MetaWorld {
     tspec: TaskSpec,
     spec: StepSpec,
     sim: Sim,
-    ids: Ids,
+    ids: BaseIds,
+    model: Box<dyn TaskModel>,
     seeds: SeedStream,
     context: Vec<f64>,
     episode: MwEpisode,
@@ -266,76 +236,18 @@ impl MetaWorld {
 
     /// The tool centre point now (m).
     pub fn tcp(&self) -> [f64; 3] {
-        let r = self.sim.site_pos(self.ids.right_ee);
-        let l = self.sim.site_pos(self.ids.left_ee);
-        [
-            0.5 * (r[0] + l[0]),
-            0.5 * (r[1] + l[1]),
-            0.5 * (r[2] + l[2]),
-        ]
+        self.ids.tcp(&self.sim)
     }
 
-    /// The object's joint now: door hinge angle, drawer slide, button travel, window
-    /// slide, handle travel; 0 for tasks whose object is free or on two slides.
+    /// The object's joint now (door hinge angle, drawer slide, button travel, window
+    /// slide, handle travel, ...; the task's family says which); 0 for tasks whose object
+    /// is free or on two slides.
     pub fn object_joint(&self) -> f64 {
-        match self.task {
-            MetaWorldTask::DoorOpen
-            | MetaWorldTask::DrawerClose
-            | MetaWorldTask::ButtonPress
-            | MetaWorldTask::WindowOpen
-            | MetaWorldTask::DrawerOpen
-            | MetaWorldTask::WindowClose
-            | MetaWorldTask::ButtonPressWall
-            | MetaWorldTask::ButtonPressTopdown
-            | MetaWorldTask::ButtonPressTopdownWall
-            | MetaWorldTask::DoorClose
-            | MetaWorldTask::HandlePress
-            | MetaWorldTask::HandlePressSide
-            | MetaWorldTask::HandlePull
-            | MetaWorldTask::HandlePullSide
-            | MetaWorldTask::FaucetOpen
-            | MetaWorldTask::FaucetClose
-            | MetaWorldTask::DialTurn
-            | MetaWorldTask::DoorLock
-            | MetaWorldTask::DoorUnlock
-            | MetaWorldTask::LeverPull => self.sim.data().qpos()[self.ids.obj_qpos],
-            _ => 0.0,
-        }
-    }
-
-    fn obj_pos(&self) -> [f64; 3] {
-        self.resolved_pos(self.ids.obj_pos)
-    }
-
-    fn resolved_pos(&self, source: Resolved) -> [f64; 3] {
-        match source {
-            Resolved::Body(b, off) => {
-                let p = self.sim.body_pos(b);
-                [p[0] + off[0], p[1] + off[1], p[2] + off[2]]
-            }
-            Resolved::Geom(g) => self.sim.geom_pos(g),
-            Resolved::Site(s) => self.sim.site_pos(s),
-            Resolved::SiteOffset(s, off) => add3(self.sim.site_pos(s), off),
-            Resolved::BodyRim(b, r) => {
-                let theta = self.sim.data().qpos()[self.ids.obj_qpos];
-                add3(
-                    self.sim.body_pos(b),
-                    [r * theta.sin(), -r * theta.cos(), 0.0],
-                )
-            }
-        }
+        self.model.object_joint(&self.sim, &self.ids)
     }
 
     fn obj_quat(&self) -> [f64; 4] {
-        let d = self.sim.data();
-        match self.ids.obj_quat {
-            ResolvedQuat::GeomMat(g) => mat_to_quat_xyzw(&d.geom_xmat()[g]),
-            ResolvedQuat::SiteMat(s) => mat_to_quat_xyzw(&d.site_xmat()[s]),
-            ResolvedQuat::BodyQuat(b) => d.xquat()[b],
-            ResolvedQuat::Zero => [0.0; 4],
-            ResolvedQuat::Fixed(q) => q,
-            ResolvedQuat::BodyMat(b) => mat_to_quat_xyzw(&d.xmat()[b]),
-        }
+        quat_of(&self.sim, self.ids.obj_quat)
     }
 
     /// The current frame (18), clipped to the observation bounds.
@@ -348,13 +260,13 @@ impl MetaWorld {
         let r = self.sim.body_pos(self.ids.right_claw);
         let l = self.sim.body_pos(self.ids.left_claw);
         f[3] = (crate::math::dist3(r, l) / GRIPPER_NORM).clamp(0.0, 1.0);
-        f[4..7].copy_from_slice(&self.obj_pos());
+        f[4..7].copy_from_slice(&self.ids.obj_pos(&self.sim));
         f[7..11].copy_from_slice(&self.obj_quat());
-        if let Some(second) = self.ids.obj2 {
-            f[11..14].copy_from_slice(&self.resolved_pos(second));
+        if let Some(second) = self.ids.obj2_pos {
+            f[11..14].copy_from_slice(&self.ids.resolved_pos(&self.sim, second));
         }
-        if let Some(b) = self.ids.obj2_quat {
-            f[14..18].copy_from_slice(&self.sim.data().xquat()[b]);
+        if let Some(q) = self.ids.obj2_quat {
+            f[14..18].copy_from_slice(&quat_of(&self.sim, q));
         }
         f
     }
@@ -372,46 +284,19 @@ impl MetaWorld {
 
     /// What the reward reads now, with the gripper command `grip`.
     fn state(&self, frame: &[f64; FRAME_DIM], grip: f64) -> MwState {
-        let mut s = MwState {
+        let (left_pad, right_pad) = self.ids.pads(&self.sim);
+        MwState {
             hand: [frame[0], frame[1], frame[2]],
             gripper_opening: frame[3],
             obj: [frame[4], frame[5], frame[6]],
+            obj_quat: [frame[7], frame[8], frame[9], frame[10]],
+            obj2: [frame[11], frame[12], frame[13]],
             tcp: self.tcp(),
-            left_pad: self.sim.body_pos(self.ids.left_pad),
-            right_pad: self.sim.body_pos(self.ids.right_pad),
+            left_pad,
+            right_pad,
             grip,
-            ..MwState::default()
-        };
-        match self.task {
-            MetaWorldTask::DoorOpen => s.door_angle = self.sim.data().qpos()[self.ids.obj_qpos],
-            MetaWorldTask::PegInsertSide => {
-                s.peg_head = self.sim.site_pos(self.ids.sites[0]);
-                for k in 0..4 {
-                    s.hole_boxes[k] = self.sim.site_pos(self.ids.sites[k + 1]);
-                }
-            }
-            MetaWorldTask::StickPush => {
-                s.obj2 = [frame[11], frame[12], frame[13]];
-                let [obj, left, right] = self.ids.geoms;
-                s.touching = self.sim.has_contact(obj, left) || self.sim.has_contact(obj, right);
-            }
-            MetaWorldTask::StickPull => {
-                s.obj2 = [frame[11], frame[12], frame[13]];
-                s.stick_end = self.sim.site_pos(self.ids.sites[1]);
-            }
-            MetaWorldTask::BoxClose => s.obj_quat = [frame[7], frame[8], frame[9], frame[10]],
-            MetaWorldTask::Hammer => {
-                s.obj_quat = [frame[7], frame[8], frame[9], frame[10]];
-                s.obj_joint = self.ids.aux_qpos.map_or(0.0, |a| self.sim.data().qpos()[a]);
-            }
-            MetaWorldTask::LeverPull => s.obj_joint = self.sim.data().qpos()[self.ids.obj_qpos],
-            MetaWorldTask::Disassemble | MetaWorldTask::Assembly => {
-                s.obj_quat = [frame[7], frame[8], frame[9], frame[10]];
-                s.aux = self.sim.site_pos(self.ids.sites[0]);
-            }
-            _ => {}
+            extra: self.model.read(&self.sim, &self.ids),
         }
-        s
     }
 
     fn set_mocap(&mut self, pos: [f64; 3]) {
@@ -436,28 +321,6 @@ impl MetaWorld {
         self.sim.data_mut().kinematics();
         Ok(())
     }
-
-    /// Places a free object at `pos` (identity orientation kept as it is) and stops it.
-    fn place_free_object(&mut self, pos: [f64; 3]) {
-        let (qa, va) = (self.ids.obj_qpos, self.ids.obj_qvel);
-        let d = self.sim.data_mut();
-        d.qpos_mut()[qa..qa + 3].copy_from_slice(&pos);
-        d.qvel_mut()[va..va + 6].fill(0.0);
-    }
-
-    /// Sets the object's single joint (hinge / slide) and zeroes its velocity if asked.
-    fn set_object_joint(&mut self, value: f64, zero_vel: bool) {
-        let (qa, va) = (self.ids.obj_qpos, self.ids.obj_qvel);
-        let d = self.sim.data_mut();
-        d.qpos_mut()[qa] = value;
-        if zero_vel {
-            d.qvel_mut()[va] = 0.0;
-        }
-    }
-}
-
-fn add3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
 /// Draws a task's random vector uniformly in its reset box, resampling while the xy
@@ -496,7 +359,8 @@ impl Env for MetaWorld {
                 ),
             });
         }
-        let ids = resolve(&sim, task, &tspec)?;
+        let ids = resolve(&sim, &tspec)?;
+        let model = task.family().bind(task, &sim, &ids)?;
         let spec = StepSpec {
             name: tspec.name.to_string(),
             obs_dim: OBS_DIM,
@@ -510,6 +374,7 @@ impl Env for MetaWorld {
             spec,
             sim,
             ids,
+            model,
             seeds: SeedStream::new(seed),
             context: vec![0.0; tspec.rand_low.len()],
             tspec,
@@ -548,302 +413,25 @@ impl Env for MetaWorld {
         check_finite("meta-world context", context)?;
         check_len("meta-world observation", OBS_DIM, obs.len())?;
         self.context.copy_from_slice(context);
-        let c3 = |i: usize| [context[i], context[i + 1], context[i + 2]];
         self.sim.reset_data();
         // Fixtures first, so the hand reset already sees them where they belong.
-        if let Some(body) = self.ids.fixture {
-            let pos = match self.task {
-                MetaWorldTask::PegInsertSide | MetaWorldTask::PlateSlide => c3(3),
-                MetaWorldTask::Soccer | MetaWorldTask::Basketball => c3(3),
-                // The machine 0.22 m behind the mug's goal (push) or start (pull).
-                MetaWorldTask::CoffeePush => add3(c3(3), [0.0, 0.22, 0.0]),
-                MetaWorldTask::CoffeePull => add3(c3(0), [0.0, 0.22, 0.0]),
-                // The box under the goal, at its model height 0.
-                MetaWorldTask::BoxClose => [context[3], context[4], 0.0],
-                // The shelf's board holds the goal 0.3 m above the shelf's origin.
-                MetaWorldTask::ShelfPlace => add3(c3(3), [0.0, 0.0, -0.3]),
-                // The peg under the nut (disassemble) or under the goal (assembly).
-                MetaWorldTask::Disassemble => add3(c3(0), [0.0, 0.0, 0.03]),
-                MetaWorldTask::Assembly => add3(c3(3), [0.0, 0.0, -0.05]),
-                _ => c3(0),
-            };
+        if let Some((body, pos)) = self.model.fixture(context) {
             self.sim.set_body_pos(body, pos)?;
             self.sim.forward();
         }
         self.reset_hand()?;
-        let init_tcp = self.tcp();
+        let (init_left_pad, init_right_pad) = self.ids.pads(&self.sim);
         let mut e = MwEpisode {
-            init_tcp,
+            init_tcp: self.tcp(),
             hand_init: self.tspec.hand_init,
-            init_left_pad: self.sim.body_pos(self.ids.left_pad),
-            init_right_pad: self.sim.body_pos(self.ids.right_pad),
+            init_left_pad,
+            init_right_pad,
             ..MwEpisode::default()
         };
-        use MetaWorldTask::*;
-        match self.task {
-            Reach | PickPlace | ReachWall | PickPlaceWall | HandInsert | PickOutOfHole => {
-                e.obj_init = c3(0);
-                e.target = c3(3);
-                self.place_free_object(e.obj_init);
-            }
-            Push | PushWall => {
-                // The puck keeps the height it has settled at; the goal takes it too.
-                let z = self.obj_pos()[2];
-                e.obj_init = [context[0], context[1], z];
-                e.target = [context[3], context[4], z];
-                self.place_free_object(e.obj_init);
-            }
-            DoorOpen => {
-                e.obj_init = c3(0);
-                e.target = add3(c3(0), [-0.3, -0.45, 0.0]);
-                self.set_object_joint(0.0, true);
-            }
-            DrawerClose => {
-                e.target = add3(c3(0), [0.0, -0.16, 0.09]);
-                // Open by 0.15 m (the reference leaves the velocity as it is).
-                self.set_object_joint(-0.15, false);
-            }
-            ButtonPress | ButtonPressWall => {
-                e.obj_init = c3(0);
-                self.set_object_joint(0.0, true);
-            }
-            ButtonPressTopdown | ButtonPressTopdownWall => e.obj_init = c3(0),
-            PlateSlide | PlateSlideSide | PlateSlideBack | PlateSlideBackSide => {
-                e.obj_init = c3(0);
-                e.target = c3(3);
-                // The two slides (velocities as they are): at 0, or the plate moved
-                // back by 0.15 m (back), or sideways by −0.15 m (back-side).
-                let slides = match self.task {
-                    PlateSlideBack => [0.0, 0.15],
-                    PlateSlideBackSide => [-0.15, 0.0],
-                    _ => [0.0, 0.0],
-                };
-                let qa = self.ids.obj_qpos;
-                self.sim.data_mut().qpos_mut()[qa..qa + 2].copy_from_slice(&slides);
-            }
-            HandlePress | HandlePressSide => {
-                e.obj_init = c3(0);
-                self.set_object_joint(-0.001, true);
-            }
-            DialTurn => {
-                // The dial's hinge stays at its reset value 0.
-                e.obj_init = c3(0);
-                e.target = add3(c3(0), [0.0, 0.03, 0.03]);
-            }
-            FaucetOpen | FaucetClose => {
-                // The handle's hinge stays at its reset value 0 (pointing along −y).
-                let side = if self.task == FaucetOpen { 1.0 } else { -1.0 };
-                e.obj_init = c3(0);
-                e.target = add3(c3(0), [side * tasks::FAUCET_HANDLE_LENGTH, 0.0, 0.125]);
-            }
-            CoffeeButton => {
-                e.obj_init = c3(0);
-                e.target = add3(c3(0), [0.0, -0.22 + tasks::COFFEE_BUTTON_TRAVEL, 0.3]);
-                e.button_travel = tasks::COFFEE_BUTTON_TRAVEL;
-                // The mug in front of the machine, position only; the reference then zeroes
-                // velocity entries 9..15 (arm joints 4–7 and the fingers), as here.
-                let qa = self.ids.obj_qpos;
-                let d = self.sim.data_mut();
-                d.qpos_mut()[qa..qa + 3].copy_from_slice(&add3(c3(0), [0.0, -0.22, 0.0]));
-                d.qvel_mut()[9..15].fill(0.0);
-            }
-            HandlePull | HandlePullSide => {
-                // Pressed down by 0.1 m (the handle's vertical slide at its lower limit).
-                e.obj_init = c3(0);
-                self.set_object_joint(-0.1, true);
-            }
-            DoorClose => {
-                e.obj_init = c3(0);
-                e.target = add3(c3(0), [0.2, -0.2, 0.0]);
-                self.set_object_joint(DOOR_CLOSE_START_ANGLE, true);
-            }
-            WindowOpen => {
-                e.obj_init = c3(0);
-                e.target = add3(c3(0), [0.2, 0.0, 0.0]);
-                e.aux_init = self.obj_pos();
-                self.set_object_joint(0.0, false);
-            }
-            DrawerOpen => {
-                e.obj_init = c3(0);
-                e.target = add3(c3(0), [0.0, -0.16 - tasks::DRAWER_OPEN_DIST, 0.09]);
-            }
-            WindowClose => {
-                e.obj_init = c3(0);
-                e.target = c3(0);
-                e.aux_init = add3(self.obj_pos(), [0.2, 0.0, 0.0]);
-                // Open by 0.2 m.
-                self.set_object_joint(0.2, false);
-            }
-            PegInsertSide => {
-                e.obj_init = c3(0);
-                e.aux_init = self.sim.site_pos(self.ids.sites[0]);
-                e.target = add3(c3(3), [0.03, 0.0, 0.13]);
-                self.place_free_object(e.obj_init);
-            }
-            PushBack => {
-                // As push: the block keeps the height it has settled at, the goal too.
-                let z = self.obj_pos()[2];
-                e.obj_init = [context[0], context[1], z];
-                e.target = [context[3], context[4], z];
-                self.place_free_object(e.obj_init);
-            }
-            Sweep => {
-                e.obj_init = [context[0], context[1], tasks::SWEEP_START_Z];
-                e.target = [tasks::SWEEP_GOAL[0], context[1], tasks::SWEEP_GOAL[2]];
-                self.place_free_object(e.obj_init);
-            }
-            SweepInto => {
-                // The goal is the hole's fixed point; the random goal only enters the
-                // resampling. The block keeps its settled height.
-                e.obj_init = [context[0], context[1], self.obj_pos()[2]];
-                e.target = tasks::SWEEP_INTO_GOAL;
-                self.place_free_object(e.obj_init);
-            }
-            Soccer => {
-                e.obj_init = [context[0], context[1], tasks::SOCCER_START_Z];
-                e.target = c3(3);
-                self.place_free_object(e.obj_init);
-            }
-            CoffeePush | CoffeePull => {
-                e.obj_init = c3(0);
-                e.target = c3(3);
-                // Position only; velocity entries 9..15 zeroed as the reference does.
-                let qa = self.ids.obj_qpos;
-                let d = self.sim.data_mut();
-                d.qpos_mut()[qa..qa + 3].copy_from_slice(&c3(0));
-                d.qvel_mut()[9..15].fill(0.0);
-            }
-            Basketball => {
-                e.obj_init = [context[0], context[1], tasks::BASKETBALL_START_Z];
-                self.place_free_object(e.obj_init);
-            }
-            BinPicking => {
-                e.obj_init = [context[0], context[1], self.obj_pos()[2]];
-                self.place_free_object(e.obj_init);
-            }
-            StickPush | StickPull => {
-                e.obj_init = [context[0], context[1], tasks::STICK_START_Z];
-                self.place_free_object(e.obj_init);
-                // The thermos' slides: at (0, 0) (push) or pulled out by 0.09 m (pull);
-                // as in the reference only the y slide's velocity is zeroed (its slice
-                // 16..18 of the 17 velocities).
-                let slides = if self.task == StickPush {
-                    [0.0, 0.0]
-                } else {
-                    [0.0, 0.09]
-                };
-                let (qa, va) = (self.ids.obj2_qpos, self.ids.obj2_qvel);
-                let d = self.sim.data_mut();
-                d.qpos_mut()[qa..qa + 2].copy_from_slice(&slides);
-                d.qvel_mut()[va + 1] = 0.0;
-            }
-            DoorLock => {
-                // The lock bar level (hinge at its reset value 0); the goal 0.1 m below
-                // and 0.04 m in front of the bar's hinge.
-                let lock = self.sim.body_pos(self.sim.body_id("lock_link")?);
-                e.obj_init = lock;
-                e.target = add3(lock, [0.0, -0.04, -0.1]);
-            }
-            DoorUnlock => {
-                // The lock bar hanging down (hinge at 1.5708, at rest).
-                let lock = self.sim.body_pos(self.sim.body_id("lock_link")?);
-                e.obj_init = lock;
-                e.target = add3(lock, [0.1, -0.04, 0.0]);
-                self.set_object_joint(UNLOCK_START_ANGLE, true);
-            }
-            BoxClose => {
-                // The lid at the context's xy on the table (orientation as in the model).
-                e.obj_init = c3(0);
-                e.target = c3(3);
-                self.place_free_object(e.obj_init);
-            }
-            PegUnplugSide => {
-                // The plug in its socket (box + (0.044, 0, 0.131)), upright, its linear
-                // velocity zeroed (as the reference; the angular one is left).
-                let plug = add3(c3(0), [0.044, 0.0, 0.131]);
-                e.target = add3(plug, [tasks::UNPLUG_DIST, 0.0, 0.0]);
-                let (qa, va) = (self.ids.obj_qpos, self.ids.obj_qvel);
-                let d = self.sim.data_mut();
-                d.qpos_mut()[qa..qa + 3].copy_from_slice(&plug);
-                d.qpos_mut()[qa + 3..qa + 7].copy_from_slice(&[1.0, 0.0, 0.0, 0.0]);
-                d.qvel_mut()[va..va + 3].fill(0.0);
-            }
-            ShelfPlace => {
-                // The block at the context's xy and the height it settled at during the
-                // hand reset; the goal on the shelf's board (shelf + (0, 0, 0.3)).
-                let z = self.obj_pos()[2];
-                e.obj_init = [context[0], context[1], z];
-                e.target = c3(3);
-                self.place_free_object(e.obj_init);
-            }
-            Hammer => {
-                // The box and nail stay where the model has them; the hammer at the
-                // context (z = 0, as the reference: it settles out of the table).
-                e.obj_init = c3(0);
-                e.target = self.sim.site_pos(self.sim.site_id("goal")?);
-                self.place_free_object(e.obj_init);
-            }
-            LeverPull => {
-                // The lever moved (fixture), its hinge at the reset value 0 (level, the
-                // handle towards the robot); the goal straight above the hinge.
-                e.obj_init = c3(0);
-                e.aux_init = add3(c3(0), [0.12, -tasks::LEVER_RADIUS, 0.25]);
-                e.target = add3(c3(0), [0.12, 0.0, 0.25 + tasks::LEVER_RADIUS]);
-            }
-            Disassemble | Assembly => {
-                // The nut at the context (its orientation as it is); disassemble's goal
-                // 0.15 m above the nut's start (the context's goal part only separates
-                // the two), assembly's the peg's top.
-                e.obj_init = c3(0);
-                e.target = if self.task == Disassemble {
-                    add3(c3(0), [0.0, 0.0, 0.15])
-                } else {
-                    c3(3)
-                };
-                self.place_free_object(e.obj_init);
-            }
-        }
+        self.model
+            .place(&mut self.sim, &self.ids, context, &mut e)?;
         self.sim.forward();
-        match self.task {
-            DrawerClose | PegUnplugSide => e.obj_init = self.obj_pos(),
-            HandlePress | HandlePressSide => {
-                e.target = self.sim.site_pos(self.ids.sites[0]);
-                e.aux_init = self.obj_pos();
-            }
-            HandlePull => e.target = self.sim.site_pos(self.ids.sites[0]),
-            DialTurn => e.aux_init = add3(self.obj_pos(), tasks::DIAL_PUSH_OFFSET),
-            HandlePullSide => {
-                e.target = self.sim.site_pos(self.ids.sites[0]);
-                // The reference's initial object here is the handle after placement.
-                e.obj_init = self.obj_pos();
-            }
-            ButtonPress | ButtonPressWall | ButtonPressTopdown | ButtonPressTopdownWall => {
-                // Front buttons travel along y, the top-down ones along z.
-                let axis = if matches!(self.task, ButtonPressTopdown | ButtonPressTopdownWall) {
-                    2
-                } else {
-                    1
-                };
-                e.target = self.sim.site_pos(self.ids.sites[0]);
-                e.button_travel =
-                    (e.target[axis] - self.sim.site_pos(self.ids.sites[1])[axis]).abs();
-            }
-            // The hoop's goal site, after the basket is in place.
-            Basketball => e.target = self.sim.site_pos(self.ids.sites[0]),
-            BinPicking => e.target = self.sim.body_pos(self.sim.body_id("bin_goal")?),
-            StickPush | StickPull => {
-                // The thermos body's origin; the goal at the insertion point's height
-                // (push) or the stick's (pull).
-                e.aux_init = self.sim.body_pos(self.sim.body_id("object")?);
-                let z = if self.task == StickPush {
-                    self.sim.site_pos(self.ids.sites[0])[2]
-                } else {
-                    tasks::STICK_START_Z
-                };
-                e.target = [context[3], context[4], z];
-            }
-            _ => {}
-        }
+        self.model.placed(&self.sim, &self.ids, context, &mut e);
         self.episode = e;
         let frame = self.frame();
         self.prev_frame = frame;
@@ -979,27 +567,6 @@ impl EpisodicTask for MetaWorld {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    const TOL: f64 = 1e-12;
-
-    #[test]
-    fn identity_and_axis_rotations_give_their_quaternions() {
-        let id = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
-        assert_eq!(mat_to_quat_xyzw(&id), [0.0, 0.0, 0.0, 1.0]);
-        // 90° about z: R = [[0, −1, 0], [1, 0, 0], [0, 0, 1]] → (0, 0, sin 45°, cos 45°).
-        let rz = [0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0];
-        let q = mat_to_quat_xyzw(&rz);
-        let h = std::f64::consts::FRAC_1_SQRT_2;
-        for (a, b) in q.iter().zip([0.0, 0.0, h, h]) {
-            assert!((a - b).abs() < TOL, "{q:?}");
-        }
-        // 180° about x: diag(1, −1, −1) → (1, 0, 0, 0) (the x branch).
-        let rx = [1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0];
-        let q = mat_to_quat_xyzw(&rx);
-        for (a, b) in q.iter().zip([1.0, 0.0, 0.0, 0.0]) {
-            assert!((a - b).abs() < TOL, "{q:?}");
-        }
-    }
 
     #[test]
     fn random_vectors_stay_in_the_box_and_keep_their_separation() {

@@ -1,11 +1,34 @@
-//! The routing of the task list ([`MetaWorldTask`], defined with the other task types in
-//! [`super::types`] and re-exported here). Each task's data, reward and success live in its
-//! family's file under [`super::families`]; [`MetaWorldTask::family`] picks it, and
+//! The routing of the task list ([`MetaWorldTask`], declared with the other task types in
+//! [`super::types`] and re-exported here). Each task's data, model binding, reset, reward
+//! and success live in its family's file under [`super::families`];
+//! [`MetaWorldTask::family`] finds it in [`FAMILIES`] by the family's own task list, and
 //! [`MetaWorldTask::spec`] and [`evaluate`] ask it. The families' reward functions and
 //! constants are re-exported here.
 
 use super::families::*;
+pub use super::family::{Family, TaskModel};
 pub use super::types::*;
+
+/// Every family (a new family adds its line here; a new task only its entry in the task
+/// list and its family's file).
+pub const FAMILIES: [&dyn Family; 16] = [
+    &reach_push::ReachPush,
+    &pick_place::PickAndPlace,
+    &doors::Doors,
+    &drawers::Drawers,
+    &buttons::Buttons,
+    &windows::Windows,
+    &pegs::Pegs,
+    &plates::Plates,
+    &handles::Handles,
+    &faucets_dials::FaucetsDials,
+    &coffee::Coffee,
+    &sticks::Sticks,
+    &sweep_soccer::SweepSoccer,
+    &bins_shelf::BinsShelf,
+    &hammer_lever::HammerLever,
+    &assembly::NutAndPeg,
+];
 
 impl MetaWorldTask {
     /// The eight tasks of Table 3.
@@ -20,88 +43,18 @@ impl MetaWorldTask {
         MetaWorldTask::PegInsertSide,
     ];
 
-    /// Every task, in registry order.
-    pub const ALL: [MetaWorldTask; 50] = [
-        MetaWorldTask::Reach,
-        MetaWorldTask::Push,
-        MetaWorldTask::PickPlace,
-        MetaWorldTask::DoorOpen,
-        MetaWorldTask::DrawerClose,
-        MetaWorldTask::ButtonPress,
-        MetaWorldTask::WindowOpen,
-        MetaWorldTask::PegInsertSide,
-        MetaWorldTask::ReachWall,
-        MetaWorldTask::PushWall,
-        MetaWorldTask::PickPlaceWall,
-        MetaWorldTask::DrawerOpen,
-        MetaWorldTask::WindowClose,
-        MetaWorldTask::ButtonPressWall,
-        MetaWorldTask::ButtonPressTopdown,
-        MetaWorldTask::ButtonPressTopdownWall,
-        MetaWorldTask::DoorClose,
-        MetaWorldTask::PlateSlide,
-        MetaWorldTask::HandlePress,
-        MetaWorldTask::HandlePressSide,
-        MetaWorldTask::PlateSlideSide,
-        MetaWorldTask::PlateSlideBack,
-        MetaWorldTask::PlateSlideBackSide,
-        MetaWorldTask::HandlePull,
-        MetaWorldTask::HandlePullSide,
-        MetaWorldTask::CoffeeButton,
-        MetaWorldTask::FaucetOpen,
-        MetaWorldTask::FaucetClose,
-        MetaWorldTask::DialTurn,
-        MetaWorldTask::HandInsert,
-        MetaWorldTask::PickOutOfHole,
-        MetaWorldTask::PushBack,
-        MetaWorldTask::Sweep,
-        MetaWorldTask::SweepInto,
-        MetaWorldTask::Soccer,
-        MetaWorldTask::CoffeePush,
-        MetaWorldTask::CoffeePull,
-        MetaWorldTask::StickPush,
-        MetaWorldTask::StickPull,
-        MetaWorldTask::Basketball,
-        MetaWorldTask::BinPicking,
-        MetaWorldTask::DoorLock,
-        MetaWorldTask::DoorUnlock,
-        MetaWorldTask::BoxClose,
-        MetaWorldTask::PegUnplugSide,
-        MetaWorldTask::ShelfPlace,
-        MetaWorldTask::Hammer,
-        MetaWorldTask::LeverPull,
-        MetaWorldTask::Disassemble,
-        MetaWorldTask::Assembly,
-    ];
-
     /// The task's constant description.
     pub fn spec(self) -> TaskSpec {
         self.family().spec(self)
     }
 
-    /// The family that owns this task (the one place that routes a task to its family).
+    /// The family that owns this task: the one whose [`Family::tasks`] lists it.
     pub fn family(self) -> &'static dyn Family {
-        use MetaWorldTask::*;
-        match self {
-            Reach | ReachWall | Push | PushWall => &reach_push::ReachPush,
-            PickPlace | PickPlaceWall | HandInsert | PickOutOfHole => &pick_place::PickAndPlace,
-            DoorOpen | DoorClose | DoorLock | DoorUnlock => &doors::Doors,
-            DrawerOpen | DrawerClose => &drawers::Drawers,
-            ButtonPress | ButtonPressWall | ButtonPressTopdown | ButtonPressTopdownWall => {
-                &buttons::Buttons
-            }
-            WindowOpen | WindowClose => &windows::Windows,
-            PegInsertSide | PegUnplugSide => &pegs::Pegs,
-            PlateSlide | PlateSlideSide | PlateSlideBack | PlateSlideBackSide => &plates::Plates,
-            HandlePress | HandlePressSide | HandlePull | HandlePullSide => &handles::Handles,
-            FaucetOpen | FaucetClose | DialTurn => &faucets_dials::FaucetsDials,
-            CoffeeButton | CoffeePush | CoffeePull => &coffee::Coffee,
-            StickPush | StickPull => &sticks::Sticks,
-            PushBack | Sweep | SweepInto | Soccer => &sweep_soccer::SweepSoccer,
-            Basketball | BinPicking | ShelfPlace | BoxClose => &bins_shelf::BinsShelf,
-            Hammer | LeverPull => &hammer_lever::HammerLever,
-            Disassemble | Assembly => &assembly::NutAndPeg,
-        }
+        FAMILIES
+            .iter()
+            .copied()
+            .find(|f| f.tasks().contains(&self))
+            .unwrap_or_else(|| unreachable!("{self:?} is in no family's task list"))
     }
 
     /// The task of a step-based registry name (`metaworld_reach`, ...).
@@ -174,5 +127,18 @@ mod tests {
             assert_eq!(MetaWorldTask::from_name(&bb), Some(t));
         }
         assert_eq!(MetaWorldTask::from_name("metaworld_nothing"), None);
+    }
+
+    #[test]
+    fn every_task_is_in_exactly_one_family_list() {
+        for task in MetaWorldTask::ALL {
+            let owners = FAMILIES.iter().filter(|f| f.tasks().contains(&task));
+            assert_eq!(owners.count(), 1, "{task:?}");
+            assert!(task.family().tasks().contains(&task), "{task:?}");
+            assert_eq!(task.family().spec(task), task.spec(), "{task:?}");
+        }
+        // No family lists a task twice.
+        let listed: usize = FAMILIES.iter().map(|f| f.tasks().len()).sum();
+        assert_eq!(listed, MetaWorldTask::ALL.len());
     }
 }

@@ -1,14 +1,32 @@
 //! The data of the Meta-World tasks: the task list ([`MetaWorldTask`]), the types a task
 //! description and a reward read ([`TaskSpec`], [`MwState`], [`MwEpisode`], [`MwEval`]),
-//! the shared defaults of the descriptions, and the [`Family`] trait each family file
-//! implements. Data only: this file imports none of the files that use it.
+//! and the shared defaults of the descriptions. Data only: this file imports none of the
+//! files that use it.
 
 use serde::{Deserialize, Serialize};
 
-/// The Meta-World tasks implemented here.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum MetaWorldTask {
+/// Declares the task list: the enum [`MetaWorldTask`] and [`MetaWorldTask::ALL`], from
+/// one entry per task (its documentation and its name), in registry order.
+macro_rules! task_list {
+    ($($(#[$attr:meta])* $task:ident,)+) => {
+        /// The Meta-World tasks implemented here.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+        #[serde(rename_all = "snake_case")]
+        pub enum MetaWorldTask {
+            $($(#[$attr])* $task,)+
+        }
+
+        impl MetaWorldTask {
+            /// Every task, in registry order.
+            pub const ALL: [MetaWorldTask; [$(MetaWorldTask::$task),+].len()] =
+                [$(MetaWorldTask::$task),+];
+        }
+    };
+}
+
+// The task list: adding a task is one entry here and its family's file (which lists the
+// task in `Family::tasks` and gives its spec, model, reset and reward).
+task_list! {
     /// `reach-v3`: move the TCP to a goal point.
     #[default]
     Reach,
@@ -176,6 +194,22 @@ pub struct TaskSpec {
     pub obj_pos: PosSource,
     /// The object's orientation in the observation.
     pub obj_quat: QuatSource,
+    /// The object's joint (free joint, hinge or slide): what the reset places and the
+    /// object-joint read reports.
+    pub obj_joint: JointRef,
+    /// The second object's position in the observation (11..14), if the task has one.
+    pub obj2_pos: Option<PosSource>,
+    /// The second object's orientation in the observation (14..18), if reported.
+    pub obj2_quat: Option<QuatSource>,
+}
+
+/// How a task names a joint of its model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum JointRef {
+    /// The joint of this name.
+    Named(&'static str),
+    /// The first joint of this body.
+    OfBody(&'static str),
 }
 
 /// The reference's hand bounds of every task here (also the mocap bounds).
@@ -199,15 +233,25 @@ pub(crate) const PUCK_GOAL_AIR_HIGH: [f64; 6] = [0.1, 0.7, 0.02, 0.1, 0.9, 0.3];
 pub(crate) const WALL_PUCK_GOAL_AIR_LOW: [f64; 6] = [-0.05, 0.6, 0.015, -0.05, 0.85, 0.05];
 pub(crate) const WALL_PUCK_GOAL_AIR_HIGH: [f64; 6] = [0.05, 0.65, 0.015, 0.05, 0.9, 0.3];
 
-/// What the rewards read at one step (post-step positions, m).
+/// Length of [`MwState::extra`], the slots a family defines the meaning of.
+pub const EXTRA_DIM: usize = 15;
+
+/// What the rewards read at one step (post-step positions, m): the readings every task
+/// shares, and the slots its family fills with its own.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct MwState {
     /// Hand position as observed (clipped to the hand bounds).
     pub hand: [f64; 3],
     /// Gripper opening as observed, in [0, 1].
     pub gripper_opening: f64,
-    /// Object position as observed.
+    /// Object position as observed (observation 4..7).
     pub obj: [f64; 3],
+    /// The object's quaternion as observed (observation 7..11, in the order its
+    /// [`QuatSource`] gives).
+    pub obj_quat: [f64; 4],
+    /// The second object's position as observed (observation 11..14), zeros for tasks
+    /// without one.
+    pub obj2: [f64; 3],
     /// Tool centre point: midpoint of the two end-effector sites.
     pub tcp: [f64; 3],
     /// Position of the left pad body.
@@ -216,30 +260,19 @@ pub struct MwState {
     pub right_pad: [f64; 3],
     /// The gripper command `a₃`, clipped to [−1, 1].
     pub grip: f64,
-    /// Door hinge angle (rad; door-open only, else 0).
-    pub door_angle: f64,
-    /// The peg's head site (peg-insert-side only).
-    pub peg_head: [f64; 3],
-    /// Corners of the two collision boxes around the hole (peg-insert-side only): bottom
-    /// right 1, top left 1, bottom right 2, top left 2.
-    pub hole_boxes: [[f64; 3]; 4],
-    /// The second object's position as observed (observation 11..14; the stick tasks'
-    /// thermos point), else 0.
-    pub obj2: [f64; 3],
-    /// The stick's end site (stick-pull only).
-    pub stick_end: [f64; 3],
-    /// A pad touches the main object (from the contacts of the last substep; stick-push
-    /// only).
-    pub touching: bool,
-    /// The object's quaternion as observed (box-close's lid, the hammer: w x y z as
-    /// MuJoCo stores it).
-    pub obj_quat: [f64; 4],
-    /// A joint the reward reads (hammer: the nail's slide, m; lever-pull: the lever's
-    /// hinge, rad; else 0).
-    pub obj_joint: f64,
-    /// A second point the reward reads (disassemble, assembly: the nut's centre, site
-    /// `RoundNut`).
-    pub aux: [f64; 3],
+    /// The family's own readings: each family file documents its slots and gives a typed
+    /// view that writes and reads them; zeros for families that read nothing more.
+    pub extra: [f64; EXTRA_DIM],
+}
+
+/// Slots `at..at + 3` of a family's readings.
+pub fn slot3(extra: &[f64; EXTRA_DIM], at: usize) -> [f64; 3] {
+    [extra[at], extra[at + 1], extra[at + 2]]
+}
+
+/// Writes `v` into slots `at..at + 3` of a family's readings.
+pub fn put3(extra: &mut [f64; EXTRA_DIM], at: usize, v: [f64; 3]) {
+    extra[at..at + 3].copy_from_slice(&v);
 }
 
 /// What the rewards read that is fixed at reset (m).
@@ -302,6 +335,9 @@ pub(crate) fn base_spec() -> TaskSpec {
         min_xy_separation: 0.0,
         obj_pos: puck.0,
         obj_quat: puck.1,
+        obj_joint: JointRef::Named("objjoint"),
+        obj2_pos: None,
+        obj2_quat: None,
     }
 }
 
@@ -332,14 +368,4 @@ impl MwEval {
             ..self
         }
     }
-}
-
-/// What a family of Meta-World tasks provides for each of its tasks.
-pub trait Family: Sync {
-    /// The family's tasks, in [`MetaWorldTask::ALL`] order.
-    fn tasks(&self) -> &'static [MetaWorldTask];
-    /// The constant description of one of the family's tasks.
-    fn spec(&self, task: MetaWorldTask) -> TaskSpec;
-    /// The reward and success of one of the family's tasks at state `s` of episode `e`.
-    fn evaluate(&self, task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval;
 }

@@ -1,7 +1,7 @@
 //! The nut on the peg: lifting it off (disassemble) and putting it on (assembly):
 //! `metaworld_disassemble`, `metaworld_assembly`.
 //!
-//! The family's spec data, reward and success; [`NutAndPeg`] is its [`Family`].
+//! The family's spec data, model binding and reset, reward and success; [`NutAndPeg`] is its [`Family`].
 
 use super::prelude::*;
 
@@ -29,6 +29,7 @@ impl Family for NutAndPeg {
                 min_xy_separation: 0.1,
                 obj_pos: PosSource::Site("RoundNut-8"),
                 obj_quat: QuatSource::BodyQuat("RoundNut"),
+                obj_joint: JointRef::OfBody("RoundNut"),
                 ..base
             },
             Assembly => TaskSpec {
@@ -42,10 +43,24 @@ impl Family for NutAndPeg {
                 min_xy_separation: 0.1,
                 obj_pos: PosSource::Site("RoundNut-8"),
                 obj_quat: QuatSource::BodyQuat("RoundNut"),
+                obj_joint: JointRef::OfBody("RoundNut"),
                 ..base
             },
             other => unreachable!("{other:?} is not a assembly task"),
         }
+    }
+
+    fn bind(
+        &self,
+        task: MetaWorldTask,
+        sim: &Sim,
+        _: &BaseIds,
+    ) -> Result<Box<dyn TaskModel>, EnvError> {
+        Ok(Box::new(NutModel {
+            task,
+            peg: sim.body_id("peg")?,
+            centre: sim.site_id("RoundNut")?,
+        }))
     }
 
     fn evaluate(&self, task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
@@ -54,6 +69,77 @@ impl Family for NutAndPeg {
             MetaWorldTask::Assembly => assembly(s, e),
             other => unreachable!("{other:?} is not a assembly task"),
         }
+    }
+}
+
+/// The nut tasks' readings in [`MwState::extra`]: slots 0..3 the nut's centre (site
+/// `RoundNut`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct NutReadings {
+    /// The nut's centre (m).
+    pub centre: [f64; 3],
+}
+
+impl NutReadings {
+    /// The readings in a state.
+    pub fn of(s: &MwState) -> Self {
+        Self {
+            centre: slot3(&s.extra, 0),
+        }
+    }
+
+    /// The readings as a state's extra slots.
+    pub fn into_extra(self) -> [f64; EXTRA_DIM] {
+        let mut x = [0.0; EXTRA_DIM];
+        put3(&mut x, 0, self.centre);
+        x
+    }
+}
+
+/// A nut task bound to its model: the nut is the free object, the peg the fixture.
+#[derive(Debug)]
+struct NutModel {
+    task: MetaWorldTask,
+    peg: usize,
+    centre: usize,
+}
+
+impl TaskModel for NutModel {
+    fn fixture(&self, context: &[f64]) -> Option<(usize, [f64; 3])> {
+        // The peg under the nut (disassemble) or under the goal (assembly).
+        let pos = if self.task == MetaWorldTask::Disassemble {
+            add3(c3(context, 0), [0.0, 0.0, 0.03])
+        } else {
+            add3(c3(context, 3), [0.0, 0.0, -0.05])
+        };
+        Some((self.peg, pos))
+    }
+
+    fn place(
+        &self,
+        sim: &mut Sim,
+        base: &BaseIds,
+        context: &[f64],
+        e: &mut MwEpisode,
+    ) -> Result<(), EnvError> {
+        // The nut at the context (its orientation as it is); disassemble's goal 0.15 m
+        // above the nut's start (the context's goal part only separates the two),
+        // assembly's the peg's top.
+        e.obj_init = c3(context, 0);
+        e.target = if self.task == MetaWorldTask::Disassemble {
+            add3(c3(context, 0), [0.0, 0.0, 0.15])
+        } else {
+            c3(context, 3)
+        };
+        base.place_free_object(sim, e.obj_init);
+        Ok(())
+    }
+
+    fn read(&self, sim: &Sim, _: &BaseIds) -> [f64; EXTRA_DIM] {
+        NutReadings {
+            centre: sim.site_pos(self.centre),
+        }
+        .into_extra()
     }
 }
 
@@ -79,7 +165,7 @@ fn nut_grab_and_upright(s: &MwState, e: &MwEpisode, density: CagingDensity) -> (
 /// above the goal's height (0.15 above the nut's start).
 pub fn disassemble(s: &MwState, e: &MwEpisode) -> MwEval {
     let (grab, upright) = nut_grab_and_upright(s, e, CagingDensity::High);
-    let center = s.aux;
+    let center = NutReadings::of(s).centre;
     let to_goal = dist3(add3(e.target, [0.0, 0.0, 0.1]), center);
     let in_place = lifted_in_place(center[2] > 0.02, to_goal, 0.2);
     let success = s.obj[2] > e.target[2];
@@ -100,7 +186,7 @@ pub fn disassemble(s: &MwState, e: &MwEpisode) -> MwEval {
 /// below the top) of the peg's axis, 0.02 ln(r − that) + 0.2 outside.
 pub fn assembly(s: &MwState, e: &MwEpisode) -> MwEval {
     let (grab, upright) = nut_grab_and_upright(s, e, CagingDensity::Medium);
-    let center = s.aux;
+    let center = NutReadings::of(s).centre;
     let err = [
         e.target[0] - center[0],
         e.target[1] - center[1],
@@ -142,7 +228,10 @@ mod tests {
         // below the goal's height: no success.
         let s = MwState {
             obj: [0.18, 0.7, 0.17],
-            aux: [0.05, 0.7, 0.275],
+            extra: NutReadings {
+                centre: [0.05, 0.7, 0.275],
+            }
+            .into_extra(),
             obj_quat: upright,
             hand: [0.5, 0.7, 0.3],
             ..MwState::default()
@@ -158,7 +247,10 @@ mod tests {
         assert_eq!(disassemble(&turned, &e).reward, 0.0);
         // On the table under the goal: 0.9 · long tail of (0.265 − 0.02)/0.2 only.
         let down = MwState {
-            aux: [0.05, 0.7, 0.01],
+            extra: NutReadings {
+                centre: [0.05, 0.7, 0.01],
+            }
+            .into_extra(),
             ..s
         };
         let r = disassemble(&down, &e);
@@ -181,7 +273,10 @@ mod tests {
         let upright = [0.707, 0.0, 0.0, 0.707];
         // Centre 0.01 off the peg's axis, below its top: success.
         let on = MwState {
-            aux: [0.01, 0.8, 0.09],
+            extra: NutReadings {
+                centre: [0.01, 0.8, 0.09],
+            }
+            .into_extra(),
             obj: [0.14, 0.8, 0.09],
             obj_quat: upright,
             hand: [0.5, 0.8, 0.3],
@@ -191,7 +286,10 @@ mod tests {
         assert!(r.success && r.reward == 10.0, "{r:?}");
         // 0.05 off the axis at 0.15: the funnel wants 0.02 ln(0.04) + 0.2.
         let side = MwState {
-            aux: [0.05, 0.8, 0.15],
+            extra: NutReadings {
+                centre: [0.05, 0.8, 0.15],
+            }
+            .into_extra(),
             ..on
         };
         let r = assembly(&side, &e);
@@ -203,7 +301,10 @@ mod tests {
         assert!((r.reward - want).abs() < 1e-9 && !r.success, "{r:?}");
         // Over the axis but above the top: no success, the funnel's floor 0.
         let above = MwState {
-            aux: [0.005, 0.8, 0.12],
+            extra: NutReadings {
+                centre: [0.005, 0.8, 0.12],
+            }
+            .into_extra(),
             ..on
         };
         let r = assembly(&above, &e);

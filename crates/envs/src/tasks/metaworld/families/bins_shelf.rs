@@ -2,7 +2,7 @@
 //! bin, a block onto the shelf, the lid onto the box: `metaworld_basketball`,
 //! `metaworld_bin_picking`, `metaworld_shelf_place`, `metaworld_box_close`.
 //!
-//! The family's spec data, reward and success; [`BinsShelf`] is its [`Family`].
+//! The family's spec data, model binding and reset, reward and success; [`BinsShelf`] is its [`Family`].
 
 use super::prelude::*;
 
@@ -37,6 +37,7 @@ impl Family for BinsShelf {
                 min_xy_separation: 0.15,
                 obj_pos: PosSource::Body("bsktball", [0.0; 3]),
                 obj_quat: QuatSource::BodyQuat("bsktball"),
+                obj_joint: JointRef::OfBody("bsktball"),
                 ..base
             },
             BinPicking => TaskSpec {
@@ -48,6 +49,7 @@ impl Family for BinsShelf {
                 goal_low: [0.1199, 0.699, -0.001],
                 goal_high: [0.1201, 0.701, 0.001],
                 obj_quat: QuatSource::BodyQuat("obj"),
+                obj_joint: JointRef::OfBody("obj"),
                 ..base
             },
             BoxClose => TaskSpec {
@@ -61,6 +63,7 @@ impl Family for BinsShelf {
                 min_xy_separation: 0.25,
                 obj_pos: PosSource::Body("top_link", [0.0; 3]),
                 obj_quat: QuatSource::BodyQuat("top_link"),
+                obj_joint: JointRef::OfBody("boxbodytop"),
                 ..base
             },
             ShelfPlace => TaskSpec {
@@ -78,6 +81,29 @@ impl Family for BinsShelf {
         }
     }
 
+    fn bind(
+        &self,
+        task: MetaWorldTask,
+        sim: &Sim,
+        _: &BaseIds,
+    ) -> Result<Box<dyn TaskModel>, EnvError> {
+        use MetaWorldTask::*;
+        let (fixture, goal) = match task {
+            Basketball => (
+                Some(sim.body_id("basket_goal")?),
+                BinGoal::Site(sim.site_id("goal")?),
+            ),
+            BinPicking => (None, BinGoal::Body(sim.body_id("bin_goal")?)),
+            ShelfPlace => (Some(sim.body_id("shelf")?), BinGoal::Context),
+            _ => (Some(sim.body_id("boxbody")?), BinGoal::Context),
+        };
+        Ok(Box::new(BinsShelfModel {
+            task,
+            fixture,
+            goal,
+        }))
+    }
+
     fn evaluate(&self, task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
         match task {
             MetaWorldTask::Basketball => basketball(s, e),
@@ -85,6 +111,71 @@ impl Family for BinsShelf {
             MetaWorldTask::BoxClose => box_close(s, e),
             MetaWorldTask::ShelfPlace => shelf_place(s, e),
             other => unreachable!("{other:?} is not a bins-shelf task"),
+        }
+    }
+}
+
+/// Where a bins-and-shelf task's goal comes from.
+#[derive(Clone, Copy, Debug)]
+enum BinGoal {
+    /// The context's goal part.
+    Context,
+    /// A site after placement (the hoop's).
+    Site(usize),
+    /// A body after placement (the goal bin's).
+    Body(usize),
+}
+
+/// A bins-and-shelf task bound to its model: the ball, cube, block or lid is the free
+/// object; the hoop, shelf or box the fixture (bin-picking has none).
+#[derive(Debug)]
+struct BinsShelfModel {
+    task: MetaWorldTask,
+    fixture: Option<usize>,
+    goal: BinGoal,
+}
+
+impl TaskModel for BinsShelfModel {
+    fn fixture(&self, context: &[f64]) -> Option<(usize, [f64; 3])> {
+        let pos = match self.task {
+            // The shelf's board holds the goal 0.3 m above the shelf's origin.
+            MetaWorldTask::ShelfPlace => add3(c3(context, 3), [0.0, 0.0, -0.3]),
+            // The box under the goal, at its model height 0.
+            MetaWorldTask::BoxClose => [context[3], context[4], 0.0],
+            _ => c3(context, 3),
+        };
+        self.fixture.map(|body| (body, pos))
+    }
+
+    fn place(
+        &self,
+        sim: &mut Sim,
+        base: &BaseIds,
+        context: &[f64],
+        e: &mut MwEpisode,
+    ) -> Result<(), EnvError> {
+        let (x, y) = (context[0], context[1]);
+        e.obj_init = match self.task {
+            MetaWorldTask::Basketball => [x, y, BASKETBALL_START_Z],
+            // The cube and the block at the height they settled at during the hand reset.
+            MetaWorldTask::BinPicking | MetaWorldTask::ShelfPlace => [x, y, base.obj_pos(sim)[2]],
+            // The lid at the context's xy on the table (orientation as in the model).
+            _ => c3(context, 0),
+        };
+        if let BinGoal::Context = self.goal {
+            // The shelf's board (shelf + (0, 0, 0.3)) or the box's top.
+            e.target = c3(context, 3);
+        }
+        base.place_free_object(sim, e.obj_init);
+        Ok(())
+    }
+
+    fn placed(&self, sim: &Sim, _: &BaseIds, _: &[f64], e: &mut MwEpisode) {
+        match self.goal {
+            BinGoal::Context => {}
+            // The hoop's goal site, after the basket is in place.
+            BinGoal::Site(s) => e.target = sim.site_pos(s),
+            BinGoal::Body(b) => e.target = sim.body_pos(b),
         }
     }
 }

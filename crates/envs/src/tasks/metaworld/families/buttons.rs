@@ -2,7 +2,7 @@
 //! `metaworld_button_press`, `metaworld_button_press_wall`,
 //! `metaworld_button_press_topdown`, `metaworld_button_press_topdown_wall`.
 //!
-//! The family's spec data, reward and success; [`Buttons`] is its [`Family`].
+//! The family's spec data, model binding and reset, reward and success; [`Buttons`] is its [`Family`].
 
 use super::prelude::*;
 
@@ -33,6 +33,7 @@ impl Family for Buttons {
                 rand_high: &[0.1, 0.9, 0.115],
                 obj_pos: PosSource::Body("button", [0.0, -0.193, 0.0]),
                 obj_quat: QuatSource::BodyQuat("button"),
+                obj_joint: JointRef::Named("btnbox_joint"),
                 ..base
             },
             ButtonPressWall => TaskSpec {
@@ -43,6 +44,7 @@ impl Family for Buttons {
                 rand_high: &[0.05, 0.9, 0.1151],
                 obj_pos: PosSource::Body("button", [0.0, -0.193, 0.0]),
                 obj_quat: QuatSource::BodyQuat("button"),
+                obj_joint: JointRef::Named("btnbox_joint"),
                 ..base
             },
             ButtonPressTopdown => TaskSpec {
@@ -53,6 +55,7 @@ impl Family for Buttons {
                 rand_high: &[0.1, 0.9, 0.115],
                 obj_pos: PosSource::Body("button", [0.0, 0.0, 0.193]),
                 obj_quat: QuatSource::BodyQuat("button"),
+                obj_joint: JointRef::Named("btnbox_joint"),
                 ..base
             },
             ButtonPressTopdownWall => TaskSpec {
@@ -63,10 +66,25 @@ impl Family for Buttons {
                 rand_high: &[0.1, 0.9, 0.115],
                 obj_pos: PosSource::Body("button", [0.0, 0.0, 0.193]),
                 obj_quat: QuatSource::BodyQuat("button"),
+                obj_joint: JointRef::Named("btnbox_joint"),
                 ..base
             },
             other => unreachable!("{other:?} is not a buttons task"),
         }
+    }
+
+    fn bind(
+        &self,
+        task: MetaWorldTask,
+        sim: &Sim,
+        _: &BaseIds,
+    ) -> Result<Box<dyn TaskModel>, EnvError> {
+        Ok(Box::new(ButtonModel {
+            task,
+            button_box: sim.body_id("box")?,
+            hole: sim.site_id("hole")?,
+            start: sim.site_id("buttonStart")?,
+        }))
     }
 
     fn evaluate(&self, task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
@@ -81,6 +99,56 @@ impl Family for Buttons {
             }
             other => unreachable!("{other:?} is not a buttons task"),
         }
+    }
+}
+
+/// A button task bound to its model: the button box is the fixture; the sites `hole`
+/// (the goal) and `buttonStart` give the button's travel.
+#[derive(Debug)]
+struct ButtonModel {
+    task: MetaWorldTask,
+    button_box: usize,
+    hole: usize,
+    start: usize,
+}
+
+impl ButtonModel {
+    fn topdown(&self) -> bool {
+        matches!(
+            self.task,
+            MetaWorldTask::ButtonPressTopdown | MetaWorldTask::ButtonPressTopdownWall
+        )
+    }
+}
+
+impl TaskModel for ButtonModel {
+    fn fixture(&self, context: &[f64]) -> Option<(usize, [f64; 3])> {
+        Some((self.button_box, c3(context, 0)))
+    }
+
+    fn place(
+        &self,
+        sim: &mut Sim,
+        base: &BaseIds,
+        context: &[f64],
+        e: &mut MwEpisode,
+    ) -> Result<(), EnvError> {
+        e.obj_init = c3(context, 0);
+        if !self.topdown() {
+            base.set_object_joint(sim, 0.0, true);
+        }
+        Ok(())
+    }
+
+    fn placed(&self, sim: &Sim, _: &BaseIds, _: &[f64], e: &mut MwEpisode) {
+        // Front buttons travel along y, the top-down ones along z.
+        let axis = if self.topdown() { 2 } else { 1 };
+        e.target = sim.site_pos(self.hole);
+        e.button_travel = (e.target[axis] - sim.site_pos(self.start)[axis]).abs();
+    }
+
+    fn object_joint(&self, sim: &Sim, base: &BaseIds) -> f64 {
+        base.object_joint(sim)
     }
 }
 

@@ -1,7 +1,7 @@
 //! The coffee machine: pressing its button, pushing a mug in and pulling it out:
 //! `metaworld_coffee_button`, `metaworld_coffee_push`, `metaworld_coffee_pull`.
 //!
-//! The family's spec data, reward and success; [`Coffee`] is its [`Family`].
+//! The family's spec data, model binding and reset, reward and success; [`Coffee`] is its [`Family`].
 
 use super::buttons::button_press;
 use super::prelude::*;
@@ -35,6 +35,7 @@ impl Family for Coffee {
                 goal_high: [0.101, 0.71, 0.302],
                 obj_pos: PosSource::Site("buttonStart"),
                 obj_quat: QuatSource::Fixed([1.0, 0.0, 0.0, 0.0]),
+                obj_joint: JointRef::OfBody("obj"),
                 ..base
             },
             CoffeePush => TaskSpec {
@@ -47,6 +48,7 @@ impl Family for Coffee {
                 goal_high: [0.05, 0.75, 0.001],
                 min_xy_separation: 0.15,
                 obj_quat: QuatSource::GeomMat("mug"),
+                obj_joint: JointRef::OfBody("obj"),
                 ..base
             },
             CoffeePull => TaskSpec {
@@ -59,10 +61,23 @@ impl Family for Coffee {
                 goal_high: [0.1, 0.65, 0.001],
                 min_xy_separation: 0.15,
                 obj_quat: QuatSource::GeomMat("mug"),
+                obj_joint: JointRef::OfBody("obj"),
                 ..base
             },
             other => unreachable!("{other:?} is not a coffee task"),
         }
+    }
+
+    fn bind(
+        &self,
+        task: MetaWorldTask,
+        sim: &Sim,
+        _: &BaseIds,
+    ) -> Result<Box<dyn TaskModel>, EnvError> {
+        Ok(Box::new(CoffeeModel {
+            task,
+            machine: sim.body_id("coffee_machine")?,
+        }))
     }
 
     fn evaluate(&self, task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
@@ -72,6 +87,52 @@ impl Family for Coffee {
             MetaWorldTask::CoffeePush | MetaWorldTask::CoffeePull => coffee_push_pull(s, e),
             other => unreachable!("{other:?} is not a coffee task"),
         }
+    }
+}
+
+/// A coffee task bound to its model: the machine is the fixture, the mug's free joint
+/// the object's (coffee-button's button slide stays at its reset value 0).
+#[derive(Debug)]
+struct CoffeeModel {
+    task: MetaWorldTask,
+    machine: usize,
+}
+
+impl TaskModel for CoffeeModel {
+    fn fixture(&self, context: &[f64]) -> Option<(usize, [f64; 3])> {
+        let pos = match self.task {
+            // The machine 0.22 m behind the mug's goal (push) or start (pull).
+            MetaWorldTask::CoffeePush => add3(c3(context, 3), [0.0, 0.22, 0.0]),
+            MetaWorldTask::CoffeePull => add3(c3(context, 0), [0.0, 0.22, 0.0]),
+            _ => c3(context, 0),
+        };
+        Some((self.machine, pos))
+    }
+
+    fn place(
+        &self,
+        sim: &mut Sim,
+        base: &BaseIds,
+        context: &[f64],
+        e: &mut MwEpisode,
+    ) -> Result<(), EnvError> {
+        e.obj_init = c3(context, 0);
+        let mug = if self.task == MetaWorldTask::CoffeeButton {
+            e.target = add3(c3(context, 0), [0.0, -0.22 + COFFEE_BUTTON_TRAVEL, 0.3]);
+            e.button_travel = COFFEE_BUTTON_TRAVEL;
+            // The mug in front of the machine.
+            add3(c3(context, 0), [0.0, -0.22, 0.0])
+        } else {
+            e.target = c3(context, 3);
+            c3(context, 0)
+        };
+        // Position only; the reference then zeroes velocity entries 9..15 (arm joints
+        // 4–7 and the fingers), as here.
+        let (qa, _) = base.object_joint_adr();
+        let d = sim.data_mut();
+        d.qpos_mut()[qa..qa + 3].copy_from_slice(&mug);
+        d.qvel_mut()[9..15].fill(0.0);
+        Ok(())
     }
 }
 

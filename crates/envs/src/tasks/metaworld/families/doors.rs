@@ -2,7 +2,7 @@
 //! `metaworld_door_open`, `metaworld_door_close`, `metaworld_door_lock`,
 //! `metaworld_door_unlock`.
 //!
-//! The family's spec data, reward and success; [`Doors`] is its [`Family`].
+//! The family's spec data, model binding and reset, reward and success; [`Doors`] is its [`Family`].
 
 use super::prelude::*;
 
@@ -34,6 +34,7 @@ impl Family for Doors {
                 goal_high: [-0.2, 0.5, 0.1501],
                 obj_pos: PosSource::Geom("handle"),
                 obj_quat: QuatSource::GeomMat("handle"),
+                obj_joint: JointRef::Named("doorjoint"),
                 ..base
             },
             DoorClose => TaskSpec {
@@ -46,6 +47,7 @@ impl Family for Doors {
                 goal_high: [0.3, 0.75, 0.1501],
                 obj_pos: PosSource::Geom("handle"),
                 obj_quat: QuatSource::GeomMat("handle"),
+                obj_joint: JointRef::Named("doorjoint"),
                 ..base
             },
             DoorLock | DoorUnlock => TaskSpec {
@@ -75,10 +77,28 @@ impl Family for Doors {
                     "lockStartUnlock"
                 }),
                 obj_quat: QuatSource::BodyQuat("door_link"),
+                obj_joint: JointRef::OfBody("lock_link"),
                 ..base
             },
             other => unreachable!("{other:?} is not a doors task"),
         }
+    }
+
+    fn bind(
+        &self,
+        task: MetaWorldTask,
+        sim: &Sim,
+        _: &BaseIds,
+    ) -> Result<Box<dyn TaskModel>, EnvError> {
+        let lock = match task {
+            MetaWorldTask::DoorLock | MetaWorldTask::DoorUnlock => Some(sim.body_id("lock_link")?),
+            _ => None,
+        };
+        Ok(Box::new(DoorModel {
+            task,
+            door: sim.body_id("door")?,
+            lock,
+        }))
     }
 
     fn evaluate(&self, task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
@@ -89,6 +109,100 @@ impl Family for Doors {
             MetaWorldTask::DoorUnlock => door_unlock(s, e),
             other => unreachable!("{other:?} is not a doors task"),
         }
+    }
+}
+
+/// Door-close's initial hinge angle (rad): open by 90°, the reference's rounded value.
+#[allow(clippy::approx_constant)]
+pub const DOOR_CLOSE_START_ANGLE: f64 = -1.5708;
+/// Door-unlock's initial lock hinge angle (rad): the bar hanging down, the reference's
+/// rounded quarter turn (the hinge's upper limit is 1.57).
+#[allow(clippy::approx_constant)]
+pub const UNLOCK_START_ANGLE: f64 = 1.5708;
+
+/// The doors' readings in [`MwState::extra`]: slot 0 the object's hinge angle (rad; the
+/// door's for open and close, the lock bar's for lock and unlock).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DoorReadings {
+    /// The object's hinge angle (rad).
+    pub hinge: f64,
+}
+
+impl DoorReadings {
+    /// The readings in a state.
+    pub fn of(s: &MwState) -> Self {
+        Self { hinge: s.extra[0] }
+    }
+
+    /// The readings as a state's extra slots.
+    pub fn into_extra(self) -> [f64; EXTRA_DIM] {
+        let mut x = [0.0; EXTRA_DIM];
+        x[0] = self.hinge;
+        x
+    }
+}
+
+/// A door task bound to its model: the door is the fixture (at the context), the lock
+/// bar the object of lock and unlock.
+#[derive(Debug)]
+struct DoorModel {
+    task: MetaWorldTask,
+    door: usize,
+    lock: Option<usize>,
+}
+
+impl TaskModel for DoorModel {
+    fn fixture(&self, context: &[f64]) -> Option<(usize, [f64; 3])> {
+        Some((self.door, c3(context, 0)))
+    }
+
+    fn place(
+        &self,
+        sim: &mut Sim,
+        base: &BaseIds,
+        context: &[f64],
+        e: &mut MwEpisode,
+    ) -> Result<(), EnvError> {
+        use MetaWorldTask::*;
+        let door = c3(context, 0);
+        let lock = self.lock.map(|b| sim.body_pos(b));
+        match (self.task, lock) {
+            (DoorOpen, _) => {
+                e.obj_init = door;
+                e.target = add3(door, [-0.3, -0.45, 0.0]);
+                base.set_object_joint(sim, 0.0, true);
+            }
+            (DoorClose, _) => {
+                e.obj_init = door;
+                e.target = add3(door, [0.2, -0.2, 0.0]);
+                base.set_object_joint(sim, DOOR_CLOSE_START_ANGLE, true);
+            }
+            // The lock bar level (hinge at its reset value 0); the goal 0.1 m below and
+            // 0.04 m in front of the bar's hinge.
+            (DoorLock, Some(lock)) => {
+                e.obj_init = lock;
+                e.target = add3(lock, [0.0, -0.04, -0.1]);
+            }
+            // The lock bar hanging down (hinge at 1.5708, at rest).
+            (DoorUnlock, Some(lock)) => {
+                e.obj_init = lock;
+                e.target = add3(lock, [0.1, -0.04, 0.0]);
+                base.set_object_joint(sim, UNLOCK_START_ANGLE, true);
+            }
+            (other, _) => unreachable!("{other:?} is not a door task with its lock"),
+        }
+        Ok(())
+    }
+
+    fn read(&self, sim: &Sim, base: &BaseIds) -> [f64; EXTRA_DIM] {
+        DoorReadings {
+            hinge: base.object_joint(sim),
+        }
+        .into_extra()
+    }
+
+    fn object_joint(&self, sim: &Sim, base: &BaseIds) -> f64 {
+        base.object_joint(sim)
     }
 }
 
@@ -116,7 +230,7 @@ pub fn door_open(s: &MwState, e: &MwEpisode) -> MwEval {
         0.5,
     );
     let ready = hamacher_product(above_floor(hand[2], floor), at_handle);
-    let theta = s.door_angle;
+    let theta = DoorReadings::of(s).hinge;
     let pi = std::f64::consts::PI;
     let opened = 0.2 * f64::from(u8::from(theta < -pi / 90.0))
         + 0.8 * long_tail(pi / 2.0 + pi / 6.0 + theta, 0.5, pi / 3.0);
@@ -224,7 +338,7 @@ mod tests {
             hand: [0.05, 0.83, 0.14],
             obj,
             grip: 1.0,
-            door_angle: 0.0,
+            extra: DoorReadings { hinge: 0.0 }.into_extra(),
             ..MwState::default()
         };
         let r = door_open(&s, &e);
@@ -237,7 +351,10 @@ mod tests {
         assert!(!r.success);
         // Opened to 2π/3 − 0.25: 0.2 + 0.8 · tolerance(0.25) (inside (0, 0.5)) = 1.
         let open = MwState {
-            door_angle: -(2.0 * pi / 3.0 - 0.25),
+            extra: DoorReadings {
+                hinge: -(2.0 * pi / 3.0 - 0.25),
+            }
+            .into_extra(),
             ..s
         };
         let r = door_open(&open, &e);

@@ -1,7 +1,7 @@
 //! The drawer: pulling it open and pushing it shut: `metaworld_drawer_open`,
 //! `metaworld_drawer_close`.
 //!
-//! The family's spec data, reward and success; [`Drawers`] is its [`Family`].
+//! The family's spec data, model binding and reset, reward and success; [`Drawers`] is its [`Family`].
 
 use super::prelude::*;
 
@@ -26,6 +26,7 @@ impl Family for Drawers {
                 rand_high: &[0.1, 0.9, 0.0],
                 obj_pos: PosSource::Body("drawer_link", [0.0, -0.16, 0.05]),
                 obj_quat: QuatSource::Zero,
+                obj_joint: JointRef::Named("goal_slidey"),
                 ..base
             },
             DrawerOpen => TaskSpec {
@@ -36,10 +37,23 @@ impl Family for Drawers {
                 rand_high: &[0.1, 0.9, 0.0],
                 obj_pos: PosSource::Body("drawer_link", [0.0, -0.16, 0.0]),
                 obj_quat: QuatSource::BodyQuat("drawer_link"),
+                obj_joint: JointRef::Named("goal_slidey"),
                 ..base
             },
             other => unreachable!("{other:?} is not a drawers task"),
         }
+    }
+
+    fn bind(
+        &self,
+        task: MetaWorldTask,
+        sim: &Sim,
+        _: &BaseIds,
+    ) -> Result<Box<dyn TaskModel>, EnvError> {
+        Ok(Box::new(DrawerModel {
+            task,
+            drawer: sim.body_id("drawer")?,
+        }))
     }
 
     fn evaluate(&self, task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
@@ -48,6 +62,49 @@ impl Family for Drawers {
             MetaWorldTask::DrawerOpen => drawer_open(s, e),
             other => unreachable!("{other:?} is not a drawers task"),
         }
+    }
+}
+
+/// A drawer task bound to its model: the drawer's box is the fixture, its slide the
+/// object's joint.
+#[derive(Debug)]
+struct DrawerModel {
+    task: MetaWorldTask,
+    drawer: usize,
+}
+
+impl TaskModel for DrawerModel {
+    fn fixture(&self, context: &[f64]) -> Option<(usize, [f64; 3])> {
+        Some((self.drawer, c3(context, 0)))
+    }
+
+    fn place(
+        &self,
+        sim: &mut Sim,
+        base: &BaseIds,
+        context: &[f64],
+        e: &mut MwEpisode,
+    ) -> Result<(), EnvError> {
+        let pos = c3(context, 0);
+        if self.task == MetaWorldTask::DrawerClose {
+            e.target = add3(pos, [0.0, -0.16, 0.09]);
+            // Open by 0.15 m (the reference leaves the velocity as it is).
+            base.set_object_joint(sim, -0.15, false);
+        } else {
+            e.obj_init = pos;
+            e.target = add3(pos, [0.0, -0.16 - DRAWER_OPEN_DIST, 0.09]);
+        }
+        Ok(())
+    }
+
+    fn placed(&self, sim: &Sim, base: &BaseIds, _: &[f64], e: &mut MwEpisode) {
+        if self.task == MetaWorldTask::DrawerClose {
+            e.obj_init = base.obj_pos(sim);
+        }
+    }
+
+    fn object_joint(&self, sim: &Sim, base: &BaseIds) -> f64 {
+        base.object_joint(sim)
     }
 }
 

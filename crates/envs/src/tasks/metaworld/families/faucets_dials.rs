@@ -1,7 +1,7 @@
 //! Turning about a vertical axis: the faucet's handle (open, close) and the dial:
 //! `metaworld_faucet_open`, `metaworld_faucet_close`, `metaworld_dial_turn`.
 //!
-//! The family's spec data, reward and success; [`FaucetsDials`] is its [`Family`].
+//! The family's spec data, model binding and reset, reward and success; [`FaucetsDials`] is its [`Family`].
 
 use super::prelude::*;
 
@@ -52,6 +52,7 @@ impl Family for FaucetsDials {
                     [0.0, 0.0, -0.01],
                 ),
                 obj_quat: QuatSource::BodyQuat("faucetBase"),
+                obj_joint: JointRef::Named("knob_Joint_1"),
                 ..base
             },
             DialTurn => TaskSpec {
@@ -64,10 +65,28 @@ impl Family for FaucetsDials {
                 goal_high: [0.1, 0.83, 0.0301],
                 obj_pos: PosSource::BodyRim("dial", DIAL_RADIUS),
                 obj_quat: QuatSource::BodyQuat("dial"),
+                obj_joint: JointRef::Named("knob_Joint_1"),
                 ..base
             },
             other => unreachable!("{other:?} is not a faucets-dials task"),
         }
+    }
+
+    fn bind(
+        &self,
+        task: MetaWorldTask,
+        sim: &Sim,
+        _: &BaseIds,
+    ) -> Result<Box<dyn TaskModel>, EnvError> {
+        let base_body = if task == MetaWorldTask::DialTurn {
+            "dial"
+        } else {
+            "faucetBase"
+        };
+        Ok(Box::new(KnobModel {
+            task,
+            fixture: sim.body_id(base_body)?,
+        }))
     }
 
     fn evaluate(&self, task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
@@ -77,6 +96,53 @@ impl Family for FaucetsDials {
             MetaWorldTask::DialTurn => dial_turn(s, e),
             other => unreachable!("{other:?} is not a faucets-dials task"),
         }
+    }
+}
+
+/// A faucet or dial task bound to its model: the faucet's base (or the dial) is the
+/// fixture, the knob's hinge the object's joint (left at its reset value 0).
+#[derive(Debug)]
+struct KnobModel {
+    task: MetaWorldTask,
+    fixture: usize,
+}
+
+impl TaskModel for KnobModel {
+    fn fixture(&self, context: &[f64]) -> Option<(usize, [f64; 3])> {
+        Some((self.fixture, c3(context, 0)))
+    }
+
+    fn place(
+        &self,
+        _: &mut Sim,
+        _: &BaseIds,
+        context: &[f64],
+        e: &mut MwEpisode,
+    ) -> Result<(), EnvError> {
+        e.obj_init = c3(context, 0);
+        e.target = match self.task {
+            MetaWorldTask::DialTurn => add3(c3(context, 0), [0.0, 0.03, 0.03]),
+            // The handle points along −y at the reset; the goal on its turning side.
+            task => {
+                let side = if task == MetaWorldTask::FaucetOpen {
+                    1.0
+                } else {
+                    -1.0
+                };
+                add3(c3(context, 0), [side * FAUCET_HANDLE_LENGTH, 0.0, 0.125])
+            }
+        };
+        Ok(())
+    }
+
+    fn placed(&self, sim: &Sim, base: &BaseIds, _: &[f64], e: &mut MwEpisode) {
+        if self.task == MetaWorldTask::DialTurn {
+            e.aux_init = add3(base.obj_pos(sim), DIAL_PUSH_OFFSET);
+        }
+    }
+
+    fn object_joint(&self, sim: &Sim, base: &BaseIds) -> f64 {
+        base.object_joint(sim)
     }
 }
 

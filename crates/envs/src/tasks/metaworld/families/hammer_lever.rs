@@ -1,7 +1,7 @@
 //! The hammer driving a nail in, and pulling a lever up: `metaworld_hammer`,
 //! `metaworld_lever_pull`.
 //!
-//! The family's spec data, reward and success; [`HammerLever`] is its [`Family`].
+//! The family's spec data, model binding and reset, reward and success; [`HammerLever`] is its [`Family`].
 
 use super::prelude::*;
 
@@ -28,6 +28,9 @@ impl Family for HammerLever {
                 goal_high: [0.2401, 0.7401, 0.111],
                 obj_pos: PosSource::Body("hammer", [0.0; 3]),
                 obj_quat: QuatSource::BodyQuat("hammer"),
+                obj_joint: JointRef::OfBody("hammerbody"),
+                obj2_pos: Some(PosSource::Body("nail_link", [0.0; 3])),
+                obj2_quat: Some(QuatSource::BodyQuat("nail_link")),
                 ..base
             },
             LeverPull => TaskSpec {
@@ -40,10 +43,28 @@ impl Family for HammerLever {
                 goal_low: FAUCET_HAND_LOW,
                 obj_pos: PosSource::Site("leverStart"),
                 obj_quat: QuatSource::GeomMat("objGeom"),
+                obj_joint: JointRef::Named("LeverAxis"),
                 ..base
             },
             other => unreachable!("{other:?} is not a hammer-lever task"),
         }
+    }
+
+    fn bind(
+        &self,
+        task: MetaWorldTask,
+        sim: &Sim,
+        _: &BaseIds,
+    ) -> Result<Box<dyn TaskModel>, EnvError> {
+        Ok(Box::new(match task {
+            MetaWorldTask::Hammer => HammerLeverModel::Hammer {
+                goal: sim.site_id("goal")?,
+                nail_qpos: sim.joint_qpos_adr("NailSlideJoint")?,
+            },
+            _ => HammerLeverModel::Lever {
+                lever: sim.body_id("lever")?,
+            },
+        }))
     }
 
     fn evaluate(&self, task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
@@ -51,6 +72,87 @@ impl Family for HammerLever {
             MetaWorldTask::Hammer => hammer(s, e),
             MetaWorldTask::LeverPull => lever_pull(s, e),
             other => unreachable!("{other:?} is not a hammer-lever task"),
+        }
+    }
+}
+
+/// The hammer's and the lever's readings in [`MwState::extra`]: slot 0 a joint the
+/// reward reads (hammer: the nail's slide, m; lever-pull: the lever's hinge, rad).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JointReading {
+    /// The joint's value.
+    pub joint: f64,
+}
+
+impl JointReading {
+    /// The reading in a state.
+    pub fn of(s: &MwState) -> Self {
+        Self { joint: s.extra[0] }
+    }
+
+    /// The reading as a state's extra slots.
+    pub fn into_extra(self) -> [f64; EXTRA_DIM] {
+        let mut x = [0.0; EXTRA_DIM];
+        x[0] = self.joint;
+        x
+    }
+}
+
+/// The hammer or the lever bound to its model.
+#[derive(Debug)]
+enum HammerLeverModel {
+    /// The hammer is the free object; the box and nail stay where the model has them
+    /// (the nail is the observation's second object); the goal is a site.
+    Hammer { goal: usize, nail_qpos: usize },
+    /// The lever is the fixture, its hinge the object's joint.
+    Lever { lever: usize },
+}
+
+impl TaskModel for HammerLeverModel {
+    fn fixture(&self, context: &[f64]) -> Option<(usize, [f64; 3])> {
+        match *self {
+            Self::Hammer { .. } => None,
+            Self::Lever { lever } => Some((lever, c3(context, 0))),
+        }
+    }
+
+    fn place(
+        &self,
+        sim: &mut Sim,
+        base: &BaseIds,
+        context: &[f64],
+        e: &mut MwEpisode,
+    ) -> Result<(), EnvError> {
+        e.obj_init = c3(context, 0);
+        match *self {
+            // The hammer at the context (z = 0, as the reference: it settles out of the
+            // table).
+            Self::Hammer { goal, .. } => {
+                e.target = sim.site_pos(goal);
+                base.place_free_object(sim, e.obj_init);
+            }
+            // The hinge at the reset value 0 (level, the handle towards the robot); the
+            // goal straight above the hinge.
+            Self::Lever { .. } => {
+                e.aux_init = add3(c3(context, 0), [0.12, -LEVER_RADIUS, 0.25]);
+                e.target = add3(c3(context, 0), [0.12, 0.0, 0.25 + LEVER_RADIUS]);
+            }
+        }
+        Ok(())
+    }
+
+    fn read(&self, sim: &Sim, base: &BaseIds) -> [f64; EXTRA_DIM] {
+        let joint = match *self {
+            Self::Hammer { nail_qpos, .. } => sim.data().qpos()[nail_qpos],
+            Self::Lever { .. } => base.object_joint(sim),
+        };
+        JointReading { joint }.into_extra()
+    }
+
+    fn object_joint(&self, sim: &Sim, base: &BaseIds) -> f64 {
+        match self {
+            Self::Hammer { .. } => 0.0,
+            Self::Lever { .. } => base.object_joint(sim),
         }
     }
 }
@@ -78,7 +180,7 @@ pub fn hammer(s: &MwState, e: &MwEpisode) -> MwEval {
     let to_goal = dist3(e.target, head);
     let in_place = lifted_in_place(head[2] > 0.02, to_goal, 0.2);
     let mut reward = (2.0 * grab + 6.0 * in_place) * level;
-    let success = s.obj_joint > NAIL_SUCCESS;
+    let success = JointReading::of(s).joint > NAIL_SUCCESS;
     if success && reward > 5.0 {
         reward = 10.0;
     }
@@ -105,7 +207,7 @@ pub fn lever_pull(s: &MwState, e: &MwEpisode) -> MwEval {
     let scale = [4.0, 1.0, 4.0];
     let (shoulder, shoulder_init) = shoulder_dist(s, e, LEVER_SHOULDER_OFFSET, e.aux_init, scale);
     let ready = long_tail(shoulder, 0.02, shoulder_init);
-    let lever_error = (-s.obj_joint - std::f64::consts::FRAC_PI_2).abs();
+    let lever_error = (-JointReading::of(s).joint - std::f64::consts::FRAC_PI_2).abs();
     let in_place = long_tail(dist3(s.obj, e.target), 0.04, dist3(e.aux_init, e.target));
     let reward = 10.0 * hamacher_product(ready, in_place);
     let success = lever_error <= LEVER_SUCCESS;
@@ -132,7 +234,7 @@ mod tests {
             obj_quat: [1.0, 0.0, 0.0, 0.0],
             hand: [0.1, 0.68, 0.16],
             tcp: [0.1, 0.68, 0.11],
-            obj_joint: 0.08,
+            extra: JointReading { joint: 0.08 }.into_extra(),
             ..MwState::default()
         };
         let r = hammer(&s, &e);
@@ -150,7 +252,7 @@ mod tests {
         assert!((hammer(&far, &e).tcp_to_obj - 0.02).abs() < TOL);
         // Nail in beyond 0.09 with a reward above 5: 10.
         let nailed = MwState {
-            obj_joint: 0.095,
+            extra: JointReading { joint: 0.095 }.into_extra(),
             ..s
         };
         let r = hammer(&nailed, &e);
@@ -185,7 +287,7 @@ mod tests {
         let up = MwState {
             obj: e.target,
             hand: shoulder_under(e.target),
-            obj_joint: -FRAC_PI_2,
+            extra: JointReading { joint: -FRAC_PI_2 }.into_extra(),
             ..MwState::default()
         };
         let r = lever_pull(&up, &e);
@@ -196,7 +298,7 @@ mod tests {
         let down = MwState {
             obj: down_obj,
             hand: shoulder_under(down_obj),
-            obj_joint: FRAC_PI_2,
+            extra: JointReading { joint: FRAC_PI_2 }.into_extra(),
             ..MwState::default()
         };
         let r = lever_pull(&down, &e);
@@ -205,12 +307,12 @@ mod tests {
         assert!(!r.success && (r.obj_to_target - PI).abs() < TOL, "{r:?}");
         // Within π/24 of vertical counts.
         let nearly = MwState {
-            obj_joint: -1.45,
+            extra: JointReading { joint: -1.45 }.into_extra(),
             ..up
         };
         assert!(lever_pull(&nearly, &e).success);
         let short = MwState {
-            obj_joint: -1.43,
+            extra: JointReading { joint: -1.43 }.into_extra(),
             ..up
         };
         assert!(!lever_pull(&short, &e).success);

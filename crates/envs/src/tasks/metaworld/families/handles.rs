@@ -2,7 +2,7 @@
 //! front and the side: `metaworld_handle_press`, `metaworld_handle_press_side`,
 //! `metaworld_handle_pull`, `metaworld_handle_pull_side`.
 //!
-//! The family's spec data, reward and success; [`Handles`] is its [`Family`].
+//! The family's spec data, model binding and reset, reward and success; [`Handles`] is its [`Family`].
 
 use super::prelude::*;
 
@@ -34,6 +34,7 @@ impl Family for Handles {
                 goal_high: [0.1, 0.7, 0.08],
                 obj_pos: PosSource::Site("handleStart"),
                 obj_quat: QuatSource::Zero,
+                obj_joint: JointRef::OfBody("handle_link"),
                 ..base
             },
             HandlePressSide => TaskSpec {
@@ -43,6 +44,7 @@ impl Family for Handles {
                 rand_high: &[-0.25, 0.75, 0.001],
                 obj_pos: PosSource::Site("handleStart"),
                 obj_quat: QuatSource::Zero,
+                obj_joint: JointRef::OfBody("handle_link"),
                 ..base
             },
             HandlePull => TaskSpec {
@@ -54,6 +56,7 @@ impl Family for Handles {
                 goal_high: [0.1, 0.7, 0.18],
                 obj_pos: PosSource::Site("handleRight"),
                 obj_quat: QuatSource::Zero,
+                obj_joint: JointRef::OfBody("handle_link"),
                 ..base
             },
             HandlePullSide => TaskSpec {
@@ -63,10 +66,28 @@ impl Family for Handles {
                 rand_high: &[-0.25, 0.75, 0.0],
                 obj_pos: PosSource::Site("handleCenter"),
                 obj_quat: QuatSource::Zero,
+                obj_joint: JointRef::OfBody("handle_link"),
                 ..base
             },
             other => unreachable!("{other:?} is not a handles task"),
         }
+    }
+
+    fn bind(
+        &self,
+        task: MetaWorldTask,
+        sim: &Sim,
+        _: &BaseIds,
+    ) -> Result<Box<dyn TaskModel>, EnvError> {
+        let goal = match task {
+            MetaWorldTask::HandlePress | MetaWorldTask::HandlePressSide => "goalPress",
+            _ => "goalPull",
+        };
+        Ok(Box::new(HandleModel {
+            task,
+            handle_box: sim.body_id("box")?,
+            goal: sim.site_id(goal)?,
+        }))
     }
 
     fn evaluate(&self, task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
@@ -76,6 +97,55 @@ impl Family for Handles {
             MetaWorldTask::HandlePullSide => handle_pull_side(s, e),
             other => unreachable!("{other:?} is not a handles task"),
         }
+    }
+}
+
+/// A handle task bound to its model: the handle's box is the fixture, the handle's
+/// vertical slide the object's joint, the goal a site (`goalPress` or `goalPull`).
+#[derive(Debug)]
+struct HandleModel {
+    task: MetaWorldTask,
+    handle_box: usize,
+    goal: usize,
+}
+
+impl TaskModel for HandleModel {
+    fn fixture(&self, context: &[f64]) -> Option<(usize, [f64; 3])> {
+        Some((self.handle_box, c3(context, 0)))
+    }
+
+    fn place(
+        &self,
+        sim: &mut Sim,
+        base: &BaseIds,
+        context: &[f64],
+        e: &mut MwEpisode,
+    ) -> Result<(), EnvError> {
+        e.obj_init = c3(context, 0);
+        match self.task {
+            MetaWorldTask::HandlePress | MetaWorldTask::HandlePressSide => {
+                base.set_object_joint(sim, -0.001, true)
+            }
+            // Pressed down by 0.1 m (the handle's vertical slide at its lower limit).
+            _ => base.set_object_joint(sim, -0.1, true),
+        }
+        Ok(())
+    }
+
+    fn placed(&self, sim: &Sim, base: &BaseIds, _: &[f64], e: &mut MwEpisode) {
+        e.target = sim.site_pos(self.goal);
+        match self.task {
+            MetaWorldTask::HandlePress | MetaWorldTask::HandlePressSide => {
+                e.aux_init = base.obj_pos(sim)
+            }
+            // The reference's initial object here is the handle after placement.
+            MetaWorldTask::HandlePullSide => e.obj_init = base.obj_pos(sim),
+            _ => {}
+        }
+    }
+
+    fn object_joint(&self, sim: &Sim, base: &BaseIds) -> f64 {
+        base.object_joint(sim)
     }
 }
 

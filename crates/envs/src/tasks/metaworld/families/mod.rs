@@ -1,6 +1,8 @@
 //! The Meta-World task families: one file per family owns its tasks' spec data (model,
 //! hand start, reset box, bounds, observed object) and their reward and success, behind
-//! [`Family`]. [`MetaWorldTask::family`] picks a task's family.
+//! [`Family`], and binds each task to its model ([`super::family::TaskModel`]: the
+//! family's own element ids, reset placement and readings). [`MetaWorldTask::family`]
+//! picks a task's family from the families' task lists.
 
 pub mod assembly;
 pub mod bins_shelf;
@@ -19,37 +21,21 @@ pub mod sticks;
 pub mod sweep_soccer;
 pub mod windows;
 
-#[cfg(test)]
-mod routing_tests {
-    use crate::tasks::metaworld::types::MetaWorldTask;
-
-    #[test]
-    fn every_task_has_one_family_that_lists_it() {
-        let mut listed = Vec::new();
-        for task in MetaWorldTask::ALL {
-            let family = task.family();
-            assert!(family.tasks().contains(&task), "{task:?}");
-            assert_eq!(family.spec(task), task.spec(), "{task:?}");
-            if family.tasks()[0] == task {
-                listed.extend_from_slice(family.tasks());
-            }
-        }
-        listed.sort_by_key(|t| MetaWorldTask::ALL.iter().position(|a| a == t));
-        assert_eq!(listed, MetaWorldTask::ALL);
-    }
-}
-
-/// What every family file reads: the shared shaping, the reward helpers, the task types.
+/// What every family file reads: the shared shaping, the reward helpers, the task types,
+/// the family traits and the base's ids and object helpers.
 mod prelude {
+    pub(super) use crate::EnvError;
     pub(super) use crate::assets::model_files;
     pub(super) use crate::math::dist3;
+    pub(super) use crate::sim::Sim;
+    pub(super) use crate::tasks::metaworld::family::{Family, TaskModel};
+    pub(super) use crate::tasks::metaworld::ids::{BaseIds, c3, slide_pair_adr};
     pub(super) use crate::tasks::metaworld::reward::*;
     pub(super) use crate::tasks::metaworld::shaping::*;
-    pub(super) use crate::tasks::metaworld::types::Family;
     pub(super) use crate::tasks::metaworld::types::{
-        FAUCET_HAND_LOW, HAND_HIGH, HAND_MID_F32, HAND_NEAR_F32, MetaWorldTask, MwEpisode, MwEval,
-        MwState, PosSource, QuatSource, TaskSpec, WALL_PUCK_GOAL_AIR_HIGH, WALL_PUCK_GOAL_AIR_LOW,
-        base_spec,
+        EXTRA_DIM, FAUCET_HAND_LOW, HAND_HIGH, HAND_MID_F32, HAND_NEAR_F32, JointRef,
+        MetaWorldTask, MwEpisode, MwEval, MwState, PosSource, QuatSource, TaskSpec,
+        WALL_PUCK_GOAL_AIR_HIGH, WALL_PUCK_GOAL_AIR_LOW, base_spec, put3, slot3,
     };
 }
 
@@ -89,4 +75,4 @@ pub(crate) mod test_util {
     }
 }
 
-pub use super::types::Family;
+pub use super::family::Family;

@@ -2,7 +2,7 @@
 //! or out of a hole: `metaworld_pick_place`, `metaworld_pick_place_wall`,
 //! `metaworld_hand_insert`, `metaworld_pick_out_of_hole`.
 //!
-//! The family's spec data, reward and success; [`PickAndPlace`] is its [`Family`].
+//! The family's spec data, model binding and reset, reward and success; [`PickAndPlace`] is its [`Family`].
 
 use super::prelude::*;
 
@@ -73,6 +73,10 @@ impl Family for PickAndPlace {
         }
     }
 
+    fn bind(&self, _: MetaWorldTask, _: &Sim, _: &BaseIds) -> Result<Box<dyn TaskModel>, EnvError> {
+        Ok(Box::new(PickPlaceModel))
+    }
+
     fn evaluate(&self, task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
         match task {
             MetaWorldTask::PickPlace => pick_place(s, e),
@@ -81,6 +85,26 @@ impl Family for PickAndPlace {
             MetaWorldTask::PickOutOfHole => pick_out_of_hole(s, e),
             other => unreachable!("{other:?} is not a pick-place task"),
         }
+    }
+}
+
+/// A pick-and-place task bound to its model: the object at the context's start, the goal
+/// at its goal part, no fixture.
+#[derive(Debug)]
+struct PickPlaceModel;
+
+impl TaskModel for PickPlaceModel {
+    fn place(
+        &self,
+        sim: &mut Sim,
+        base: &BaseIds,
+        context: &[f64],
+        e: &mut MwEpisode,
+    ) -> Result<(), EnvError> {
+        e.obj_init = c3(context, 0);
+        e.target = c3(context, 3);
+        base.place_free_object(sim, e.obj_init);
+        Ok(())
     }
 }
 

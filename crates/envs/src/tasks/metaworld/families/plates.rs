@@ -2,7 +2,7 @@
 //! `metaworld_plate_slide`, `metaworld_plate_slide_side`, `metaworld_plate_slide_back`,
 //! `metaworld_plate_slide_back_side`.
 //!
-//! The family's spec data, reward and success; [`Plates`] is its [`Family`].
+//! The family's spec data, model binding and reset, reward and success; [`Plates`] is its [`Family`].
 
 use super::prelude::*;
 
@@ -35,6 +35,7 @@ impl Family for Plates {
                 goal_high: [0.1, 0.9, 0.0],
                 obj_pos: PosSource::Geom("puck"),
                 obj_quat: QuatSource::GeomMat("puck"),
+                obj_joint: JointRef::Named("goal_slidex"),
                 ..base
             },
             PlateSlideSide => TaskSpec {
@@ -47,6 +48,7 @@ impl Family for Plates {
                 goal_high: [-0.25, 0.66, 0.0],
                 obj_pos: PosSource::Geom("puck"),
                 obj_quat: QuatSource::GeomMat("puck"),
+                obj_joint: JointRef::Named("goal_slidex"),
                 ..base
             },
             PlateSlideBack => TaskSpec {
@@ -59,6 +61,7 @@ impl Family for Plates {
                 goal_high: [0.1, 0.6, 0.015],
                 obj_pos: PosSource::Geom("puck"),
                 obj_quat: QuatSource::GeomMat("puck"),
+                obj_joint: JointRef::Named("goal_slidex"),
                 ..base
             },
             PlateSlideBackSide => TaskSpec {
@@ -71,10 +74,36 @@ impl Family for Plates {
                 goal_high: [0.15, 0.6, 0.015],
                 obj_pos: PosSource::Geom("puck"),
                 obj_quat: QuatSource::GeomMat("puck"),
+                obj_joint: JointRef::Named("goal_slidex"),
                 ..base
             },
             other => unreachable!("{other:?} is not a plates task"),
         }
+    }
+
+    fn bind(
+        &self,
+        task: MetaWorldTask,
+        sim: &Sim,
+        base: &BaseIds,
+    ) -> Result<Box<dyn TaskModel>, EnvError> {
+        let model = self.spec(task).model_file;
+        let slides = slide_pair_adr(
+            sim,
+            model,
+            ["goal_slidex", "goal_slidey"],
+            "qpos address of goal_slidey",
+        )?;
+        debug_assert_eq!(slides, base.object_joint_adr());
+        // The goal slot moves with the goal (plate-slide) or the plate's start
+        // (back-side); the other two leave it where the model has it (the reference
+        // writes its computed position only, which the next kinematics overwrite).
+        let slot = match task {
+            MetaWorldTask::PlateSlide => Some((sim.body_id("puck_goal")?, 3)),
+            MetaWorldTask::PlateSlideBackSide => Some((sim.body_id("puck_goal")?, 0)),
+            _ => None,
+        };
+        Ok(Box::new(PlateModel { task, slot }))
     }
 
     fn evaluate(&self, task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
@@ -85,6 +114,42 @@ impl Family for Plates {
             | MetaWorldTask::PlateSlideBackSide => plate_slide_other(s, e),
             other => unreachable!("{other:?} is not a plates task"),
         }
+    }
+}
+
+/// A plate task bound to its model: the plate on its two slides (the object's joint is
+/// the x slide, the y slide next to it), the goal slot a fixture of two of the tasks (at
+/// the context's 3-vector at the given index).
+#[derive(Debug)]
+struct PlateModel {
+    task: MetaWorldTask,
+    slot: Option<(usize, usize)>,
+}
+
+impl TaskModel for PlateModel {
+    fn fixture(&self, context: &[f64]) -> Option<(usize, [f64; 3])> {
+        self.slot.map(|(body, at)| (body, c3(context, at)))
+    }
+
+    fn place(
+        &self,
+        sim: &mut Sim,
+        base: &BaseIds,
+        context: &[f64],
+        e: &mut MwEpisode,
+    ) -> Result<(), EnvError> {
+        e.obj_init = c3(context, 0);
+        e.target = c3(context, 3);
+        // The two slides (velocities as they are): at 0, or the plate moved back by
+        // 0.15 m (back), or sideways by −0.15 m (back-side).
+        let slides = match self.task {
+            MetaWorldTask::PlateSlideBack => [0.0, 0.15],
+            MetaWorldTask::PlateSlideBackSide => [-0.15, 0.0],
+            _ => [0.0, 0.0],
+        };
+        let (qa, _) = base.object_joint_adr();
+        sim.data_mut().qpos_mut()[qa..qa + 2].copy_from_slice(&slides);
+        Ok(())
     }
 }
 

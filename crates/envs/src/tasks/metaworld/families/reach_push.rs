@@ -1,7 +1,7 @@
 //! Reaching a point and pushing a puck, in the open and round a wall:
 //! `metaworld_reach`, `metaworld_reach_wall`, `metaworld_push`, `metaworld_push_wall`.
 //!
-//! The family's spec data, reward and success; [`ReachPush`] is its [`Family`].
+//! The family's spec data, model binding and reset, reward and success; [`ReachPush`] is its [`Family`].
 
 use super::prelude::*;
 
@@ -67,6 +67,15 @@ impl Family for ReachPush {
         }
     }
 
+    fn bind(
+        &self,
+        task: MetaWorldTask,
+        _: &Sim,
+        _: &BaseIds,
+    ) -> Result<Box<dyn TaskModel>, EnvError> {
+        Ok(Box::new(ReachPushModel { task }))
+    }
+
     fn evaluate(&self, task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
         match task {
             MetaWorldTask::Reach => reach(s, e),
@@ -75,6 +84,34 @@ impl Family for ReachPush {
             MetaWorldTask::PushWall => push_wall(s, e),
             other => unreachable!("{other:?} is not a reach-push task"),
         }
+    }
+}
+
+/// A reach or push task bound to its model: the puck is the free object, no fixture.
+#[derive(Debug)]
+struct ReachPushModel {
+    task: MetaWorldTask,
+}
+
+impl TaskModel for ReachPushModel {
+    fn place(
+        &self,
+        sim: &mut Sim,
+        base: &BaseIds,
+        context: &[f64],
+        e: &mut MwEpisode,
+    ) -> Result<(), EnvError> {
+        if matches!(self.task, MetaWorldTask::Push | MetaWorldTask::PushWall) {
+            // The puck keeps the height it has settled at; the goal takes it too.
+            let z = base.obj_pos(sim)[2];
+            e.obj_init = [context[0], context[1], z];
+            e.target = [context[3], context[4], z];
+        } else {
+            e.obj_init = c3(context, 0);
+            e.target = c3(context, 3);
+        }
+        base.place_free_object(sim, e.obj_init);
+        Ok(())
     }
 }
 

@@ -1,7 +1,7 @@
 //! The stick tools: pushing the thermos with a stick, hooking and pulling it:
 //! `metaworld_stick_push`, `metaworld_stick_pull`.
 //!
-//! The family's spec data, reward and success; [`Sticks`] is its [`Family`].
+//! The family's spec data, model binding and reset, reward and success; [`Sticks`] is its [`Family`].
 
 use super::prelude::*;
 
@@ -28,6 +28,8 @@ impl Family for Sticks {
                 min_xy_separation: 0.1,
                 obj_pos: PosSource::Body("stick", [0.0; 3]),
                 obj_quat: QuatSource::BodyMat("stick"),
+                obj_joint: JointRef::OfBody("stick"),
+                obj2_pos: Some(PosSource::SiteOffset("insertion", [0.0, 0.09, 0.0])),
                 ..base
             },
             StickPull => TaskSpec {
@@ -41,10 +43,40 @@ impl Family for Sticks {
                 min_xy_separation: 0.1,
                 obj_pos: PosSource::Body("stick", [0.0; 3]),
                 obj_quat: QuatSource::BodyMat("stick"),
+                obj_joint: JointRef::OfBody("stick"),
+                obj2_pos: Some(PosSource::Site("insertion")),
                 ..base
             },
             other => unreachable!("{other:?} is not a sticks task"),
         }
+    }
+
+    fn bind(
+        &self,
+        task: MetaWorldTask,
+        sim: &Sim,
+        _: &BaseIds,
+    ) -> Result<Box<dyn TaskModel>, EnvError> {
+        let model = self.spec(task).model_file;
+        let (thermos_qpos, thermos_qvel) = slide_pair_adr(
+            sim,
+            model,
+            ["obj_slidex", "obj_slidey"],
+            "qpos address of obj_slidey",
+        )?;
+        Ok(Box::new(StickModel {
+            task,
+            thermos_qpos,
+            thermos_qvel,
+            thermos: sim.body_id("object")?,
+            insertion: sim.site_id("insertion")?,
+            end: sim.site_id("stick_end")?,
+            contact: [
+                sim.geom_id("objGeom")?,
+                sim.geom_id("leftpad_geom")?,
+                sim.geom_id("rightpad_geom")?,
+            ],
+        }))
     }
 
     fn evaluate(&self, task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
@@ -53,6 +85,96 @@ impl Family for Sticks {
             MetaWorldTask::StickPull => stick_pull(s, e),
             other => unreachable!("{other:?} is not a sticks task"),
         }
+    }
+}
+
+/// The stick tasks' readings in [`MwState::extra`]: slots 0..3 the stick's end site
+/// (stick-pull reads it), slot 3 whether a pad touches the thermos' main geom, 1 or 0
+/// (from the contacts of the last substep; stick-push reads it).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StickReadings {
+    /// The stick's end site (m).
+    pub end: [f64; 3],
+    /// A pad touches the main object.
+    pub touching: bool,
+}
+
+impl StickReadings {
+    /// The readings in a state.
+    pub fn of(s: &MwState) -> Self {
+        Self {
+            end: slot3(&s.extra, 0),
+            touching: s.extra[3] != 0.0,
+        }
+    }
+
+    /// The readings as a state's extra slots.
+    pub fn into_extra(self) -> [f64; EXTRA_DIM] {
+        let mut x = [0.0; EXTRA_DIM];
+        put3(&mut x, 0, self.end);
+        x[3] = if self.touching { 1.0 } else { 0.0 };
+        x
+    }
+}
+
+/// A stick task bound to its model: the stick is the free object, the thermos on two
+/// slides (x, then y) the second (observed at its insertion site).
+#[derive(Debug)]
+struct StickModel {
+    task: MetaWorldTask,
+    thermos_qpos: usize,
+    thermos_qvel: usize,
+    thermos: usize,
+    insertion: usize,
+    end: usize,
+    /// The main geom and the two pads' geoms, whose contacts stick-push reads.
+    contact: [usize; 3],
+}
+
+impl TaskModel for StickModel {
+    fn place(
+        &self,
+        sim: &mut Sim,
+        base: &BaseIds,
+        context: &[f64],
+        e: &mut MwEpisode,
+    ) -> Result<(), EnvError> {
+        e.obj_init = [context[0], context[1], STICK_START_Z];
+        base.place_free_object(sim, e.obj_init);
+        // The thermos' slides: at (0, 0) (push) or pulled out by 0.09 m (pull); as in
+        // the reference only the y slide's velocity is zeroed (its slice 16..18 of the 17
+        // velocities).
+        let slides = if self.task == MetaWorldTask::StickPush {
+            [0.0, 0.0]
+        } else {
+            [0.0, 0.09]
+        };
+        let (qa, va) = (self.thermos_qpos, self.thermos_qvel);
+        let d = sim.data_mut();
+        d.qpos_mut()[qa..qa + 2].copy_from_slice(&slides);
+        d.qvel_mut()[va + 1] = 0.0;
+        Ok(())
+    }
+
+    fn placed(&self, sim: &Sim, _: &BaseIds, context: &[f64], e: &mut MwEpisode) {
+        // The thermos body's origin; the goal at the insertion point's height (push) or
+        // the stick's (pull).
+        e.aux_init = sim.body_pos(self.thermos);
+        let z = if self.task == MetaWorldTask::StickPush {
+            sim.site_pos(self.insertion)[2]
+        } else {
+            STICK_START_Z
+        };
+        e.target = [context[3], context[4], z];
+    }
+
+    fn read(&self, sim: &Sim, _: &BaseIds) -> [f64; EXTRA_DIM] {
+        let [obj, left, right] = self.contact;
+        StickReadings {
+            end: sim.site_pos(self.end),
+            touching: sim.has_contact(obj, left) || sim.has_contact(obj, right),
+        }
+        .into_extra()
     }
 }
 
@@ -103,7 +225,8 @@ pub fn stick_push(s: &MwState, e: &MwEpisode) -> MwEval {
             reward = 10.0;
         }
     }
-    let held = s.touching && s.gripper_opening > 0.0 && s.obj[2] - 0.01 > e.obj_init[2];
+    let held =
+        StickReadings::of(s).touching && s.gripper_opening > 0.0 && s.obj[2] - 0.01 > e.obj_init[2];
     let success = held && container_to_target <= STICK_RADIUS;
     MwEval::scored(reward, success).parts(
         container_to_target,
@@ -149,7 +272,7 @@ pub fn stick_pull(s: &MwState, e: &MwEpisode) -> MwEval {
     let grasp = held_lifted(s, e, tcp_to_stick, 0.02, stick[2], 0.01);
     let grasped = if grasp { 1.0 } else { caged };
     let both = hamacher_product(grasped, stick_in_place);
-    let inserted = stick_is_inserted(handle, s.stick_end);
+    let inserted = stick_is_inserted(handle, StickReadings::of(s).end);
     let mut reward = both;
     if grasp {
         reward = 1.0 + both + 5.0 * stick_in_place;
@@ -183,7 +306,11 @@ mod tests {
             tcp: [0.115, 0.6, 0.06],
             gripper_opening: 0.5,
             obj2: [container_x, 0.6, 0.132],
-            touching,
+            extra: StickReadings {
+                touching,
+                ..StickReadings::default()
+            }
+            .into_extra(),
             ..MwState::default()
         };
         let r = stick_push(&held(0.25, true), &e);
@@ -221,7 +348,11 @@ mod tests {
             tcp: [0.1, 0.6, 0.132],
             gripper_opening: 0.5,
             obj2: [0.2, 0.6, 0.132],
-            stick_end: [end_x, 0.6, 0.132],
+            extra: StickReadings {
+                end: [end_x, 0.6, 0.132],
+                touching: false,
+            }
+            .into_extra(),
             ..MwState::default()
         };
         let sip = lt((0.15 - 0.05) / 0.0997f64.sqrt());
@@ -240,7 +371,11 @@ mod tests {
         // with its end short of the handle no success.
         let there = |end_x: f64| MwState {
             obj2: [0.4, 0.52, 0.132],
-            stick_end: [end_x, 0.52, 0.132],
+            extra: StickReadings {
+                end: [end_x, 0.52, 0.132],
+                touching: false,
+            }
+            .into_extra(),
             ..s(0.0)
         };
         let r = stick_pull(&there(0.43), &e);

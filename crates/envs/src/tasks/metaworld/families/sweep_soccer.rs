@@ -2,7 +2,7 @@
 //! `metaworld_push_back`, `metaworld_sweep`, `metaworld_sweep_into`,
 //! `metaworld_soccer`.
 //!
-//! The family's spec data, reward and success; [`SweepSoccer`] is its [`Family`].
+//! The family's spec data, model binding and reset, reward and success; [`SweepSoccer`] is its [`Family`].
 
 use super::prelude::*;
 
@@ -35,6 +35,7 @@ impl Family for SweepSoccer {
                 goal_high: [0.1, 0.7, 0.0201],
                 min_xy_separation: 0.15,
                 obj_pos: PosSource::Geom("objGeom"),
+                obj_joint: JointRef::OfBody("obj"),
                 ..base
             },
             Sweep => TaskSpec {
@@ -45,6 +46,7 @@ impl Family for SweepSoccer {
                 goal_low: [0.49, 0.6, 0.0],
                 goal_high: [0.51, 0.7, 0.02],
                 obj_quat: QuatSource::BodyQuat("obj"),
+                obj_joint: JointRef::OfBody("obj"),
                 ..base
             },
             SweepInto => TaskSpec {
@@ -55,6 +57,7 @@ impl Family for SweepSoccer {
                 goal_low: [-0.001, 0.8399, 0.0199],
                 goal_high: [0.001, 0.8401, 0.0201],
                 min_xy_separation: 0.15,
+                obj_joint: JointRef::OfBody("obj"),
                 ..base
             },
             Soccer => TaskSpec {
@@ -67,10 +70,24 @@ impl Family for SweepSoccer {
                 min_xy_separation: 0.15,
                 obj_pos: PosSource::Body("soccer_ball", [0.0; 3]),
                 obj_quat: QuatSource::BodyMat("soccer_ball"),
+                obj_joint: JointRef::OfBody("soccer_ball"),
                 ..base
             },
             other => unreachable!("{other:?} is not a sweep-soccer task"),
         }
+    }
+
+    fn bind(
+        &self,
+        task: MetaWorldTask,
+        sim: &Sim,
+        _: &BaseIds,
+    ) -> Result<Box<dyn TaskModel>, EnvError> {
+        let goal = match task {
+            MetaWorldTask::Soccer => Some(sim.body_id("goal_whole")?),
+            _ => None,
+        };
+        Ok(Box::new(SweepSoccerModel { task, goal }))
     }
 
     fn evaluate(&self, task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
@@ -81,6 +98,54 @@ impl Family for SweepSoccer {
             MetaWorldTask::Soccer => soccer(s, e),
             other => unreachable!("{other:?} is not a sweep-soccer task"),
         }
+    }
+}
+
+/// A sweep, push-back or soccer task bound to its model: the block (or ball) is the free
+/// object; soccer's goal is the fixture (at the context's goal).
+#[derive(Debug)]
+struct SweepSoccerModel {
+    task: MetaWorldTask,
+    goal: Option<usize>,
+}
+
+impl TaskModel for SweepSoccerModel {
+    fn fixture(&self, context: &[f64]) -> Option<(usize, [f64; 3])> {
+        self.goal.map(|g| (g, c3(context, 3)))
+    }
+
+    fn place(
+        &self,
+        sim: &mut Sim,
+        base: &BaseIds,
+        context: &[f64],
+        e: &mut MwEpisode,
+    ) -> Result<(), EnvError> {
+        let (x, y) = (context[0], context[1]);
+        match self.task {
+            MetaWorldTask::PushBack => {
+                // As push: the block keeps the height it has settled at, the goal too.
+                let z = base.obj_pos(sim)[2];
+                e.obj_init = [x, y, z];
+                e.target = [context[3], context[4], z];
+            }
+            MetaWorldTask::Sweep => {
+                e.obj_init = [x, y, SWEEP_START_Z];
+                e.target = [SWEEP_GOAL[0], y, SWEEP_GOAL[2]];
+            }
+            MetaWorldTask::SweepInto => {
+                // The goal is the hole's fixed point; the random goal only enters the
+                // resampling. The block keeps its settled height.
+                e.obj_init = [x, y, base.obj_pos(sim)[2]];
+                e.target = SWEEP_INTO_GOAL;
+            }
+            _ => {
+                e.obj_init = [x, y, SOCCER_START_Z];
+                e.target = c3(context, 3);
+            }
+        }
+        base.place_free_object(sim, e.obj_init);
+        Ok(())
     }
 }
 

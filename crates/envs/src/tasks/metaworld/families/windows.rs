@@ -1,7 +1,7 @@
 //! The sliding window: open (along +x) and close (along −x): `metaworld_window_open`,
 //! `metaworld_window_close`.
 //!
-//! The family's spec data, reward and success; [`Windows`] is its [`Family`].
+//! The family's spec data, model binding and reset, reward and success; [`Windows`] is its [`Family`].
 
 use super::prelude::*;
 
@@ -26,6 +26,7 @@ impl Family for Windows {
                 rand_high: &[0.1, 0.9, 0.16],
                 obj_pos: PosSource::Site("handleOpenStart"),
                 obj_quat: QuatSource::Zero,
+                obj_joint: JointRef::Named("window_slide"),
                 ..base
             },
             WindowClose => TaskSpec {
@@ -36,10 +37,23 @@ impl Family for Windows {
                 rand_high: &[0.0, 0.9, 0.2],
                 obj_pos: PosSource::Site("handleCloseStart"),
                 obj_quat: QuatSource::Zero,
+                obj_joint: JointRef::Named("window_slide"),
                 ..base
             },
             other => unreachable!("{other:?} is not a windows task"),
         }
+    }
+
+    fn bind(
+        &self,
+        task: MetaWorldTask,
+        sim: &Sim,
+        _: &BaseIds,
+    ) -> Result<Box<dyn TaskModel>, EnvError> {
+        Ok(Box::new(WindowModel {
+            task,
+            window: sim.body_id("window")?,
+        }))
     }
 
     fn evaluate(&self, task: MetaWorldTask, s: &MwState, e: &MwEpisode) -> MwEval {
@@ -48,6 +62,45 @@ impl Family for Windows {
             MetaWorldTask::WindowClose => window_close(s, e),
             other => unreachable!("{other:?} is not a windows task"),
         }
+    }
+}
+
+/// A window task bound to its model: the window's frame is the fixture, its slide the
+/// object's joint.
+#[derive(Debug)]
+struct WindowModel {
+    task: MetaWorldTask,
+    window: usize,
+}
+
+impl TaskModel for WindowModel {
+    fn fixture(&self, context: &[f64]) -> Option<(usize, [f64; 3])> {
+        Some((self.window, c3(context, 0)))
+    }
+
+    fn place(
+        &self,
+        sim: &mut Sim,
+        base: &BaseIds,
+        context: &[f64],
+        e: &mut MwEpisode,
+    ) -> Result<(), EnvError> {
+        e.obj_init = c3(context, 0);
+        if self.task == MetaWorldTask::WindowOpen {
+            e.target = add3(c3(context, 0), [0.2, 0.0, 0.0]);
+            e.aux_init = base.obj_pos(sim);
+            base.set_object_joint(sim, 0.0, false);
+        } else {
+            e.target = c3(context, 0);
+            e.aux_init = add3(base.obj_pos(sim), [0.2, 0.0, 0.0]);
+            // Open by 0.2 m.
+            base.set_object_joint(sim, 0.2, false);
+        }
+        Ok(())
+    }
+
+    fn object_joint(&self, sim: &Sim, base: &BaseIds) -> f64 {
+        base.object_joint(sim)
     }
 }
 
