@@ -21,6 +21,8 @@ pub mod sticks;
 pub mod sweep_soccer;
 pub mod windows;
 
+pub use super::family::Family;
+
 /// What every family file reads: the shared shaping, the reward helpers, the task types,
 /// the family traits and the base's ids and object helpers.
 mod prelude {
@@ -75,4 +77,3 @@ pub(crate) mod test_util {
     }
 }
 
-pub use super::family::Family;
