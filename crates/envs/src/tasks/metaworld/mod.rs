@@ -34,19 +34,15 @@
 pub mod families;
 pub mod family;
 pub mod ids;
+mod load;
 pub mod reward;
 pub mod shaping;
 pub mod tasks;
 pub mod types;
 
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex, OnceLock};
-
-use mujoco_rs::prelude::{MjModel, MjSpec, MjtEq};
 use serde::{Deserialize, Serialize};
 
 use crate::api::StepSpec;
-use crate::assets;
 use crate::blackbox::BlackBoxConfig;
 use crate::env::{Env, EpisodicTask, PdGains, Step, StepInfo, check_finite, check_len};
 use crate::rng::{SeedStream, TaskRng, uniform};
@@ -56,6 +52,7 @@ use family::TaskModel;
 use ids::{BaseIds, quat_of, resolve};
 
 pub use ids::mat_to_quat_xyzw;
+pub use load::{WELD_EQ_DATA, load_fixed_model};
 
 pub use families::doors::{DOOR_CLOSE_START_ANGLE, UNLOCK_START_ANGLE};
 pub use tasks::{
@@ -80,9 +77,6 @@ pub const ACTION_SCALE: f64 = 0.01;
 pub const MOCAP_QUAT: [f64; 4] = [1.0, 0.0, 1.0, 0.0];
 /// Hand-reset iterations (each `FRAME_SKIP` substeps).
 pub const HAND_RESET_STEPS: usize = 50;
-/// The first 11 entries of the mocap weld's `eq_data`: anchor, relative position,
-/// relative quaternion, torque scale.
-pub const WELD_EQ_DATA: [f64; 11] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 5.0];
 /// Lower bound of the observed hand position (m).
 pub const HAND_OBS_LOW: [f64; 3] = [-0.525, 0.348, -0.0525];
 /// Upper bound of the observed hand position (m).
@@ -91,45 +85,6 @@ pub const HAND_OBS_HIGH: [f64; 3] = [0.525, 1.025, 0.7];
 pub const GRIPPER_NORM: f64 = 0.1;
 /// Longest random vector (context) of the tasks here.
 pub const MAX_CONTEXT_DIM: usize = 6;
-
-fn fixed_models() -> &'static Mutex<HashMap<&'static str, Arc<MjModel>>> {
-    static CACHE: OnceLock<Mutex<HashMap<&'static str, Arc<MjModel>>>> = OnceLock::new();
-    CACHE.get_or_init(|| Mutex::new(HashMap::new()))
-}
-
-/// Compiles a Meta-World model with the weld fix (once per process; later calls return
-/// the cached model). Fails if the model has no weld equality.
-pub fn load_fixed_model(relative: &'static str) -> Result<Arc<MjModel>, EnvError> {
-    let mut guard = fixed_models()
-        .lock()
-        .unwrap_or_else(|poisoned| poisoned.into_inner());
-    if let Some(m) = guard.get(relative) {
-        return Ok(Arc::clone(m));
-    }
-    let path = assets::model_path(relative)?;
-    let err = |message: String| EnvError::ModelLoad {
-        path: path.clone(),
-        message,
-    };
-    let mut spec = MjSpec::from_xml(&path).map_err(|e| err(e.to_string()))?;
-    let mut welds = 0;
-    for eq in spec.equality_iter_mut() {
-        if eq.type_() == MjtEq::mjEQ_WELD {
-            eq.data_mut()[..WELD_EQ_DATA.len()].copy_from_slice(&WELD_EQ_DATA);
-            welds += 1;
-        }
-    }
-    if welds == 0 {
-        return Err(EnvError::MissingElement {
-            model: relative.to_string(),
-            kind: "equality",
-            name: "mocap weld".to_string(),
-        });
-    }
-    let model = Arc::new(spec.compile().map_err(|e| err(e.to_string()))?);
-    guard.insert(relative, Arc::clone(&model));
-    Ok(model)
-}
 
 /// Configuration of a Meta-World task.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
