@@ -76,4 +76,3 @@ pub(crate) mod test_util {
         (-0.5 * d * d * (-2.0 * 0.1f64.ln())).exp()
     }
 }
-
