@@ -1,7 +1,7 @@
 //! Project automation, run as `cargo xtask <command>`.
 //!
 //! - `setup`: fetch, verify and place MuJoCo 3.17.0 and the task models.
-//! - `test`: setup if needed, then exactly what CI checks (fmt, clippy, tests).
+//! - `test`: setup if needed, then exactly what CI checks (fmt, clippy, rustdoc, tests).
 //! - `reproduce <table> [options]`: setup if needed, then run a paper experiment with
 //!   the `bbrl` runner in release mode.
 
@@ -17,7 +17,8 @@ usage: cargo xtask <command>
 
 commands:
   setup [--force]            fetch, verify and place MuJoCo 3.17.0 and the task models
-  test                       setup if needed, then fmt --check, clippy -D warnings, tests
+  test                       setup if needed, then fmt --check, clippy -D warnings,
+                             cargo doc (RUSTDOCFLAGS=-D warnings), tests
   reproduce <table> [opts]   run a paper experiment (e.g. `reproduce table2 --budget smoke`);
                              options are passed to `bbrl reproduce` (see `--help` there)
   reproduce <table> --slurm [opts]
@@ -76,10 +77,17 @@ fn project_root() -> PathBuf {
 
 /// Runs `cargo <args>` in the workspace root and fails if it fails.
 fn cargo(root: &Path, args: &[&str]) -> Result<()> {
+    cargo_with_env(root, &[], args)
+}
+
+/// [`cargo`] with extra environment variables `(name, value)` for the child.
+fn cargo_with_env(root: &Path, env: &[(&str, &str)], args: &[&str]) -> Result<()> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    eprintln!("$ cargo {}", args.join(" "));
+    let prefix: String = env.iter().map(|(k, v)| format!("{k}={v} ")).collect();
+    eprintln!("$ {prefix}cargo {}", args.join(" "));
     let status = Command::new(&cargo)
         .args(args)
+        .envs(env.iter().copied())
         .current_dir(root)
         .status()
         .with_context(|| format!("could not start `{cargo}`"))?;
@@ -89,7 +97,8 @@ fn cargo(root: &Path, args: &[&str]) -> Result<()> {
     Ok(())
 }
 
-/// What CI runs: setup, formatting, lints, every test of the workspace.
+/// What CI runs: setup, formatting, lints, rustdoc without warnings, every test of the
+/// workspace.
 fn test(root: &Path) -> Result<()> {
     let start = std::time::Instant::now();
     setup::run(root, false)?;
@@ -104,6 +113,12 @@ fn test(root: &Path) -> Result<()> {
             "-D",
             "warnings",
         ],
+    )?;
+    // Every rustdoc warning (broken links, bad code blocks, ...) fails the check.
+    cargo_with_env(
+        root,
+        &[("RUSTDOCFLAGS", "-D warnings")],
+        &["doc", "--workspace", "--no-deps"],
     )?;
     cargo(root, &["test", "--workspace"])?;
     eprintln!(
