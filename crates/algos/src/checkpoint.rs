@@ -14,7 +14,7 @@
 //!
 //! Floating-point state lives only in the binary payload, so a round trip is exact and
 //! a resumed run continues bit for bit. Random generators need no state: every draw is
-//! keyed by (seed, iteration, index) (see [`crate::rng`]).
+//! keyed by (seed, iteration, index) (the crate's internal `rng` module).
 //!
 //! ## Writing, and what a kill leaves behind
 //!

@@ -37,7 +37,7 @@ pub struct Curve {
     pub points: Vec<(f64, f64, f64, f64)>,
 }
 
-/// The methods in their fixed order; a method's colour is its index in [`COLOURS`].
+/// The methods in their fixed order; a method's colour is its index in the palette `COLOURS`.
 pub const METHOD_ORDER: [&str; 4] = ["PPO", "NDP", "BBRL-PPO", "BBRL-TRPL"];
 
 const COLOURS: [RGBColor; 4] = [

@@ -14,7 +14,7 @@
 //!
 //! **Covariance, KL.** If `KL_Σ(Σ‖Σ_o) ≤ ε_Σ` the std is returned bit-identical. Else with
 //! `a_i = σ_o,i²/σ_i²`, `c_i = a_i − 1` and `t = 1/(1 + η)` from
-//! [`kl_solver::solve`](crate::kl_solver::solve): `σ̃_i = σ_o,i / √(1 + t c_i)`, i.e.
+//! [`kl_solver::solve`]: `σ̃_i = σ_o,i / √(1 + t c_i)`, i.e.
 //! `Σ̃⁻¹ = (η Σ_o⁻¹ + Σ⁻¹)/(η + 1)` with `KL_Σ(Σ̃‖Σ_o) = ε_Σ`. Backward: the implicit
 //! (KKT) differentiation of the active constraint, element-wise, with `G = ∂L/∂Σ̃`,
 //! `Q = Σ⁻¹`, `Q_o = Σ_o⁻¹`:
@@ -141,7 +141,7 @@ pub(crate) fn interpolate(x: &[f64], old: &[f64], k: f64, out: &mut [f64]) {
     }
 }
 
-/// Safeguard steps of [`feasible_weight`] before it falls back to the old value itself.
+/// Safeguard steps of `feasible_weight` before it falls back to the old value itself.
 pub const SAFEGUARD_STEPS: i32 = 13;
 
 /// The final, safeguarded re-scaling of every projection toward the old distribution.
