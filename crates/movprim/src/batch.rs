@@ -10,7 +10,8 @@ use crate::check::{check_finite, check_len};
 use crate::dmp::{Dmp, DmpCache};
 use crate::error::MpError;
 use crate::kernel::{self, DmpState, Kernel, LANES, Lanes};
-use crate::shared::{CHUNK, Layout, LinearRows, MAX_BASIS, MAX_COLS};
+use crate::shared::{CHUNK, Layout, LinearRows, MAX_BASIS, MAX_COLS, RowCache};
+use std::ops::Range;
 
 /// The inputs and outputs of one batch evaluation.
 pub(crate) struct BatchArgs<'a> {
@@ -139,20 +140,25 @@ struct LinearBatch<'a, E> {
     a: BatchArgs<'a>,
 }
 
+/// Where a span of episodes takes its basis rows from.
+enum RowSource<'r> {
+    /// The cached rows of the default grid: every time step at once.
+    Cached(&'r RowCache),
+    /// Rows computed into these position and velocity buffers, `CHUNK` time steps at a
+    /// time.
+    Computed(&'r mut [f64], &'r mut [f64]),
+}
+
 impl<E: LinearRows> Kernel for LinearBatch<'_, E> {
     type Output = ();
 
+    /// Every episode shares one phase when τ and the delay are fixed (rows from the cache
+    /// on the default grid, else computed once for the whole batch); otherwise each
+    /// episode is a span of its own with its own phase.
     #[inline(always)]
     fn run<const FMA: bool>(self) {
-        let LinearBatch { lay, e, a } = self;
-        let d = lay.num_dof;
+        let LinearBatch { lay, e, mut a } = self;
         let np = lay.num_params();
-        let nph = lay.num_phase_params;
-        let wpd = lay.weights_per_dof;
-        let nt = a.times.len();
-        let nc = e.ncols();
-        let groups = d.div_ceil(LANES);
-        let per = nt * d;
         let mut coeff = [[0.0; LANES]; MAX_COLS];
         let fixed = lay.phase_fixed();
 
@@ -161,115 +167,102 @@ impl<E: LinearRows> Kernel for LinearBatch<'_, E> {
             && a.times == lay.grid.as_slice()
             && let Some(cache) = e.cache()
         {
-            {
-                let ctx = e.context(lay.tau, lay.delay, a.init_time);
-                for b in 0..a.batch {
-                    let w = &a.params[b * np + nph..(b + 1) * np];
-                    let y0 = &a.init_pos[b * d..(b + 1) * d];
-                    let v0 = &a.init_vel[b * d..(b + 1) * d];
-                    let po = &mut a.pos_out[b * per..(b + 1) * per];
-                    let vo = &mut a.vel_out[b * per..(b + 1) * per];
-                    for g in 0..groups {
-                        let (off, lanes) = fill_coeffs(e, &ctx, w, wpd, y0, v0, g, &mut coeff);
-                        kernel::linear_rows::<FMA>(
-                            &cache.pos,
-                            &cache.vel,
-                            nc,
-                            nt,
-                            &coeff,
-                            &off,
-                            lanes,
-                            po,
-                            vo,
-                            d,
-                            g * LANES,
-                            0,
-                        );
-                    }
-                }
-                return;
-            }
+            let ctx = e.context(lay.tau, lay.delay, a.init_time);
+            let all = 0..a.batch;
+            linear_span::<FMA, E>(
+                lay,
+                e,
+                &mut a,
+                &ctx,
+                all,
+                RowSource::Cached(cache),
+                &mut coeff,
+            );
+            return;
         }
 
         let mut rp = [0.0; CHUNK * MAX_COLS];
         let mut rv = [0.0; CHUNK * MAX_COLS];
         if fixed {
             let ctx = e.context(lay.tau, lay.delay, a.init_time);
-            for t0 in (0..nt).step_by(CHUNK) {
+            let all = 0..a.batch;
+            let rows = RowSource::Computed(&mut rp, &mut rv);
+            linear_span::<FMA, E>(lay, e, &mut a, &ctx, all, rows, &mut coeff);
+        } else {
+            for b in 0..a.batch {
+                let (tau, delay) = lay.phase_of(&a.params[b * np..(b + 1) * np]);
+                let ctx = e.context(tau, delay, a.init_time);
+                let rows = RowSource::Computed(&mut rp, &mut rv);
+                linear_span::<FMA, E>(lay, e, &mut a, &ctx, b..b + 1, rows, &mut coeff);
+            }
+        }
+    }
+}
+
+/// Evaluates the episodes `episodes` of `a`, which share the evaluation context `ctx`,
+/// with the basis rows of `rows`: per block of time steps (the whole grid from the cache,
+/// else `CHUNK` steps computed once for the span), every episode and DoF group of the span.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn linear_span<const FMA: bool, E: LinearRows>(
+    lay: &Layout,
+    e: &E,
+    a: &mut BatchArgs<'_>,
+    ctx: &E::Ctx,
+    episodes: Range<usize>,
+    mut rows: RowSource<'_>,
+    coeff: &mut [Lanes; MAX_COLS],
+) {
+    let d = lay.num_dof;
+    let np = lay.num_params();
+    let nph = lay.num_phase_params;
+    let wpd = lay.weights_per_dof;
+    let nt = a.times.len();
+    let nc = e.ncols();
+    let groups = d.div_ceil(LANES);
+    let per = nt * d;
+    let mut t0 = 0;
+    while t0 < nt {
+        let (pos_rows, vel_rows, n): (&[f64], &[f64], usize) = match &mut rows {
+            RowSource::Cached(cache) => (&cache.pos, &cache.vel, nt),
+            RowSource::Computed(rp, rv) => {
                 let n = CHUNK.min(nt - t0);
                 for i in 0..n {
                     e.rows(
-                        &ctx,
+                        ctx,
                         a.times[t0 + i],
                         &mut rp[i * nc..(i + 1) * nc],
                         &mut rv[i * nc..(i + 1) * nc],
                     );
                 }
-                for b in 0..a.batch {
-                    let w = &a.params[b * np + nph..(b + 1) * np];
-                    let y0 = &a.init_pos[b * d..(b + 1) * d];
-                    let v0 = &a.init_vel[b * d..(b + 1) * d];
-                    let po = &mut a.pos_out[b * per..(b + 1) * per];
-                    let vo = &mut a.vel_out[b * per..(b + 1) * per];
-                    for g in 0..groups {
-                        let (off, lanes) = fill_coeffs(e, &ctx, w, wpd, y0, v0, g, &mut coeff);
-                        kernel::linear_rows::<FMA>(
-                            &rp,
-                            &rv,
-                            nc,
-                            n,
-                            &coeff,
-                            &off,
-                            lanes,
-                            po,
-                            vo,
-                            d,
-                            g * LANES,
-                            t0,
-                        );
-                    }
-                }
+                (&rp[..], &rv[..], n)
             }
-        } else {
-            for b in 0..a.batch {
-                let p = &a.params[b * np..(b + 1) * np];
-                let (tau, delay) = lay.phase_of(p);
-                let ctx = e.context(tau, delay, a.init_time);
-                let w = &p[nph..];
-                let y0 = &a.init_pos[b * d..(b + 1) * d];
-                let v0 = &a.init_vel[b * d..(b + 1) * d];
-                let po = &mut a.pos_out[b * per..(b + 1) * per];
-                let vo = &mut a.vel_out[b * per..(b + 1) * per];
-                for t0 in (0..nt).step_by(CHUNK) {
-                    let n = CHUNK.min(nt - t0);
-                    for i in 0..n {
-                        e.rows(
-                            &ctx,
-                            a.times[t0 + i],
-                            &mut rp[i * nc..(i + 1) * nc],
-                            &mut rv[i * nc..(i + 1) * nc],
-                        );
-                    }
-                    for g in 0..groups {
-                        let (off, lanes) = fill_coeffs(e, &ctx, w, wpd, y0, v0, g, &mut coeff);
-                        kernel::linear_rows::<FMA>(
-                            &rp,
-                            &rv,
-                            nc,
-                            n,
-                            &coeff,
-                            &off,
-                            lanes,
-                            po,
-                            vo,
-                            d,
-                            g * LANES,
-                            t0,
-                        );
-                    }
-                }
+        };
+        for b in episodes.clone() {
+            let w = &a.params[b * np + nph..(b + 1) * np];
+            let y0 = &a.init_pos[b * d..(b + 1) * d];
+            let v0 = &a.init_vel[b * d..(b + 1) * d];
+            let po = &mut a.pos_out[b * per..(b + 1) * per];
+            let vo = &mut a.vel_out[b * per..(b + 1) * per];
+            for g in 0..groups {
+                let (off, lanes) = fill_coeffs(e, ctx, w, wpd, y0, v0, g, coeff);
+                kernel::linear_rows::<FMA>(
+                    pos_rows,
+                    vel_rows,
+                    nc,
+                    n,
+                    &coeff[..],
+                    &off,
+                    lanes,
+                    po,
+                    vo,
+                    d,
+                    g * LANES,
+                    t0,
+                );
             }
         }
+        t0 += n;
     }
 }
 
