@@ -367,16 +367,19 @@ const FINE_TOL: f64 = 1e-4;
 
 #[test]
 fn unforced_dmp_meets_movprims_dmp_in_the_fine_step_limit() {
-    use movprim::{DmpConfig, MpConfig};
+    use movprim::{DmpConfig, MpCommon, MpConfig};
     let steps = T * FINE_L;
     let dt = 1.0 / steps as f64;
     let mp = MpConfig::Dmp(DmpConfig {
-        num_dof: 1,
-        num_basis: N,
+        common: MpCommon {
+            num_dof: 1,
+            num_basis: N,
+            tau: Some(1.0),
+            duration: 1.0,
+            dt,
+            ..MpCommon::dmp()
+        },
         alpha: ALPHA,
-        tau: Some(1.0),
-        duration: 1.0,
-        dt,
         ..DmpConfig::default()
     })
     .build()

@@ -54,15 +54,17 @@ impl BlackBoxConfig {
     pub fn zero_start_promp(num_dof: usize, num_steps: usize, dt: f64, gains: PdGains) -> Self {
         Self {
             mp: MpConfig::Promp(movprim::ProMpConfig {
-                num_dof,
-                num_basis: 5,
-                num_basis_zero_start: 1,
-                num_basis_zero_goal: 0,
-                basis_bandwidth_factor: 3.0,
-                weight_scale: 1.0,
-                duration: num_steps as f64 * dt,
-                dt,
-                ..movprim::ProMpConfig::default()
+                common: movprim::MpCommon {
+                    num_dof,
+                    num_basis: 5,
+                    num_basis_zero_start: 1,
+                    num_basis_zero_goal: 0,
+                    basis_bandwidth_factor: 3.0,
+                    weight_scale: 1.0,
+                    duration: num_steps as f64 * dt,
+                    dt,
+                    ..movprim::MpCommon::promp()
+                },
             }),
             gains,
             time_grid: TimeGrid::FromDt,

@@ -10,7 +10,7 @@ use envs::{
     BlackBox, BlackBoxConfig, DesiredVelocity, Env, EnvError, EpisodeJob, EpisodicBatchEnv,
     EpisodicTask, Metric, PdGains, Step, StepInfo, StepSpec, TimeGrid, TrajectoryCheck,
 };
-use movprim::{MpConfig, ProMpConfig};
+use movprim::{MpCommon, MpConfig, ProMpConfig};
 use rand::SeedableRng;
 
 /// With zero weights the arm may move by at most this much (rad): the PD controller
@@ -328,10 +328,12 @@ impl EpisodicTask for Point {
     fn default_black_box(_: &PointConfig) -> BlackBoxConfig {
         BlackBoxConfig {
             mp: MpConfig::Promp(ProMpConfig {
-                num_dof: 1,
-                duration: 1.0,
-                dt: 0.1,
-                ..ProMpConfig::default()
+                common: MpCommon {
+                    num_dof: 1,
+                    duration: 1.0,
+                    dt: 0.1,
+                    ..MpCommon::promp()
+                },
             }),
             gains: PdGains::uniform(1, 1.0, 0.1),
             time_grid: TimeGrid::FromDt,

@@ -5,7 +5,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_main};
-use movprim::{DmpConfig, MovementPrimitive, MpConfig, ProDmpConfig, ProMpConfig};
+use movprim::{DmpConfig, MovementPrimitive, MpCommon, MpConfig, ProDmpConfig, ProMpConfig};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -79,11 +79,13 @@ fn bench_batch(c: &mut Criterion, name: &str, mp: &MovementPrimitive, zero_vel: 
 /// 100 steps: 2 s at dt = 0.02 s.
 fn promp(learn: bool) -> MovementPrimitive {
     MpConfig::Promp(ProMpConfig {
-        num_dof: DOF,
-        basis_bandwidth_factor: 2.0,
-        learn_tau: learn,
-        learn_delay: learn,
-        ..ProMpConfig::default()
+        common: MpCommon {
+            num_dof: DOF,
+            basis_bandwidth_factor: 2.0,
+            learn_tau: learn,
+            learn_delay: learn,
+            ..MpCommon::promp()
+        },
     })
     .build()
     .expect("valid config")
@@ -118,7 +120,10 @@ fn benches(c: &mut Criterion) {
     });
 
     let prodmp = MpConfig::Prodmp(ProDmpConfig {
-        num_dof: DOF,
+        common: MpCommon {
+            num_dof: DOF,
+            ..MpCommon::prodmp()
+        },
         ..ProDmpConfig::default()
     })
     .build()
@@ -126,11 +131,14 @@ fn benches(c: &mut Criterion) {
     bench_batch(c, "prodmp_160x7dof_5basis_100steps", &prodmp, false);
 
     let prodmp_learned = MpConfig::Prodmp(ProDmpConfig {
-        num_dof: DOF,
-        learn_tau: true,
-        learn_delay: true,
-        tau_bounds: Some((0.8, 1.5)),
-        delay_bounds: Some((0.05, 0.15)),
+        common: MpCommon {
+            num_dof: DOF,
+            learn_tau: true,
+            learn_delay: true,
+            tau_bounds: Some((0.8, 1.5)),
+            delay_bounds: Some((0.05, 0.15)),
+            ..MpCommon::prodmp()
+        },
         ..ProDmpConfig::default()
     })
     .build()
@@ -143,7 +151,10 @@ fn benches(c: &mut Criterion) {
     );
 
     let dmp = MpConfig::Dmp(DmpConfig {
-        num_dof: DOF,
+        common: MpCommon {
+            num_dof: DOF,
+            ..MpCommon::dmp()
+        },
         ..DmpConfig::default()
     })
     .build()

@@ -10,7 +10,7 @@
 //! Arguments: the generator (`promp`, `promp_learned`, `prodmp`, `prodmp_learned`, `dmp`)
 //! and the number of calls. CPU time per call = task-clock / calls.
 
-use movprim::{DmpConfig, MpConfig, ProDmpConfig, ProMpConfig};
+use movprim::{DmpConfig, MpCommon, MpConfig, ProDmpConfig, ProMpConfig};
 
 const BATCH: usize = 160;
 const DOF: usize = 7;
@@ -21,30 +21,43 @@ fn main() {
     let calls: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(2000);
     let config = match which.as_str() {
         "promp" => MpConfig::Promp(ProMpConfig {
-            num_dof: DOF,
-            basis_bandwidth_factor: 2.0,
-            ..Default::default()
+            common: MpCommon {
+                num_dof: DOF,
+                basis_bandwidth_factor: 2.0,
+                ..MpCommon::promp()
+            },
         }),
         "promp_learned" => MpConfig::Promp(ProMpConfig {
-            num_dof: DOF,
-            learn_tau: true,
-            learn_delay: true,
-            ..Default::default()
+            common: MpCommon {
+                num_dof: DOF,
+                learn_tau: true,
+                learn_delay: true,
+                ..MpCommon::promp()
+            },
         }),
         "prodmp" => MpConfig::Prodmp(ProDmpConfig {
-            num_dof: DOF,
+            common: MpCommon {
+                num_dof: DOF,
+                ..MpCommon::prodmp()
+            },
             ..Default::default()
         }),
         "prodmp_learned" => MpConfig::Prodmp(ProDmpConfig {
-            num_dof: DOF,
-            learn_tau: true,
-            learn_delay: true,
-            tau_bounds: Some((0.8, 1.5)),
-            delay_bounds: Some((0.05, 0.15)),
+            common: MpCommon {
+                num_dof: DOF,
+                learn_tau: true,
+                learn_delay: true,
+                tau_bounds: Some((0.8, 1.5)),
+                delay_bounds: Some((0.05, 0.15)),
+                ..MpCommon::prodmp()
+            },
             ..Default::default()
         }),
         "dmp" => MpConfig::Dmp(DmpConfig {
-            num_dof: DOF,
+            common: MpCommon {
+                num_dof: DOF,
+                ..MpCommon::dmp()
+            },
             ..Default::default()
         }),
         other => {

@@ -4,7 +4,7 @@
 
 use crate::basis::NormalizedRbf;
 use crate::check::{check_bounds, finite, non_negative, positive};
-use crate::config::{Common, DmpConfig, MpConfig, ProDmpConfig};
+use crate::config::{DmpConfig, MpCommon, MpConfig, ProDmpConfig};
 use crate::dmp::Dmp;
 use crate::error::MpError;
 use crate::prodmp::{self, ProDmp, Tables};
@@ -33,7 +33,7 @@ struct Timing {
     fixed: bool,
 }
 
-fn timing(c: &Common) -> Result<Timing, MpError> {
+fn timing(c: &MpCommon) -> Result<Timing, MpError> {
     if c.num_dof == 0 {
         return Err(MpError::ZeroCount { name: "num_dof" });
     }
@@ -85,11 +85,11 @@ fn timing(c: &Common) -> Result<Timing, MpError> {
 /// Validates `config` and builds its generator and parameter layout.
 pub(crate) fn build(config: &MpConfig) -> Result<(Layout, Engine), MpError> {
     let c = config.common();
-    let t = timing(&c)?;
+    let t = timing(c)?;
     let (engine, weights_per_dof) = match config {
-        MpConfig::Promp(_) => promp(&c, &t),
-        MpConfig::Dmp(d) => dmp(&c, d, &t)?,
-        MpConfig::Prodmp(p) => prodmp(&c, p, &t)?,
+        MpConfig::Promp(_) => promp(c, &t),
+        MpConfig::Dmp(d) => dmp(c, d, &t)?,
+        MpConfig::Prodmp(p) => prodmp(c, p, &t)?,
     };
     let layout = Layout {
         num_dof: c.num_dof,
@@ -109,7 +109,7 @@ pub(crate) fn build(config: &MpConfig) -> Result<(Layout, Engine), MpError> {
 }
 
 /// ProMP: `num_basis` weights per DoF.
-fn promp(c: &Common, t: &Timing) -> (Engine, usize) {
+fn promp(c: &MpCommon, t: &Timing) -> (Engine, usize) {
     let learned = c.num_basis;
     let mut e = ProMp {
         basis: NormalizedRbf::linear(t.total, c.basis_bandwidth_factor),
@@ -126,7 +126,7 @@ fn promp(c: &Common, t: &Timing) -> (Engine, usize) {
 }
 
 /// DMP: `num_basis` weights and the goal per DoF.
-fn dmp(c: &Common, d: &DmpConfig, t: &Timing) -> Result<(Engine, usize), MpError> {
+fn dmp(c: &MpCommon, d: &DmpConfig, t: &Timing) -> Result<(Engine, usize), MpError> {
     finite("goal_scale", d.goal_scale)?;
     positive("alpha", d.alpha)?;
     positive("alpha_phase", d.alpha_phase)?;
@@ -148,7 +148,7 @@ fn dmp(c: &Common, d: &DmpConfig, t: &Timing) -> Result<(Engine, usize), MpError
 }
 
 /// ProDMP: `num_basis` weights per DoF, and the goal unless `disable_goal`.
-fn prodmp(c: &Common, p: &ProDmpConfig, t: &Timing) -> Result<(Engine, usize), MpError> {
+fn prodmp(c: &MpCommon, p: &ProDmpConfig, t: &Timing) -> Result<(Engine, usize), MpError> {
     finite("goal_scale", p.goal_scale)?;
     let alpha = positive("alpha", p.alpha)?;
     if alpha > prodmp::ALPHA_MAX {

@@ -32,7 +32,7 @@ mod prodmp;
 mod promp;
 mod shared;
 
-pub use config::{DmpConfig, MpConfig, ProDmpConfig, ProMpConfig};
+pub use config::{DmpConfig, MpCommon, MpConfig, ProDmpConfig, ProMpConfig};
 pub use distribution::TrajectoryDistribution;
 pub use error::MpError;
 pub use ndp_dmp::{NdpDmp, NdpDmpConfig};

@@ -4,31 +4,45 @@
 mod common;
 
 use common::build;
-use movprim::{DmpConfig, MpConfig, MpError, ProDmpConfig, ProMpConfig};
+use movprim::{DmpConfig, MpCommon, MpConfig, MpError, ProDmpConfig, ProMpConfig};
 
 /// The defaults the docs promise (and the spec fixes).
 #[test]
 fn documented_defaults() {
     let p = ProMpConfig::default();
     assert_eq!(
-        (p.num_basis, p.num_basis_zero_start, p.num_basis_zero_goal),
+        (
+            p.common.num_basis,
+            p.common.num_basis_zero_start,
+            p.common.num_basis_zero_goal
+        ),
         (5, 1, 0)
     );
-    assert_eq!((p.basis_bandwidth_factor, p.weight_scale), (3.0, 1.0));
     assert_eq!(
-        (p.tau, p.delay, p.learn_tau, p.learn_delay),
+        (p.common.basis_bandwidth_factor, p.common.weight_scale),
+        (3.0, 1.0)
+    );
+    assert_eq!(
+        (
+            p.common.tau,
+            p.common.delay,
+            p.common.learn_tau,
+            p.common.learn_delay
+        ),
         (None, 0.0, false, false)
     );
     let d = DmpConfig::default();
     assert_eq!((d.alpha, d.alpha_phase, d.goal_scale), (25.0, 3.0, 1.0));
-    assert_eq!(d.num_basis_zero_start, 0);
+    assert_eq!(d.common.num_basis_zero_start, 0);
     let r = ProDmpConfig::default();
     assert_eq!((r.alpha, r.alpha_phase, r.basis_dt), (10.0, 3.0, 0.01));
     assert!(!r.relative_goal && !r.disable_goal && !r.auto_scale_basis);
     // τ defaults to the duration.
     let mp = build(ProMpConfig {
-        duration: 1.7,
-        ..Default::default()
+        common: MpCommon {
+            duration: 1.7,
+            ..MpCommon::promp()
+        },
     });
     assert_eq!(mp.tau(&[]), 1.7);
     assert_eq!(mp.num_times(), 85);
@@ -45,9 +59,11 @@ fn serde_tagging_defaults_and_unknown_fields() {
     assert_eq!(
         c,
         MpConfig::Promp(ProMpConfig {
-            num_dof: 7,
-            basis_bandwidth_factor: 2.0,
-            ..Default::default()
+            common: MpCommon {
+                num_dof: 7,
+                basis_bandwidth_factor: 2.0,
+                ..MpCommon::promp()
+            }
         })
     );
     let c: MpConfig = serde_json::from_str(
@@ -57,7 +73,7 @@ fn serde_tagging_defaults_and_unknown_fields() {
     let MpConfig::Prodmp(p) = &c else {
         panic!("wrong kind: {c:?}");
     };
-    assert_eq!(p.tau_bounds, Some((0.8, 1.5)));
+    assert_eq!(p.common.tau_bounds, Some((0.8, 1.5)));
     let round: MpConfig =
         serde_json::from_str(&serde_json::to_string(&c).expect("serialises")).expect("parses");
     assert_eq!(round, c);
@@ -70,7 +86,7 @@ fn serde_tagging_defaults_and_unknown_fields() {
     let MpConfig::Promp(p) = t else {
         panic!("wrong kind");
     };
-    assert_eq!(p.tau_bounds, Some((0.8, 1.5)));
+    assert_eq!(p.common.tau_bounds, Some((0.8, 1.5)));
     let err =
         serde_json::from_str::<MpConfig>(r#"{"kind": "promp", "num_basiss": 3}"#).unwrap_err();
     assert!(err.to_string().contains("num_basiss"), "{err}");
@@ -88,19 +104,25 @@ fn build_err(c: impl Into<MpConfig>) -> MpError {
 #[test]
 fn invalid_configurations() {
     let e = build_err(ProMpConfig {
-        num_basis: 0,
-        ..Default::default()
+        common: MpCommon {
+            num_basis: 0,
+            ..MpCommon::promp()
+        },
     });
     assert_eq!(e, MpError::ZeroCount { name: "num_basis" });
     let e = build_err(ProMpConfig {
-        num_dof: 0,
-        ..Default::default()
+        common: MpCommon {
+            num_dof: 0,
+            ..MpCommon::promp()
+        },
     });
     assert_eq!(e.field(), Some("num_dof"));
     for tau in [0.0, -1.0, f64::NAN] {
         let e = build_err(ProMpConfig {
-            tau: Some(tau),
-            ..Default::default()
+            common: MpCommon {
+                tau: Some(tau),
+                ..MpCommon::promp()
+            },
         });
         assert!(matches!(e, MpError::NonPositive { name: "tau", .. }), "{e}");
     }
@@ -110,20 +132,26 @@ fn invalid_configurations() {
     });
     assert_eq!(e.field(), Some("alpha"));
     let e = build_err(ProMpConfig {
-        delay: -0.1,
-        ..Default::default()
+        common: MpCommon {
+            delay: -0.1,
+            ..MpCommon::promp()
+        },
     });
     assert_eq!(e.field(), Some("delay"));
     let e = build_err(ProMpConfig {
-        dt: 5.0,
-        duration: 1.0,
-        ..Default::default()
+        common: MpCommon {
+            dt: 5.0,
+            duration: 1.0,
+            ..MpCommon::promp()
+        },
     });
     assert!(matches!(e, MpError::NoTimeSteps { .. }), "{e}");
     let e = build_err(ProMpConfig {
-        learn_tau: true,
-        tau_bounds: Some((1.5, 0.8)),
-        ..Default::default()
+        common: MpCommon {
+            learn_tau: true,
+            tau_bounds: Some((1.5, 0.8)),
+            ..MpCommon::promp()
+        },
     });
     assert!(
         matches!(
@@ -136,15 +164,19 @@ fn invalid_configurations() {
         "{e}"
     );
     let e = build_err(ProMpConfig {
-        learn_tau: true,
-        tau_bounds: Some((0.0, 0.8)),
-        ..Default::default()
+        common: MpCommon {
+            learn_tau: true,
+            tau_bounds: Some((0.0, 0.8)),
+            ..MpCommon::promp()
+        },
     });
     assert!(matches!(e, MpError::InvalidBounds { .. }), "{e}");
     let e = build_err(ProMpConfig {
-        learn_delay: true,
-        delay_bounds: Some((-0.1, 0.8)),
-        ..Default::default()
+        common: MpCommon {
+            learn_delay: true,
+            delay_bounds: Some((-0.1, 0.8)),
+            ..MpCommon::promp()
+        },
     });
     assert!(
         matches!(
@@ -157,14 +189,18 @@ fn invalid_configurations() {
         "{e}"
     );
     let e = build_err(ProMpConfig {
-        num_basis: 60,
-        num_basis_zero_start: 5,
-        ..Default::default()
+        common: MpCommon {
+            num_basis: 60,
+            num_basis_zero_start: 5,
+            ..MpCommon::promp()
+        },
     });
     assert_eq!(e, MpError::TooManyBasisFunctions { total: 65, max: 64 });
     let e = build_err(ProMpConfig {
-        basis_bandwidth_factor: 0.0,
-        ..Default::default()
+        common: MpCommon {
+            basis_bandwidth_factor: 0.0,
+            ..MpCommon::promp()
+        },
     });
     assert_eq!(e.field(), Some("basis_bandwidth_factor"));
 }
@@ -174,8 +210,10 @@ fn invalid_configurations() {
 #[test]
 fn malformed_arguments() {
     let mp = build(ProMpConfig {
-        num_dof: 2,
-        ..Default::default()
+        common: MpCommon {
+            num_dof: 2,
+            ..MpCommon::promp()
+        },
     });
     let np = mp.num_params();
     let nt = mp.num_times();
@@ -280,8 +318,10 @@ fn malformed_arguments() {
 fn with_weight_scale_scales_the_weights() {
     const TOL: f64 = 1e-12;
     let base: MpConfig = ProMpConfig {
-        num_dof: 2,
-        ..Default::default()
+        common: MpCommon {
+            num_dof: 2,
+            ..MpCommon::promp()
+        },
     }
     .into();
     let scale = 7.5;

@@ -4,7 +4,7 @@
 mod common;
 
 use common::{build, random_params, rng, uniform};
-use movprim::{DmpConfig, MovementPrimitive, MpError, ProDmpConfig, ProMpConfig};
+use movprim::{DmpConfig, MovementPrimitive, MpCommon, MpError, ProDmpConfig, ProMpConfig};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
@@ -121,11 +121,13 @@ fn check_monte_carlo(mp: &MovementPrimitive, seed: u64) {
 #[test]
 fn promp_covariance_matches_monte_carlo() {
     let mp = build(ProMpConfig {
-        num_dof: 2,
-        num_basis: 4,
-        duration: 1.0,
-        dt: 0.1,
-        ..Default::default()
+        common: MpCommon {
+            num_dof: 2,
+            num_basis: 4,
+            duration: 1.0,
+            dt: 0.1,
+            ..MpCommon::promp()
+        },
     });
     check_monte_carlo(&mp, 31);
 }
@@ -135,12 +137,15 @@ fn promp_covariance_matches_monte_carlo() {
 #[test]
 fn prodmp_covariance_matches_monte_carlo() {
     let mp = build(ProDmpConfig {
-        num_dof: 2,
-        num_basis: 3,
-        duration: 1.0,
-        dt: 0.1,
-        learn_tau: true,
-        learn_delay: true,
+        common: MpCommon {
+            num_dof: 2,
+            num_basis: 3,
+            duration: 1.0,
+            dt: 0.1,
+            learn_tau: true,
+            learn_delay: true,
+            ..MpCommon::prodmp()
+        },
         ..Default::default()
     });
     check_monte_carlo(&mp, 32);
@@ -181,11 +186,13 @@ fn gauss_solve(mut a: Vec<f64>, mut b: Vec<f64>, n: usize) -> (Vec<f64>, f64) {
 fn log_likelihood_matches_dense_formula() {
     let mut r = rng(33);
     let mp = build(ProMpConfig {
-        num_dof: 2,
-        num_basis: 3,
-        duration: 0.5,
-        dt: 0.1,
-        ..Default::default()
+        common: MpCommon {
+            num_dof: 2,
+            num_basis: 3,
+            duration: 0.5,
+            dt: 0.1,
+            ..MpCommon::promp()
+        },
     });
     let nw = mp.num_params();
     let mean = random_params(&mp, &mut r, 1.0);

@@ -7,7 +7,7 @@ use common::{
     build, dmp_forcing, eval, grid, max_abs_diff, random_params, rk4_positions, rng, uniform,
 };
 use movprim::basis::NormalizedRbf;
-use movprim::{DmpConfig, MovementPrimitive, MpError, phase};
+use movprim::{DmpConfig, MovementPrimitive, MpCommon, MpError, phase};
 
 /// Agreement of two evaluations of the same recursion (rounding only).
 const EXACT_TOL: f64 = 1e-11;
@@ -15,12 +15,15 @@ const EXACT_TOL: f64 = 1e-11;
 /// Config used by most tests: 2 DoF, 6 basis, τ = duration = 1.5 s.
 fn config() -> DmpConfig {
     DmpConfig {
-        num_dof: 2,
-        num_basis: 6,
-        weight_scale: 10.0,
+        common: MpCommon {
+            num_dof: 2,
+            num_basis: 6,
+            weight_scale: 10.0,
+            duration: 1.5,
+            dt: 0.01,
+            ..MpCommon::dmp()
+        },
         goal_scale: 1.0,
-        duration: 1.5,
-        dt: 0.01,
         ..Default::default()
     }
 }
@@ -39,8 +42,8 @@ fn euler_direct(
     init_time: f64,
     times: &[f64],
 ) -> (Vec<f64>, Vec<f64>) {
-    let total = c.num_basis + c.num_basis_zero_start + c.num_basis_zero_goal;
-    let basis = NormalizedRbf::exponential(total, c.basis_bandwidth_factor, c.alpha_phase);
+    let total = c.common.num_basis + c.common.num_basis_zero_start + c.common.num_basis_zero_goal;
+    let basis = NormalizedRbf::exponential(total, c.common.basis_bandwidth_factor, c.alpha_phase);
     let (alpha, beta) = (c.alpha, c.alpha / 4.0);
     let g = c.goal_scale * goal;
     let (mut y, mut v) = (y0, tau * v0);
@@ -103,9 +106,12 @@ fn converges_to_the_goal() {
 fn follows_the_semi_implicit_euler_scheme() {
     let mut r = rng(11);
     let c = DmpConfig {
-        learn_tau: true,
-        learn_delay: true,
-        num_basis_zero_start: 1,
+        common: MpCommon {
+            learn_tau: true,
+            learn_delay: true,
+            num_basis_zero_start: 1,
+            ..config().common
+        },
         ..config()
     };
     let mp = build(c.clone());
@@ -127,8 +133,8 @@ fn follows_the_semi_implicit_euler_scheme() {
             let w = &params[2 + d * wpd..2 + (d + 1) * wpd];
             let (ys, vs) = euler_direct(
                 &c,
-                &w[..c.num_basis],
-                w[c.num_basis],
+                &w[..c.common.num_basis],
+                w[c.common.num_basis],
                 y0[d],
                 v0[d],
                 1.1,
@@ -163,7 +169,7 @@ fn follows_the_semi_implicit_euler_scheme() {
 fn converges_at_first_order() {
     let mut r = rng(12);
     let c = config();
-    let w: Vec<f64> = uniform(&mut r, c.num_basis, -3.0, 3.0);
+    let w: Vec<f64> = uniform(&mut r, c.common.num_basis, -3.0, 3.0);
     let goal = 0.7;
     // s · duration is a multiple of every dt below, so the check times are grid points.
     let s_check = [0.2, 0.4, 0.6, 0.8, 1.0];
@@ -171,13 +177,16 @@ fn converges_at_first_order() {
     let mut errors = Vec::new();
     for dt in [0.004, 0.002, 0.001] {
         let mp = build(DmpConfig {
-            dt,
-            num_dof: 1,
+            common: MpCommon {
+                dt,
+                num_dof: 1,
+                ..c.common
+            },
             ..c.clone()
         });
         let mut params = w.clone();
         params.push(goal);
-        let times: Vec<f64> = s_check.iter().map(|s| s * c.duration).collect();
+        let times: Vec<f64> = s_check.iter().map(|s| s * c.common.duration).collect();
         // Integrate on the full grid, then read the check times.
         let (pos, _) = eval(&mp, &params, 0.0, &[0.2], &[0.0], mp.default_times());
         let got: Vec<f64> = times
@@ -246,12 +255,18 @@ fn evaluation_paths_agree() {
     for num_dof in [1, 7, 11] {
         for init_time in [0.0, 0.1] {
             let fixed = build(DmpConfig {
-                num_dof,
+                common: MpCommon {
+                    num_dof,
+                    ..config().common
+                },
                 ..config()
             });
             let learned = build(DmpConfig {
-                num_dof,
-                learn_tau: true,
+                common: MpCommon {
+                    num_dof,
+                    learn_tau: true,
+                    ..config().common
+                },
                 ..config()
             });
             let batch = 6;
@@ -297,7 +312,10 @@ fn evaluation_paths_agree() {
 #[test]
 fn velocity_before_delay_is_rejected() {
     let mp: MovementPrimitive = build(DmpConfig {
-        delay: 0.1,
+        common: MpCommon {
+            delay: 0.1,
+            ..config().common
+        },
         ..config()
     });
     let times = grid(0.02, 1.0, 10);

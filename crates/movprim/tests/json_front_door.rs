@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::sync::OnceLock;
 
-use movprim::{MpConfig, ProMpConfig};
+use movprim::{MpCommon, MpConfig, ProMpConfig};
 use serde_json::{Value, json};
 
 /// Agreement of the printed numbers with the library (JSON round-trips f64 exactly).
@@ -131,12 +131,14 @@ fn floats(v: &Value) -> Vec<f64> {
 #[test]
 fn evaluates_cases_like_the_library() {
     let config = ProMpConfig {
-        num_dof: 3,
-        basis_bandwidth_factor: 2.0,
-        learn_tau: true,
-        duration: 1.0,
-        dt: 0.05,
-        ..Default::default()
+        common: MpCommon {
+            num_dof: 3,
+            basis_bandwidth_factor: 2.0,
+            learn_tau: true,
+            duration: 1.0,
+            dt: 0.05,
+            ..MpCommon::promp()
+        },
     };
     let mp = MpConfig::Promp(config).build().expect("valid");
     let np = mp.num_params();
@@ -294,10 +296,12 @@ fn random_bits_f64(seed: &mut u64, max_exp: i64) -> f64 {
 #[test]
 fn printed_f64_read_back_bit_identical() {
     let config = ProMpConfig {
-        num_dof: 2,
-        duration: 1.0,
-        dt: 0.1,
-        ..Default::default()
+        common: MpCommon {
+            num_dof: 2,
+            duration: 1.0,
+            dt: 0.1,
+            ..MpCommon::promp()
+        },
     };
     let mp = MpConfig::Promp(config).build().expect("valid");
     let np = mp.num_params();

@@ -5,7 +5,7 @@
 mod common;
 
 use common::{build, eval, grid, max_abs_diff, random_params, rk4_positions, rng, uniform};
-use movprim::{DmpConfig, MpError, ProDmpConfig};
+use movprim::{DmpConfig, MpCommon, MpError, ProDmpConfig};
 
 /// Agreement of two evaluations of the same closed form (rounding only).
 const EXACT_TOL: f64 = 1e-11;
@@ -14,11 +14,14 @@ const DMP_MATCH_TOL: f64 = 4.1e-3;
 
 fn config() -> ProDmpConfig {
     ProDmpConfig {
-        num_dof: 2,
-        num_basis: 5,
-        weight_scale: 10.0,
-        duration: 2.0,
-        dt: 0.01,
+        common: MpCommon {
+            num_dof: 2,
+            num_basis: 5,
+            weight_scale: 10.0,
+            duration: 2.0,
+            dt: 0.01,
+            ..MpCommon::prodmp()
+        },
         ..Default::default()
     }
 }
@@ -31,9 +34,12 @@ fn initial_conditions_are_matched_exactly() {
     let mut worst: f64 = 0.0;
     for learn in [false, true] {
         let mp = build(ProDmpConfig {
-            learn_tau: learn,
-            learn_delay: learn,
-            num_basis_zero_start: 1,
+            common: MpCommon {
+                learn_tau: learn,
+                learn_delay: learn,
+                num_basis_zero_start: 1,
+                ..config().common
+            },
             alpha: 25.0,
             ..config()
         });
@@ -81,14 +87,17 @@ fn rest_state_is_kept() {
 /// α = 25, α_z = 2, large weights, y₀ = 5, evaluated over 5 s.
 fn dmp_setting(dt: f64) -> DmpConfig {
     DmpConfig {
-        num_dof: 2,
-        num_basis: 9,
-        basis_bandwidth_factor: 2.0,
+        common: MpCommon {
+            num_dof: 2,
+            num_basis: 9,
+            basis_bandwidth_factor: 2.0,
+            tau: Some(3.0),
+            duration: 5.0,
+            dt,
+            ..MpCommon::dmp()
+        },
         alpha: 25.0,
         alpha_phase: 2.0,
-        tau: Some(3.0),
-        duration: 5.0,
-        dt,
         ..Default::default()
     }
 }
@@ -96,14 +105,17 @@ fn dmp_setting(dt: f64) -> DmpConfig {
 fn prodmp_setting(dt: f64, basis_dt: f64) -> ProDmpConfig {
     let d = dmp_setting(dt);
     ProDmpConfig {
-        num_dof: d.num_dof,
-        num_basis: d.num_basis,
-        basis_bandwidth_factor: d.basis_bandwidth_factor,
+        common: MpCommon {
+            num_dof: d.common.num_dof,
+            num_basis: d.common.num_basis,
+            basis_bandwidth_factor: d.common.basis_bandwidth_factor,
+            tau: d.common.tau,
+            duration: d.common.duration,
+            dt,
+            ..MpCommon::prodmp()
+        },
         alpha: d.alpha,
         alpha_phase: d.alpha_phase,
-        tau: d.tau,
-        duration: d.duration,
-        dt,
         basis_dt,
         ..Default::default()
     }
@@ -204,19 +216,28 @@ fn closed_form_matches_rk4() {
 fn relative_and_disabled_goal() {
     let mut r = rng(22);
     let absolute = build(ProDmpConfig {
-        learn_tau: true,
-        learn_delay: true,
+        common: MpCommon {
+            learn_tau: true,
+            learn_delay: true,
+            ..config().common
+        },
         ..config()
     });
     let relative = build(ProDmpConfig {
-        learn_tau: true,
-        learn_delay: true,
+        common: MpCommon {
+            learn_tau: true,
+            learn_delay: true,
+            ..config().common
+        },
         relative_goal: true,
         ..config()
     });
     let disabled = build(ProDmpConfig {
-        learn_tau: true,
-        learn_delay: true,
+        common: MpCommon {
+            learn_tau: true,
+            learn_delay: true,
+            ..config().common
+        },
         relative_goal: true,
         disable_goal: true,
         ..config()
@@ -254,14 +275,17 @@ fn relative_and_disabled_goal() {
 #[test]
 fn auto_scaled_basis_peaks_at_one() {
     let c = ProDmpConfig {
-        num_dof: 1,
-        weight_scale: 1.0,
+        common: MpCommon {
+            num_dof: 1,
+            weight_scale: 1.0,
+            ..config().common
+        },
         goal_scale: 1.0,
         auto_scale_basis: true,
         ..config()
     };
     let mp = build(c.clone());
-    let tau = c.duration;
+    let tau = c.common.duration;
     // Grid points s_j = j basis_dt / τ for s ≤ 6, i.e. t = j basis_dt up to 6 τ.
     let times = grid(0.0, 6.0 * tau, (6.0 * tau / c.basis_dt).round() as usize);
     let mut worst: f64 = 0.0;
@@ -284,7 +308,10 @@ fn auto_scaled_basis_peaks_at_one() {
 fn velocities_match_finite_differences() {
     let mut r = rng(23);
     let mp = build(ProDmpConfig {
-        dt: 0.01,
+        common: MpCommon {
+            dt: 0.01,
+            ..config().common
+        },
         basis_dt: 0.01,
         ..config()
     });
@@ -314,7 +341,10 @@ fn velocities_match_finite_differences() {
 fn beyond_the_precomputed_range() {
     let mut r = rng(24);
     let mp = build(ProDmpConfig {
-        learn_tau: true,
+        common: MpCommon {
+            learn_tau: true,
+            ..config().common
+        },
         ..config()
     });
     let mut params = random_params(&mp, &mut r, 5.0);
@@ -337,9 +367,12 @@ fn evaluation_paths_agree() {
     for num_dof in [1, 7, 11] {
         for learn in [false, true] {
             let mp = build(ProDmpConfig {
-                num_dof,
-                learn_tau: learn,
-                learn_delay: learn,
+                common: MpCommon {
+                    num_dof,
+                    learn_tau: learn,
+                    learn_delay: learn,
+                    ..config().common
+                },
                 ..config()
             });
             let batch = 4;
@@ -404,7 +437,10 @@ fn precomputation_limits_are_errors() {
 #[test]
 fn late_start_keeps_the_initial_conditions() {
     let mp = build(ProDmpConfig {
-        learn_tau: true,
+        common: MpCommon {
+            learn_tau: true,
+            ..config().common
+        },
         ..config()
     });
     let mut params = vec![0.3; mp.num_params()];

@@ -5,7 +5,7 @@ mod common;
 
 use common::{build, eval, grid, max_abs_diff, random_params, rng, uniform};
 use movprim::basis::NormalizedRbf;
-use movprim::{DmpConfig, MovementPrimitive, ProDmpConfig, ProMpConfig, phase};
+use movprim::{DmpConfig, MovementPrimitive, MpCommon, ProDmpConfig, ProMpConfig, phase};
 use proptest::prelude::*;
 use proptest::test_runner::{Config as PropConfig, RngAlgorithm, TestRng, TestRunner};
 use rand::RngExt;
@@ -15,18 +15,24 @@ const EXACT_TOL: f64 = 1e-12;
 
 /// Reference ProMP written directly from the formula with the public phase and basis.
 fn promp_direct(c: &ProMpConfig, params: &[f64], y0: &[f64], times: &[f64]) -> Vec<f64> {
-    let total = c.num_basis + c.num_basis_zero_start + c.num_basis_zero_goal;
-    let basis = NormalizedRbf::linear(total, c.basis_bandwidth_factor);
+    let total = c.common.num_basis + c.common.num_basis_zero_start + c.common.num_basis_zero_goal;
+    let basis = NormalizedRbf::linear(total, c.common.basis_bandwidth_factor);
     let mut i = 0;
-    let mut tau = c.tau.unwrap_or(c.duration);
-    let mut delay = c.delay;
-    if c.learn_tau {
-        let (lo, hi) = c.tau_bounds.unwrap_or((2.0 * c.dt, c.duration));
+    let mut tau = c.common.tau.unwrap_or(c.common.duration);
+    let mut delay = c.common.delay;
+    if c.common.learn_tau {
+        let (lo, hi) = c
+            .common
+            .tau_bounds
+            .unwrap_or((2.0 * c.common.dt, c.common.duration));
         tau = params[0].clamp(lo, hi);
         i += 1;
     }
-    if c.learn_delay {
-        let (lo, hi) = c.delay_bounds.unwrap_or((0.0, c.duration - 2.0 * c.dt));
+    if c.common.learn_delay {
+        let (lo, hi) = c
+            .common
+            .delay_bounds
+            .unwrap_or((0.0, c.common.duration - 2.0 * c.common.dt));
         delay = params[i].clamp(lo, hi);
         i += 1;
     }
@@ -36,14 +42,16 @@ fn promp_direct(c: &ProMpConfig, params: &[f64], y0: &[f64], times: &[f64]) -> V
     for &t in times {
         let (z, _) = phase::linear(t, tau, delay);
         basis.eval(z, &mut phi);
-        for d in 0..c.num_dof {
-            let mut y = if c.num_basis_zero_start > 0 {
+        for d in 0..c.common.num_dof {
+            let mut y = if c.common.num_basis_zero_start > 0 {
                 y0[d]
             } else {
                 0.0
             };
-            for k in 0..c.num_basis {
-                y += phi[c.num_basis_zero_start + k] * c.weight_scale * w[d * c.num_basis + k];
+            for k in 0..c.common.num_basis {
+                y += phi[c.common.num_basis_zero_start + k]
+                    * c.common.weight_scale
+                    * w[d * c.common.num_basis + k];
             }
             out.push(y);
         }
@@ -55,34 +63,42 @@ fn promp_direct(c: &ProMpConfig, params: &[f64], y0: &[f64], times: &[f64]) -> V
 #[test]
 fn paper_parameter_counts() {
     let box_pushing = build(ProMpConfig {
-        num_dof: 7,
-        basis_bandwidth_factor: 2.0,
-        ..Default::default()
+        common: MpCommon {
+            num_dof: 7,
+            basis_bandwidth_factor: 2.0,
+            ..MpCommon::promp()
+        },
     });
     assert_eq!(box_pushing.num_params(), 35);
     let hopper = build(ProMpConfig {
-        num_dof: 3,
-        ..Default::default()
+        common: MpCommon {
+            num_dof: 3,
+            ..MpCommon::promp()
+        },
     });
     assert_eq!(hopper.num_params(), 15);
     // Beer pong: 2 + 2 zero-start per joint; the release time is added by the task.
     let beer_pong = build(ProMpConfig {
-        num_dof: 7,
-        num_basis: 2,
-        num_basis_zero_start: 2,
-        ..Default::default()
+        common: MpCommon {
+            num_dof: 7,
+            num_basis: 2,
+            num_basis_zero_start: 2,
+            ..MpCommon::promp()
+        },
     });
     assert_eq!(beer_pong.num_params(), 14);
     let table_tennis = build(ProMpConfig {
-        num_dof: 7,
-        num_basis: 3,
-        num_basis_zero_start: 1,
-        num_basis_zero_goal: 1,
-        learn_tau: true,
-        learn_delay: true,
-        tau_bounds: Some((0.8, 1.5)),
-        delay_bounds: Some((0.05, 0.15)),
-        ..Default::default()
+        common: MpCommon {
+            num_dof: 7,
+            num_basis: 3,
+            num_basis_zero_start: 1,
+            num_basis_zero_goal: 1,
+            learn_tau: true,
+            learn_delay: true,
+            tau_bounds: Some((0.8, 1.5)),
+            delay_bounds: Some((0.05, 0.15)),
+            ..MpCommon::promp()
+        },
     });
     assert_eq!(table_tennis.num_params(), 23);
     let (lo, hi) = table_tennis.param_bounds();
@@ -90,14 +106,19 @@ fn paper_parameter_counts() {
     assert!(lo[2..].iter().all(|v| *v == f64::NEG_INFINITY));
     assert!(hi[2..].iter().all(|v| *v == f64::INFINITY));
     let reacher = build(ProMpConfig {
-        num_dof: 5,
-        ..Default::default()
+        common: MpCommon {
+            num_dof: 5,
+            ..MpCommon::promp()
+        },
     });
     assert_eq!(reacher.num_params(), 25);
     // DMP and ProDMP carry a goal per DoF unless it is disabled.
     assert_eq!(
         build(DmpConfig {
-            num_dof: 7,
+            common: MpCommon {
+                num_dof: 7,
+                ..MpCommon::dmp()
+            },
             ..Default::default()
         })
         .num_params(),
@@ -105,9 +126,12 @@ fn paper_parameter_counts() {
     );
     assert_eq!(
         build(ProDmpConfig {
-            num_dof: 7,
+            common: MpCommon {
+                num_dof: 7,
+                learn_tau: true,
+                ..MpCommon::prodmp()
+            },
             disable_goal: true,
-            learn_tau: true,
             ..Default::default()
         })
         .num_params(),
@@ -119,11 +143,13 @@ fn paper_parameter_counts() {
 #[test]
 fn default_phase_bounds() {
     let mp = build(ProMpConfig {
-        learn_tau: true,
-        learn_delay: true,
-        duration: 2.0,
-        dt: 0.02,
-        ..Default::default()
+        common: MpCommon {
+            learn_tau: true,
+            learn_delay: true,
+            duration: 2.0,
+            dt: 0.02,
+            ..MpCommon::promp()
+        },
     });
     assert_eq!(mp.tau_bounds(), (0.04, 2.0));
     assert_eq!(mp.delay_bounds(), (0.0, 2.0 - 0.04));
@@ -136,10 +162,12 @@ fn zero_weights_hold_the_initial_position() {
     let mut r = rng(1);
     for learn in [false, true] {
         let mp = build(ProMpConfig {
-            num_dof: 7,
-            learn_tau: learn,
-            learn_delay: learn,
-            ..Default::default()
+            common: MpCommon {
+                num_dof: 7,
+                learn_tau: learn,
+                learn_delay: learn,
+                ..MpCommon::promp()
+            },
         });
         let mut params = vec![0.0; mp.num_params()];
         if learn {
@@ -155,9 +183,11 @@ fn zero_weights_hold_the_initial_position() {
         assert!(vel.iter().all(|v| *v == 0.0));
     }
     let mp = build(ProMpConfig {
-        num_dof: 2,
-        num_basis_zero_start: 0,
-        ..Default::default()
+        common: MpCommon {
+            num_dof: 2,
+            num_basis_zero_start: 0,
+            ..MpCommon::promp()
+        },
     });
     let (pos, _) = eval(
         &mp,
@@ -176,14 +206,16 @@ fn zero_weights_hold_the_initial_position() {
 fn positions_match_the_formula() {
     let mut r = rng(2);
     let c = ProMpConfig {
-        num_dof: 3,
-        num_basis: 4,
-        num_basis_zero_start: 1,
-        num_basis_zero_goal: 1,
-        weight_scale: 0.7,
-        learn_tau: true,
-        learn_delay: true,
-        ..Default::default()
+        common: MpCommon {
+            num_dof: 3,
+            num_basis: 4,
+            num_basis_zero_start: 1,
+            num_basis_zero_goal: 1,
+            weight_scale: 0.7,
+            learn_tau: true,
+            learn_delay: true,
+            ..MpCommon::promp()
+        },
     };
     let mp = build(c.clone());
     let times = grid(-0.1, 2.5, 131);
@@ -208,9 +240,11 @@ fn positions_match_the_formula() {
 fn analytic_velocity_matches_finite_differences() {
     let mut r = rng(3);
     let c = ProMpConfig {
-        num_dof: 4,
-        duration: 2.0,
-        ..Default::default()
+        common: MpCommon {
+            num_dof: 4,
+            duration: 2.0,
+            ..MpCommon::promp()
+        },
     };
     let mp = build(c.clone());
     let params = random_params(&mp, &mut r, 1.0);
@@ -235,7 +269,9 @@ fn analytic_velocity_matches_finite_differences() {
     // Forward differences on the output grid, last value repeated (MP_PyTorch's choice).
     let mut errors = Vec::new();
     for dt in [0.02, 0.01, 0.005] {
-        let mp = build(ProMpConfig { dt, ..c.clone() });
+        let mp = build(ProMpConfig {
+            common: MpCommon { dt, ..c.common },
+        });
         let times = mp.default_times().to_vec();
         let (pos, vel) = eval(&mp, &params, 0.0, &y0, &[0.0; 4], &times);
         let d = 4;
@@ -267,12 +303,14 @@ fn analytic_velocity_matches_finite_differences() {
 fn delay_and_duration_hold_the_ends() {
     let mut r = rng(4);
     let mp = build(ProMpConfig {
-        num_dof: 2,
-        learn_tau: true,
-        learn_delay: true,
-        duration: 2.0,
-        dt: 0.01,
-        ..Default::default()
+        common: MpCommon {
+            num_dof: 2,
+            learn_tau: true,
+            learn_delay: true,
+            duration: 2.0,
+            dt: 0.01,
+            ..MpCommon::promp()
+        },
     });
     let mut params = random_params(&mp, &mut r, 1.0);
     params[0] = 0.8;
@@ -305,12 +343,14 @@ fn delay_and_duration_hold_the_ends() {
 fn phase_parameters_are_clipped() {
     let mut r = rng(5);
     let mp = build(ProMpConfig {
-        num_dof: 2,
-        learn_tau: true,
-        learn_delay: true,
-        tau_bounds: Some((0.8, 1.5)),
-        delay_bounds: Some((0.05, 0.15)),
-        ..Default::default()
+        common: MpCommon {
+            num_dof: 2,
+            learn_tau: true,
+            learn_delay: true,
+            tau_bounds: Some((0.8, 1.5)),
+            delay_bounds: Some((0.05, 0.15)),
+            ..MpCommon::promp()
+        },
     });
     let mut raw = random_params(&mp, &mut r, 1.0);
     raw[0] = 3.0;
@@ -338,10 +378,12 @@ fn all_evaluation_paths_agree() {
     for num_dof in [1, 7, 11] {
         for learn in [false, true] {
             let mp = build(ProMpConfig {
-                num_dof,
-                learn_tau: learn,
-                learn_delay: learn,
-                ..Default::default()
+                common: MpCommon {
+                    num_dof,
+                    learn_tau: learn,
+                    learn_delay: learn,
+                    ..MpCommon::promp()
+                },
             });
             check_paths(&mp, &mut r);
         }
@@ -385,8 +427,10 @@ fn check_paths(mp: &MovementPrimitive, r: &mut rand_chacha::ChaCha8Rng) {
 fn positions_are_linear_in_the_weights() {
     let mut r = rng(7);
     let mp = build(ProMpConfig {
-        num_dof: 3,
-        ..Default::default()
+        common: MpCommon {
+            num_dof: 3,
+            ..MpCommon::promp()
+        },
     });
     let (a, b) = (
         random_params(&mp, &mut r, 1.0),
@@ -430,15 +474,17 @@ fn random_configurations_match_the_formula() {
             &strategy,
             |(num_dof, num_basis, zs, zg, b, learn_tau, learn_delay, seed)| {
                 let c = ProMpConfig {
-                    num_dof,
-                    num_basis,
-                    num_basis_zero_start: zs,
-                    num_basis_zero_goal: zg,
-                    basis_bandwidth_factor: b,
-                    learn_tau,
-                    learn_delay,
-                    weight_scale: 0.5,
-                    ..Default::default()
+                    common: MpCommon {
+                        num_dof,
+                        num_basis,
+                        num_basis_zero_start: zs,
+                        num_basis_zero_goal: zg,
+                        basis_bandwidth_factor: b,
+                        learn_tau,
+                        learn_delay,
+                        weight_scale: 0.5,
+                        ..MpCommon::promp()
+                    },
                 };
                 let mp = build(c.clone());
                 let mut r = rng(seed);

@@ -30,7 +30,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use movprim::{MpConfig, ProMpConfig};
+use movprim::{MpCommon, MpConfig, ProMpConfig};
 
 use crate::api::StepSpec;
 use crate::assets::model_files;
@@ -952,17 +952,19 @@ impl EpisodicTask for BeerPong {
         let duration = MAX_STEPS as f64 * DT;
         BlackBoxConfig {
             mp: MpConfig::Promp(ProMpConfig {
-                num_dof: NUM_DOF,
-                num_basis: 2,
-                num_basis_zero_start: 2,
-                num_basis_zero_goal: 0,
-                basis_bandwidth_factor: 3.0,
-                weight_scale: 1.0,
-                learn_tau: true,
-                tau_bounds: Some((2.0 * DT, duration)),
-                duration,
-                dt: DT,
-                ..ProMpConfig::default()
+                common: MpCommon {
+                    num_dof: NUM_DOF,
+                    num_basis: 2,
+                    num_basis_zero_start: 2,
+                    num_basis_zero_goal: 0,
+                    basis_bandwidth_factor: 3.0,
+                    weight_scale: 1.0,
+                    learn_tau: true,
+                    tau_bounds: Some((2.0 * DT, duration)),
+                    duration,
+                    dt: DT,
+                    ..MpCommon::promp()
+                },
             }),
             gains: PdGains {
                 p: BB_P_GAINS.to_vec(),

@@ -34,7 +34,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use movprim::{MovementPrimitive, MpConfig, ProMpConfig};
+use movprim::{MovementPrimitive, MpCommon, MpConfig, ProMpConfig};
 
 use crate::api::StepSpec;
 use crate::assets::model_files;
@@ -861,19 +861,21 @@ impl EpisodicTask for TableTennis {
         let dt = FRAME_SKIP as f64 * TIMESTEP;
         BlackBoxConfig {
             mp: MpConfig::Promp(ProMpConfig {
-                num_dof: NUM_DOF,
-                num_basis: 3,
-                num_basis_zero_start: 1,
-                num_basis_zero_goal: 1,
-                basis_bandwidth_factor: 3.0,
-                weight_scale: 1.0,
-                learn_tau: true,
-                learn_delay: true,
-                tau_bounds: Some(config.tau_bounds),
-                delay_bounds: Some(config.delay_bounds),
-                duration: MAX_STEPS as f64 * dt,
-                dt,
-                ..ProMpConfig::default()
+                common: MpCommon {
+                    num_dof: NUM_DOF,
+                    num_basis: 3,
+                    num_basis_zero_start: 1,
+                    num_basis_zero_goal: 1,
+                    basis_bandwidth_factor: 3.0,
+                    weight_scale: 1.0,
+                    learn_tau: true,
+                    learn_delay: true,
+                    tau_bounds: Some(config.tau_bounds),
+                    delay_bounds: Some(config.delay_bounds),
+                    duration: MAX_STEPS as f64 * dt,
+                    dt,
+                    ..MpCommon::promp()
+                },
             }),
             gains: PdGains {
                 p: BB_P_GAINS.to_vec(),

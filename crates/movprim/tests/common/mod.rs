@@ -75,15 +75,19 @@ pub fn dmp_forcing(c: &DmpConfig, basis: &NormalizedRbf, s: f64, w: &[f64]) -> f
     let x = phase::exponential(s, c.alpha_phase);
     let mut phi = vec![0.0; basis.len()];
     basis.eval(x, &mut phi);
-    let k0 = c.num_basis_zero_start;
-    c.weight_scale * x * (0..c.num_basis).map(|k| phi[k0 + k] * w[k]).sum::<f64>()
+    let k0 = c.common.num_basis_zero_start;
+    c.common.weight_scale
+        * x
+        * (0..c.common.num_basis)
+            .map(|k| phi[k0 + k] * w[k])
+            .sum::<f64>()
 }
 
 /// Classical RK4 on the DMP in scaled time with a fine fixed step, independent of the
 /// crate's scheme; returns the position at each requested scaled time.
 pub fn rk4_positions(c: &DmpConfig, w: &[f64], goal: f64, y0: f64, s_out: &[f64]) -> Vec<f64> {
-    let total = c.num_basis + c.num_basis_zero_start + c.num_basis_zero_goal;
-    let basis = NormalizedRbf::exponential(total, c.basis_bandwidth_factor, c.alpha_phase);
+    let total = c.common.num_basis + c.common.num_basis_zero_start + c.common.num_basis_zero_goal;
+    let basis = NormalizedRbf::exponential(total, c.common.basis_bandwidth_factor, c.alpha_phase);
     let (alpha, beta, g) = (c.alpha, c.alpha / 4.0, c.goal_scale * goal);
     let rhs = |s: f64, y: f64, v: f64| {
         (

@@ -9,7 +9,7 @@
 //! on it unchanged.
 
 use algos::{EnvError, EpisodeJob, EpisodeOutcome, EpisodicBatchEnv};
-use movprim::{MovementPrimitive, MpConfig, MpError, ProMpConfig};
+use movprim::{MovementPrimitive, MpCommon, MpConfig, MpError, ProMpConfig};
 
 /// Degrees of freedom: the two axes of the plane.
 const DOF: usize = 2;
@@ -39,12 +39,14 @@ impl Reaching {
     /// The primitive's configuration is rejected by `movprim`.
     pub fn new() -> Result<Self, MpError> {
         let mp = MpConfig::Promp(ProMpConfig {
-            num_dof: DOF,
-            num_basis: 2,
-            num_basis_zero_start: 1,
-            duration: DURATION,
-            dt: DT,
-            ..ProMpConfig::default()
+            common: MpCommon {
+                num_dof: DOF,
+                num_basis: 2,
+                num_basis_zero_start: 1,
+                duration: DURATION,
+                dt: DT,
+                ..MpCommon::promp()
+            },
         })
         .build()?;
         let times = mp.default_times().to_vec();

@@ -32,7 +32,7 @@ use std::f64::consts::PI;
 
 use serde::{Deserialize, Serialize};
 
-use movprim::{MpConfig, ProMpConfig};
+use movprim::{MpCommon, MpConfig, ProMpConfig};
 
 use crate::api::StepSpec;
 use crate::assets::model_files;
@@ -464,15 +464,17 @@ impl EpisodicTask for BoxPushing {
     fn default_black_box(_config: &BoxPushingConfig) -> BlackBoxConfig {
         BlackBoxConfig {
             mp: MpConfig::Promp(ProMpConfig {
-                num_dof: 7,
-                num_basis: 5,
-                num_basis_zero_start: 1,
-                num_basis_zero_goal: 0,
-                basis_bandwidth_factor: 2.0,
-                weight_scale: 1.0,
-                duration: MAX_STEPS as f64 * FRAME_SKIP as f64 * TIMESTEP,
-                dt: FRAME_SKIP as f64 * TIMESTEP,
-                ..ProMpConfig::default()
+                common: MpCommon {
+                    num_dof: 7,
+                    num_basis: 5,
+                    num_basis_zero_start: 1,
+                    num_basis_zero_goal: 0,
+                    basis_bandwidth_factor: 2.0,
+                    weight_scale: 1.0,
+                    duration: MAX_STEPS as f64 * FRAME_SKIP as f64 * TIMESTEP,
+                    dt: FRAME_SKIP as f64 * TIMESTEP,
+                    ..MpCommon::promp()
+                },
             }),
             gains: PdGains {
                 p: BB_P_GAINS.to_vec(),
