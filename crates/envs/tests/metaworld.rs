@@ -286,9 +286,9 @@ fn the_black_box_primitive_has_one_weight_scale_knob() {
     let c = MetaWorldConfig::new(MetaWorldTask::Push);
     match MetaWorld::default_black_box(&c).mp {
         movprim::MpConfig::Promp(p) => {
-            assert_eq!(p.weight_scale, 1.0);
-            assert_eq!((p.num_basis, p.num_basis_zero_start), (5, 1));
-            assert!((p.duration - 6.25).abs() < 1e-12);
+            assert_eq!(p.common.weight_scale, 1.0);
+            assert_eq!((p.common.num_basis, p.common.num_basis_zero_start), (5, 1));
+            assert!((p.common.duration - 6.25).abs() < 1e-12);
         }
         other => panic!("not a ProMP: {other:?}"),
     }
