@@ -1,8 +1,9 @@
 //! The Meta-World task families: one file per family owns its tasks' spec data (model,
 //! hand start, reset box, bounds, observed object) and their reward and success, behind
 //! [`Family`], and binds each task to its model ([`super::family::TaskModel`]: the
-//! family's own element ids, reset placement and readings). [`MetaWorldTask::family`]
-//! picks a task's family from the families' task lists.
+//! family's own element ids, reset placement and readings).
+//! [`MetaWorldTask::family`](super::types::MetaWorldTask::family) picks a task's family
+//! from the families' task lists.
 
 pub mod assembly;
 pub mod bins_shelf;
