@@ -7,9 +7,9 @@
 
 use envs::Env;
 use envs::tasks::metaworld::families::{
-    assembly::NutReadings, doors::DoorReadings, hammer_lever::JointReading, pegs::PegReadings,
-    sticks::StickReadings,
+    assembly::NutReadings, pegs::PegReadings, sticks::StickReadings,
 };
+use envs::tasks::metaworld::family::JointReading;
 use envs::tasks::metaworld::{
     ACT_DIM, EXTRA_DIM, MetaWorld, MetaWorldConfig, MetaWorldTask, MwEpisode, MwEval, MwState,
     OBS_DIM, tasks,
@@ -164,7 +164,7 @@ fn random_state(rng: &mut Rng, task: MetaWorldTask, e: &MwEpisode) -> MwState {
     use MetaWorldTask::*;
     let extra = match task {
         DoorOpen | DoorClose | DoorLock | DoorUnlock => {
-            DoorReadings { hinge: door_hinge }.into_extra()
+            JointReading { joint: door_hinge }.into_extra()
         }
         PegInsertSide | PegUnplugSide => PegReadings {
             head: peg_head,

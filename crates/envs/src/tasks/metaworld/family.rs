@@ -60,3 +60,27 @@ pub trait TaskModel: std::fmt::Debug + Send + Sync {
         0.0
     }
 }
+
+/// A family's one-joint reading in [`MwState::extra`]: slot 0 the value of the joint its
+/// reward reads. The doors: the object's hinge angle (rad; the door's for open and close,
+/// the lock bar's for lock and unlock). Hammer: the nail's slide (m). Lever-pull: the
+/// lever's hinge (rad).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JointReading {
+    /// The joint's value.
+    pub joint: f64,
+}
+
+impl JointReading {
+    /// The reading in a state.
+    pub fn of(s: &MwState) -> Self {
+        Self { joint: s.extra[0] }
+    }
+
+    /// The reading as a state's extra slots.
+    pub fn into_extra(self) -> [f64; EXTRA_DIM] {
+        let mut x = [0.0; EXTRA_DIM];
+        x[0] = self.joint;
+        x
+    }
+}

@@ -120,28 +120,6 @@ pub const DOOR_CLOSE_START_ANGLE: f64 = -1.5708;
 #[allow(clippy::approx_constant)]
 pub const UNLOCK_START_ANGLE: f64 = 1.5708;
 
-/// The doors' readings in [`MwState::extra`]: slot 0 the object's hinge angle (rad; the
-/// door's for open and close, the lock bar's for lock and unlock).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct DoorReadings {
-    /// The object's hinge angle (rad).
-    pub hinge: f64,
-}
-
-impl DoorReadings {
-    /// The readings in a state.
-    pub fn of(s: &MwState) -> Self {
-        Self { hinge: s.extra[0] }
-    }
-
-    /// The readings as a state's extra slots.
-    pub fn into_extra(self) -> [f64; EXTRA_DIM] {
-        let mut x = [0.0; EXTRA_DIM];
-        x[0] = self.hinge;
-        x
-    }
-}
-
 /// A door task bound to its model: the door is the fixture (at the context), the lock
 /// bar the object of lock and unlock.
 #[derive(Debug)]
@@ -195,8 +173,8 @@ impl TaskModel for DoorModel {
     }
 
     fn read(&self, sim: &Sim, base: &BaseIds) -> [f64; EXTRA_DIM] {
-        DoorReadings {
-            hinge: base.object_joint(sim),
+        JointReading {
+            joint: base.object_joint(sim),
         }
         .into_extra()
     }
@@ -230,7 +208,7 @@ pub fn door_open(s: &MwState, e: &MwEpisode) -> MwEval {
         0.5,
     );
     let ready = hamacher_product(above_floor(hand[2], floor), at_handle);
-    let theta = DoorReadings::of(s).hinge;
+    let theta = JointReading::of(s).joint;
     let pi = std::f64::consts::PI;
     let opened = 0.2 * f64::from(u8::from(theta < -pi / 90.0))
         + 0.8 * long_tail(pi / 2.0 + pi / 6.0 + theta, 0.5, pi / 3.0);
@@ -338,7 +316,7 @@ mod tests {
             hand: [0.05, 0.83, 0.14],
             obj,
             grip: 1.0,
-            extra: DoorReadings { hinge: 0.0 }.into_extra(),
+            extra: JointReading { joint: 0.0 }.into_extra(),
             ..MwState::default()
         };
         let r = door_open(&s, &e);
@@ -351,8 +329,8 @@ mod tests {
         assert!(!r.success);
         // Opened to 2π/3 − 0.25: 0.2 + 0.8 · tolerance(0.25) (inside (0, 0.5)) = 1.
         let open = MwState {
-            extra: DoorReadings {
-                hinge: -(2.0 * pi / 3.0 - 0.25),
+            extra: JointReading {
+                joint: -(2.0 * pi / 3.0 - 0.25),
             }
             .into_extra(),
             ..s

@@ -76,28 +76,6 @@ impl Family for HammerLever {
     }
 }
 
-/// The hammer's and the lever's readings in [`MwState::extra`]: slot 0 a joint the
-/// reward reads (hammer: the nail's slide, m; lever-pull: the lever's hinge, rad).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct JointReading {
-    /// The joint's value.
-    pub joint: f64,
-}
-
-impl JointReading {
-    /// The reading in a state.
-    pub fn of(s: &MwState) -> Self {
-        Self { joint: s.extra[0] }
-    }
-
-    /// The reading as a state's extra slots.
-    pub fn into_extra(self) -> [f64; EXTRA_DIM] {
-        let mut x = [0.0; EXTRA_DIM];
-        x[0] = self.joint;
-        x
-    }
-}
-
 /// The hammer or the lever bound to its model.
 #[derive(Debug)]
 enum HammerLeverModel {

@@ -31,7 +31,7 @@ mod prelude {
     pub(super) use crate::assets::model_files;
     pub(super) use crate::math::dist3;
     pub(super) use crate::sim::Sim;
-    pub(super) use crate::tasks::metaworld::family::{Family, TaskModel};
+    pub(super) use crate::tasks::metaworld::family::{Family, JointReading, TaskModel};
     pub(super) use crate::tasks::metaworld::ids::{BaseIds, c3, slide_pair_adr};
     pub(super) use crate::tasks::metaworld::reward::*;
     pub(super) use crate::tasks::metaworld::shaping::*;
