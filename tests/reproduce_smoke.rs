@@ -17,24 +17,12 @@ const BBRL: &str = env!("CARGO_BIN_EXE_bbrl-e2e");
 /// Runs of the table at one seed: three rewards × four methods.
 const RUNS: usize = 12;
 
+/// The `done.json` of every finished run of the table under `results`.
 fn done_files(results: &Path) -> Vec<PathBuf> {
-    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-        let Ok(entries) = std::fs::read_dir(dir) else {
-            return;
-        };
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                walk(&p, out);
-            } else if p.file_name().is_some_and(|n| n == "done.json") {
-                out.push(p);
-            }
-        }
-    }
-    let mut out = Vec::new();
-    walk(results, &mut out);
-    out.sort();
-    out
+    finished_runs(&results.join("table2"))
+        .into_values()
+        .map(|run| run.join("done.json"))
+        .collect()
 }
 
 fn reproduce(results: &Path) -> Command {
