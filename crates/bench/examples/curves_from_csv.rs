@@ -6,7 +6,8 @@
 //! ```
 //!
 //! writes `curves.png` and `curves.svg` into the output folder, binned and drawn exactly
-//! as `bbrl report` draws them.
+//! as `bbrl report` draws them (success panels only for tables whose task has a success
+//! criterion, read from the file's `table` column).
 
 use std::path::PathBuf;
 
@@ -23,7 +24,14 @@ fn main() -> anyhow::Result<()> {
     let runs = bench::report::parse_combined_csv(&csv, &text)?;
     let out = PathBuf::from(out);
     std::fs::create_dir_all(&out).with_context(|| out.display().to_string())?;
-    bench::report::write_curves(&out, title, &runs)?;
+    // The table column of the first row says whether the task has a success criterion.
+    let table: u8 = text
+        .lines()
+        .nth(1)
+        .and_then(|row| row.split(',').next())
+        .and_then(|t| t.trim().parse().ok())
+        .unwrap_or(0);
+    bench::report::write_curves(&out, title, &runs, bench::table_has_success(table))?;
     println!("{} runs → {}", runs.len(), out.join("curves.png").display());
     Ok(())
 }

@@ -176,6 +176,14 @@ pub fn error_chain<'a>(
     std::iter::successors(Some(err), |e| e.source())
 }
 
+/// Whether the task of an appendix table has a success criterion: box pushing,
+/// Meta-World, beer pong and table tennis do; the reacher and hopper jump do not (their
+/// measure is the return, and hopper jump's height and landing metrics), so their reports
+/// draw no success curves and pool no success over variants.
+pub fn table_has_success(table: u8) -> bool {
+    !matches!(table, 1 | 4)
+}
+
 /// The task family of an appendix table, as used in report titles.
 pub fn table_title(table: u8) -> &'static str {
     match table {

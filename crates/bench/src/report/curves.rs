@@ -11,16 +11,22 @@ use crate::plot::{CURVE_BINS, Curve, CurveRow, binned_curve, plot_curves};
 use crate::rundir::MetricRecord;
 use crate::stats::Bootstrap;
 
-/// Writes `curves.png` and `curves.svg` into `out`: success rate (top row) and mean
-/// return (bottom row) of the sampled episodes, binned (see [`curves_of`]).
-pub fn write_curves(out: &Path, title: &str, runs: &[RunMetrics]) -> Result<(), BenchError> {
+/// Writes `curves.png` and `curves.svg` into `out`: success rate (top row, only where the
+/// task has a success criterion) and mean return (bottom row) of the sampled episodes,
+/// binned (see [`curves_of`]).
+pub fn write_curves(
+    out: &Path,
+    title: &str,
+    runs: &[RunMetrics],
+    with_success: bool,
+) -> Result<(), BenchError> {
     let mut labels: Vec<String> = Vec::new();
     for r in runs {
         if !labels.contains(&r.label) {
             labels.push(r.label.clone());
         }
     }
-    let rows = curve_rows(runs);
+    let rows = curve_rows(runs, with_success);
     plot_curves(
         &out.join("curves.png"),
         &out.join("curves.svg"),
@@ -31,20 +37,20 @@ pub fn write_curves(out: &Path, title: &str, runs: &[RunMetrics]) -> Result<(), 
     Ok(())
 }
 
-/// The two rows of the curve figure: success rate on [0, 1] and mean return.
-pub fn curve_rows(runs: &[RunMetrics]) -> [CurveRow; 2] {
-    [
-        CurveRow {
-            y_desc: "success rate",
-            y_range: Some((0.0, 1.0)),
-            curves: curves_of(runs, SUCCESS_KEY),
-        },
-        CurveRow {
-            y_desc: "mean return",
-            y_range: None,
-            curves: curves_of(runs, RETURN_KEY),
-        },
-    ]
+/// The rows of the curve figure: success rate on [0, 1] (when `with_success`: the task has
+/// a success criterion) and mean return.
+pub fn curve_rows(runs: &[RunMetrics], with_success: bool) -> Vec<CurveRow> {
+    let success = with_success.then(|| CurveRow {
+        y_desc: "success rate",
+        y_range: Some((0.0, 1.0)),
+        curves: curves_of(runs, SUCCESS_KEY),
+    });
+    let ret = CurveRow {
+        y_desc: "mean return",
+        y_range: None,
+        curves: curves_of(runs, RETURN_KEY),
+    };
+    success.into_iter().chain([ret]).collect()
 }
 
 /// Reads a combined `metrics.csv` (as [`combined_csv`] writes it: `table, label, task,

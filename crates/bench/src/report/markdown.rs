@@ -172,7 +172,14 @@ pub(super) fn report_markdown_with(input: &ReportInput<'_>, summary: &TableSumma
 
     // Aggregates.
     let _ = writeln!(md, "## Aggregate over task variants\n");
-    if summary.aggregates.is_empty() {
+    if !crate::table_has_success(input.table) {
+        let _ = writeln!(
+            md,
+            "This table's task has no success criterion. Its measure is the return, whose \
+             scale differs between task variants, so nothing is pooled over variants; the \
+             per-row intervals above are the comparison.\n"
+        );
+    } else if summary.aggregates.is_empty() {
         let _ = writeln!(md, "No finished runs yet.\n");
     } else {
         let _ = writeln!(md, "![aggregate](aggregate.png)\n");

@@ -44,8 +44,9 @@ pub fn write_report(out: &Path, input: &ReportInput<'_>) -> Result<String, Bench
         combined_csv(input.runs).as_bytes(),
     )?;
     let runs = run_metrics(input.runs);
-    write_curves(out, input.title, &runs)?;
-    if !summary.aggregates.is_empty() {
+    let with_success = crate::table_has_success(input.table);
+    write_curves(out, input.title, &runs, with_success)?;
+    if with_success && !summary.aggregates.is_empty() {
         let figure = aggregate_figure(
             &format!("{}: final success over tasks × seeds", input.title),
             "final success",
@@ -120,6 +121,49 @@ mod tests {
             .iter()
             .map(|s| RunState::read(results, s).unwrap())
             .collect()
+    }
+
+    #[test]
+    fn a_table_without_a_success_criterion_draws_and_pools_no_success() {
+        let results =
+            std::env::temp_dir().join(format!("bench-report-nosuccess-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&results);
+        let mut specs = Vec::new();
+        for label in ["dense", "sparse"] {
+            for seed in 0..2 {
+                let mut s = spec(label, Method::BbrlTrpl, seed);
+                s.table = 1;
+                specs.push(s);
+            }
+        }
+        for s in &specs {
+            fake_run(&results, s, 0.0, true);
+        }
+        let states = read_all(&results, &specs);
+        let out = results.join("table1");
+        let input = ReportInput {
+            table: 1,
+            title: "5-link reacher",
+            budget: BudgetLevel::Smoke,
+            runs: &states,
+            paper_claims: &[],
+        };
+        let text = write_report(&out, &input).unwrap();
+        assert!(text.contains("has no success criterion"), "{text}");
+        assert!(!text.contains("![aggregate](aggregate.png)"), "{text}");
+        assert!(!out.join("aggregate.png").exists());
+        assert!(out.join("curves.png").exists());
+        // The curve figure: one row of return panels, no success panels.
+        let runs = run_metrics(&states);
+        let rows = curve_rows(&runs, crate::table_has_success(1));
+        assert_eq!(rows.len(), 1);
+        assert_eq!(rows[0].y_desc, "mean return");
+        let labels: Vec<String> = ["dense", "sparse"].map(String::from).to_vec();
+        let figure = curve_figure("5-link reacher", &labels, &rows);
+        assert_eq!(figure.panels.len(), 2);
+        // A table with a success criterion keeps both rows.
+        assert_eq!(curve_rows(&runs, crate::table_has_success(2)).len(), 2);
+        std::fs::remove_dir_all(&results).unwrap();
     }
 
     #[test]
@@ -395,7 +439,7 @@ mod tests {
     fn plotted_values_lie_inside_their_axes_and_the_legend_covers_no_title() {
         let runs = noisy_runs();
         let labels: Vec<String> = ["reach", "push", "window-open"].map(String::from).to_vec();
-        let rows = curve_rows(&runs);
+        let rows = curve_rows(&runs, true);
         let figure = curve_figure("Meta-World ML1", &labels, &rows);
         assert_eq!(figure.panels.len(), 6);
         for (k, panel) in figure.panels.iter().enumerate() {
@@ -460,7 +504,7 @@ mod tests {
         let labels: Vec<String> = ["reach", "push", "window-open", "a", "b", "c", "d", "e"]
             .map(String::from)
             .to_vec();
-        let rows = curve_rows(&runs);
+        let rows = curve_rows(&runs, true);
         let figure = curve_figure("Meta-World ML1", &labels, &rows);
         assert_eq!(figure.cols, 4);
         assert_eq!(figure.panels.len(), 16);
