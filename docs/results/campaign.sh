@@ -24,6 +24,8 @@ STEPS=(
   "results-weight-scale-1-initial-std-10|table3|--configs configs/variants/weight-scale-1-initial-std-10 --budget paper --seeds 1 --methods bbrl_trpl --tasks reach"
   "results|table3|--budget paper --seeds 1 --methods bbrl_trpl --tasks door-open,pick-place,peg-insert-side"
   "results|table1|--budget paper --seeds 3 --methods bbrl_trpl,bbrl_ppo"
+  "results|table4|--budget short --seeds 1 --methods bbrl_trpl,bbrl_ppo"
+  "results|table5|--budget short --seeds 1 --methods bbrl_trpl,bbrl_ppo"
   "results|table3|--budget paper --seeds 3 --methods bbrl_trpl --tasks pick-place"
   "results|table3|--budget paper --seeds 1 --methods bbrl_trpl --tasks reach,push,drawer-close,button-press,window-open"
   "results|table2|--budget short --seeds 1 --methods bbrl_trpl --tasks box_pushing_temporal_sparse,box_pushing_temporal_spatial_sparse"
