@@ -13,10 +13,25 @@
 //!   (`NdpConfig::default()`: 16000 steps = 160 copies × 100, 3200 segments of 5 steps,
 //!   10 epochs × 40 segment minibatches for policy and critic, [256, 256]).
 //!
+//! - `ppo_sampling_vs_raw/<n>_cores`: PPO's sampling phase against a raw loop of the
+//!   same physics, paired: every measurement runs the sampling phase (160 copies × 99
+//!   steps; 99, not 100, so that no copy ends its episode and the final states can be
+//!   compared) and then a loop that replays exactly the same controls (action clamp,
+//!   gravity term, torque clamp, `mj_step` × frame skip per step, the copies in parallel
+//!   on the same pool, no observation, reward, policy or synchronisation per step), in
+//!   alternating order. Before measuring, the bench checks that both end in the same
+//!   `qpos`/`qvel`, bit for bit. Criterion times the sampling phase; the median and
+//!   range over the pairs of `raw time / sampling time` (the sampling's speed as a
+//!   fraction of the physics) are printed to stderr.
+//!
 //! `<n>_cores` runs everything inside a rayon pool of n threads and gives the black-box
-//! executor n threads.
+//! executor n threads. The matrix products have a pool of their own, sized once per
+//! process by `MATMUL_NUM_THREADS` (default: the physical cores, at most 4); the PPO and
+//! NDP lines on stderr name it. Compare update times across processes with
+//! `MATMUL_NUM_THREADS=1` and `=2` (see docs/algos.md, Benchmarks).
 
 use std::hint::black_box;
+use std::time::{Duration, Instant};
 
 use algos::bbrl_ppo::BbrlPpo;
 use algos::bbrl_trpl::BbrlTrpl;
@@ -25,6 +40,9 @@ use algos::ndp::Ndp;
 use algos::ppo::Ppo;
 use algos::{BbrlPpoConfig, BbrlTrplConfig, NdpConfig, PpoConfig};
 use criterion::{BatchSize, Criterion, criterion_main};
+use envs::tasks::box_pushing::{ACTION_SCALE, BoxPushing, BoxPushingConfig, TORQUE_MAX};
+use envs::{Env, VecEnv, VecOf};
+use rayon::prelude::*;
 
 const BB_TASK: &str = "box_pushing_dense_bb";
 const STEP_TASK: &str = "box_pushing_dense";
@@ -35,6 +53,14 @@ fn pool(threads: usize) -> rayon::ThreadPool {
         .num_threads(threads)
         .build()
         .expect("thread pool")
+}
+
+/// The matrix products' thread count as configured for this process.
+fn gemm_threads() -> String {
+    match std::env::var("MATMUL_NUM_THREADS") {
+        Ok(v) if !v.is_empty() => v,
+        _ => "default".into(),
+    }
 }
 
 fn bbrl(c: &mut Criterion) {
@@ -115,7 +141,8 @@ fn ppo(c: &mut Criterion) {
         let n = split.len() as f64;
         let (s, u) = split.iter().fold((0.0, 0.0), |a, x| (a.0 + x.0, a.1 + x.1));
         eprintln!(
-            "ppo/{threads}_cores: {} iterations, mean sampling {:.3} s, mean update (policy + critic) {:.3} s",
+            "ppo/{threads}_cores (MATMUL_NUM_THREADS={}): {} iterations, mean sampling {:.3} s, mean update (policy + critic) {:.3} s",
+            gemm_threads(),
             split.len(),
             s / n,
             u / n
@@ -155,7 +182,8 @@ fn ndp(c: &mut Criterion) {
             .iter()
             .fold((0.0, 0.0, 0.0), |a, x| (a.0 + x.0, a.1 + x.1, a.2 + x.2));
         eprintln!(
-            "ndp/{threads}_cores: {} iterations, mean sampling {:.3} s, policy update {:.3} s, critic {:.3} s",
+            "ndp/{threads}_cores (MATMUL_NUM_THREADS={}): {} iterations, mean sampling {:.3} s, policy update {:.3} s, critic {:.3} s",
+            gemm_threads(),
             split.len(),
             s / n,
             u / n,
@@ -165,9 +193,130 @@ fn ndp(c: &mut Criterion) {
     group.finish();
 }
 
+/// Steps per copy of the paired sampling bench (box pushing's episodes have 100).
+const PAIRED_STEPS: usize = 99;
+
+/// Replays `actions` (`[step][copy][7]`) on `copies` with nothing but the physics, from
+/// the states [`VecEnv::reset_all`] with `seed` gives.
+fn raw_replay(copies: &mut [BoxPushing], seed: u64, actions: &[f64], steps: usize) {
+    let n = copies.len();
+    copies.par_iter_mut().enumerate().for_each(|(k, env)| {
+        let mut obs = vec![0.0; env.spec().obs_dim];
+        env.seed(envs::rng::derive_seed(seed, k as u64));
+        env.reset(&mut obs).expect("reset");
+        let fs = env.sim().frame_skip();
+        let d = env.sim_mut().data_mut();
+        for t in 0..steps {
+            let a = &actions[(t * n + k) * 7..(t * n + k + 1) * 7];
+            let mut ctrl = [0.0; 7];
+            for i in 0..7 {
+                ctrl[i] = (ACTION_SCALE * a[i].clamp(-1.0, 1.0) + d.qfrc_bias()[i])
+                    .clamp(-TORQUE_MAX[i], TORQUE_MAX[i]);
+            }
+            d.ctrl_mut().copy_from_slice(&ctrl);
+            for _ in 0..fs {
+                d.step();
+            }
+        }
+    });
+}
+
+/// Panics unless every copy of `env` is in the state of its raw counterpart, bit for bit.
+fn assert_same_states(env: &VecOf<BoxPushing>, raw: &[BoxPushing]) {
+    for (k, (e, r)) in env.envs().iter().zip(raw).enumerate() {
+        let (de, dr) = (e.sim().data(), r.sim().data());
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert!(
+            bits(de.qpos()) == bits(dr.qpos()) && bits(de.qvel()) == bits(dr.qvel()),
+            "copy {k}: the raw loop must simulate exactly what the sampling phase does"
+        );
+    }
+}
+
+fn ppo_sampling_vs_raw(c: &mut Criterion) {
+    let mut group = c.benchmark_group("ppo_sampling_vs_raw");
+    group.sample_size(10);
+    let base = PpoConfig::default();
+    let cfg = PpoConfig {
+        number_samples: base.num_envs * PAIRED_STEPS,
+        ..base
+    };
+    let task = BoxPushingConfig::default();
+    for threads in THREADS {
+        let pool = pool(threads);
+        let mut env =
+            VecOf::<BoxPushing>::new(STEP_TASK, &task, cfg.num_envs).expect("box pushing");
+        let mut raw: Vec<BoxPushing> = (0..cfg.num_envs)
+            .map(|k| BoxPushing::new(&task, k as u64).expect("box pushing"))
+            .collect();
+        let (od, ad) = (env.spec().obs_dim, env.spec().act_dim);
+        assert_eq!(ad, 7);
+        let learner = Ppo::new(cfg.clone(), od, ad, 0).unwrap();
+        let (seed, actions) = pool
+            .install(|| learner.clone().sample_actions(&mut env))
+            .unwrap();
+        pool.install(|| raw_replay(&mut raw, seed, &actions, PAIRED_STEPS));
+        assert_same_states(&env, &raw);
+
+        let mut ratios = Vec::new();
+        group.bench_function(format!("{threads}_cores"), |b| {
+            b.iter_custom(|iters| {
+                let mut sampling = Duration::ZERO;
+                for _ in 0..iters {
+                    let mut l = learner.clone();
+                    let (mut t_s, mut t_r) = (Duration::ZERO, Duration::ZERO);
+                    let mut sample = || {
+                        let t0 = Instant::now();
+                        let out = pool.install(|| l.sample_actions(&mut env)).unwrap();
+                        t_s = t0.elapsed();
+                        out
+                    };
+                    let mut replay = |seed: u64, actions: &[f64]| {
+                        let t0 = Instant::now();
+                        pool.install(|| raw_replay(&mut raw, seed, actions, PAIRED_STEPS));
+                        t_r = t0.elapsed();
+                    };
+                    // Alternate the order so that neither loop always runs first.
+                    if ratios.len() % 2 == 0 {
+                        let (s, a) = sample();
+                        replay(s, &a);
+                    } else {
+                        // The controls are the same in every pair (same learner, seed
+                        // and iteration), so the replay can run before the sampling.
+                        replay(seed, &actions);
+                        black_box(sample());
+                    }
+                    ratios.push(t_r.as_secs_f64() / t_s.as_secs_f64());
+                    sampling += t_s;
+                }
+                sampling
+            })
+        });
+        if ratios.is_empty() {
+            // Filtered out.
+            continue;
+        }
+        ratios.sort_by(f64::total_cmp);
+        eprintln!(
+            "ppo_sampling_vs_raw/{threads}_cores: {} pairs, raw time / sampling time: median {:.3}, min {:.3}, max {:.3}",
+            ratios.len(),
+            ratios[ratios.len() / 2],
+            ratios[0],
+            ratios[ratios.len() - 1]
+        );
+    }
+    group.finish();
+}
+
 // The macro's generated function has no doc comment.
 #[allow(missing_docs)]
 mod group {
-    criterion::criterion_group!(benches, super::bbrl, super::ppo, super::ndp);
+    criterion::criterion_group!(
+        benches,
+        super::bbrl,
+        super::ppo,
+        super::ndp,
+        super::ppo_sampling_vs_raw
+    );
 }
 criterion_main!(group::benches);

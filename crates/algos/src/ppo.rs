@@ -288,6 +288,19 @@ impl Ppo {
         Ok(r)
     }
 
+    /// The sampling phase of the next [`Self::run_iteration`] alone, for benches that
+    /// replay its controls: one rollout with the current policy (the observation
+    /// normaliser and the reward scaler advance as in the iteration; the iteration counter
+    /// does not). Returns the seed the copies were reset with
+    /// ([`VecEnv::reset_all`]'s `seed`) and the actions sent to the environment,
+    /// `[step][copy][action]` flattened.
+    pub fn sample_actions(&mut self, env: &mut dyn VecEnv) -> Result<(u64, Vec<f64>)> {
+        self.check_env(env)?;
+        let i = self.iteration + 1;
+        let ro = self.rollout(env, i, &train_device().inner())?;
+        Ok((derive_seed(self.seed, i, 0, Stream::EnvReset), ro.actions))
+    }
+
     /// Runs one iteration on `env` and returns its metrics.
     pub fn run_iteration(&mut self, env: &mut dyn VecEnv) -> Result<IterationRecord> {
         self.check_env(env)?;
