@@ -30,6 +30,7 @@
 //! NDP lines on stderr name it. Compare update times across processes with
 //! `MATMUL_NUM_THREADS=1` and `=2` (see docs/algos.md, Benchmarks).
 
+use std::cell::OnceCell;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -76,13 +77,16 @@ fn bbrl(c: &mut Criterion) {
             0,
         )
         .unwrap();
-        let batch = pool.install(|| learner.sample_batch(env.as_ref())).unwrap();
+        // Sampled on first use, so that a filter that skips this group costs nothing.
+        let batch = OnceCell::new();
+        let batch =
+            || batch.get_or_init(|| pool.install(|| learner.sample_batch(env.as_ref())).unwrap());
         group.bench_function(format!("sampling/{threads}_cores"), |b| {
             b.iter(|| pool.install(|| black_box(learner.sample_batch(env.as_ref()).unwrap())))
         });
         group.bench_function(format!("update/{threads}_cores"), |b| {
             b.iter_batched(
-                || (learner.clone(), batch.clone()),
+                || (learner.clone(), batch().clone()),
                 |(mut l, bt)| pool.install(|| black_box(l.update(bt).unwrap())),
                 BatchSize::LargeInput,
             )
@@ -102,10 +106,12 @@ fn bbrl(c: &mut Criterion) {
             0,
         )
         .unwrap();
-        let batch = pool.install(|| learner.sample_batch(env.as_ref())).unwrap();
+        let batch = OnceCell::new();
+        let batch =
+            || batch.get_or_init(|| pool.install(|| learner.sample_batch(env.as_ref())).unwrap());
         group.bench_function(format!("update/{threads}_cores"), |b| {
             b.iter_batched(
-                || (learner.clone(), batch.clone()),
+                || (learner.clone(), batch().clone()),
                 |(mut l, bt)| pool.install(|| black_box(l.update(bt).unwrap())),
                 BatchSize::LargeInput,
             )
@@ -252,14 +258,14 @@ fn ppo_sampling_vs_raw(c: &mut Criterion) {
         let (od, ad) = (env.spec().obs_dim, env.spec().act_dim);
         assert_eq!(ad, 7);
         let learner = Ppo::new(cfg.clone(), od, ad, 0).unwrap();
-        let (seed, actions) = pool
-            .install(|| learner.clone().sample_actions(&mut env))
-            .unwrap();
-        pool.install(|| raw_replay(&mut raw, seed, &actions, PAIRED_STEPS));
-        assert_same_states(&env, &raw);
 
         let mut ratios = Vec::new();
         group.bench_function(format!("{threads}_cores"), |b| {
+            let (seed, actions) = pool
+                .install(|| learner.clone().sample_actions(&mut env))
+                .unwrap();
+            pool.install(|| raw_replay(&mut raw, seed, &actions, PAIRED_STEPS));
+            assert_same_states(&env, &raw);
             b.iter_custom(|iters| {
                 let mut sampling = Duration::ZERO;
                 for _ in 0..iters {
