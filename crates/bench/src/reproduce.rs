@@ -304,6 +304,9 @@ pub fn report_table(opts: &ReproduceOptions, runs: &[PlannedRun]) -> Result<Stri
     write_report(&opts.results.join(format!("table{}", opts.table)), &input)
 }
 
+/// The environment variable that sizes the matrix products' thread pool.
+pub const MATMUL_THREADS_VAR: &str = "MATMUL_NUM_THREADS";
+
 fn run_child(exe: &Path, opts: &ReproduceOptions, run: &PlannedRun, threads: usize) -> Outcome {
     let dir = rundir::run_dir(&opts.results, &run.spec);
     if dir.join(DONE_JSON).is_file() {
@@ -315,7 +318,14 @@ fn run_child(exe: &Path, opts: &ReproduceOptions, run: &PlannedRun, threads: usi
         run.spec.method.slug(),
         run.spec.seed
     );
-    let status: std::io::Result<ExitStatus> = Command::new(exe)
+    let mut child = Command::new(exe);
+    // The matrix products' own pool (matrixmultiply's `threading`) takes its size from
+    // this variable: as many product threads as the run has workers, unless the user
+    // set it.
+    if std::env::var_os(MATMUL_THREADS_VAR).is_none() {
+        child.env(MATMUL_THREADS_VAR, threads.to_string());
+    }
+    let status: std::io::Result<ExitStatus> = child
         .arg("train")
         .arg("--config")
         .arg(&run.config_path)

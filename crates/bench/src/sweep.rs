@@ -260,6 +260,12 @@ pub fn sbatch_script(input: &ScriptInput<'_>) -> Result<String, BenchError> {
     out.push_str(&format!("#SBATCH --chdir={workdir}\n"));
     out.push_str("set -eu\n");
     out.push_str("export RUST_LOG=\"${RUST_LOG:-info}\"\n");
+    // The matrix products' pool: one thread per CPU of the task, unless set.
+    out.push_str(&format!(
+        "export {var}=\"${{{var}:-${{SLURM_CPUS_PER_TASK:-{}}}}}\"\n",
+        s.cpus_per_task,
+        var = crate::reproduce::MATMUL_THREADS_VAR
+    ));
     out.push_str(
         "echo \"bbrl sweep: array task ${SLURM_ARRAY_TASK_ID} of job ${SLURM_ARRAY_JOB_ID} \
          on $(hostname), restart ${SLURM_RESTART_COUNT:-0}\"\n",
@@ -543,6 +549,12 @@ mod tests {
     #[test]
     fn the_task_execs_train_for_its_plan_entry_with_quoted_paths() {
         let text = script(4, &slurm()).unwrap();
+        // The matrix products get the task's CPUs unless the user sized their pool.
+        assert!(
+            text.lines().any(|l| l
+                == "export MATMUL_NUM_THREADS=\"${MATMUL_NUM_THREADS:-${SLURM_CPUS_PER_TASK:-3}}\""),
+            "{text}"
+        );
         let exec = text
             .lines()
             .find(|l| l.starts_with("exec "))
