@@ -200,6 +200,15 @@ pub struct EpisodeOutcome {
     pub metrics: Vec<Metric>,
 }
 
+/// One episode of [`EpisodicBatchEnv::run_episodes_traced`].
+#[derive(Clone, Debug)]
+pub struct TracedEpisode {
+    /// What `run_episodes` returns for the job.
+    pub outcome: EpisodeOutcome,
+    /// The physics it ran (`None`: rejected before simulating).
+    pub trace: Option<crate::sim::SimTrace>,
+}
+
 /// A black-box (episodic) task: context in, parameters in, one aggregated outcome out.
 ///
 /// Implementations run a batch of episodes in parallel; the outcomes come back in job
@@ -217,4 +226,15 @@ pub trait EpisodicBatchEnv: Send + Sync {
     fn sample_contexts(&self, seeds: &[u64]) -> Result<Vec<Vec<f64>>, EnvError>;
     /// Runs one episode per job.
     fn run_episodes(&self, jobs: &[EpisodeJob]) -> Result<Vec<EpisodeOutcome>, EnvError>;
+
+    /// Runs the jobs as [`EpisodicBatchEnv::run_episodes`] does (the same outcomes) and
+    /// records each simulated episode's physics ([`crate::sim::SimTrace`]; `None` for a
+    /// rejected trajectory), for benches that replay it with bare `mj_step`. Slower than
+    /// `run_episodes`. Default: an error (the implementation cannot trace).
+    fn run_episodes_traced(&self, jobs: &[EpisodeJob]) -> Result<Vec<TracedEpisode>, EnvError> {
+        let _ = jobs;
+        Err(EnvError::InvalidConfig {
+            what: format!("{}: episodes cannot be traced", self.name()),
+        })
+    }
 }

@@ -38,7 +38,8 @@ use serde::{Deserialize, Serialize};
 use crate::env::{EpisodicTask, StepInfo, TrajectoryCheck, check_finite, check_len};
 pub use crate::episodic::{BlackBoxConfig, DesiredVelocity, TimeGrid};
 use crate::rng::context_rng;
-use crate::{EnvError, EpisodeJob, EpisodeOutcome, EpisodicBatchEnv, Metric};
+use crate::sim::SimTrace;
+use crate::{EnvError, EpisodeJob, EpisodeOutcome, EpisodicBatchEnv, Metric, TracedEpisode};
 
 /// A fixed affine change of coordinates of the parameter vector: the vector the task and
 /// the primitive see is `offset + scale ⊙ params`, where `params` is what the policy
@@ -185,6 +186,7 @@ impl<E: EpisodicTask> Worker<E> {
         shared: &Shared,
         job: &EpisodeJob,
         mut record: Option<&mut EpisodeRecord>,
+        trace: Option<&mut Option<SimTrace>>,
     ) -> Result<EpisodeOutcome, EnvError> {
         let dof = shared.dof;
         check_len(
@@ -241,6 +243,13 @@ impl<E: EpisodicTask> Worker<E> {
                 metrics: shared.rejection.metrics.clone(),
             });
         }
+        let tracing = trace.is_some();
+        if tracing {
+            let sim = self.env.traced_sim().ok_or_else(|| EnvError::InvalidConfig {
+                what: "this task's episodes cannot be traced".into(),
+            })?;
+            sim.start_trace();
+        }
         let mut out = EpisodeOutcome::default();
         let mut last_info = None;
         for i in 0..t_len {
@@ -281,6 +290,9 @@ impl<E: EpisodicTask> Worker<E> {
         if let Some(info) = last_info {
             out.success = info.success();
             info.write_metrics(&mut out.metrics);
+        }
+        if let Some(slot) = trace {
+            *slot = self.env.traced_sim().and_then(|sim| sim.take_trace());
         }
         Ok(out)
     }
@@ -514,7 +526,7 @@ impl<E: EpisodicTask> BlackBox<E> {
             .worker
             .as_mut()
             .expect("a pooled worker is present until drop");
-        worker.run(&self.shared, job, record)
+        worker.run(&self.shared, job, record, None)
     }
 
     /// Runs one episode and records every step, the desired trajectory and the reset.
@@ -536,7 +548,27 @@ impl<E: EpisodicTask> BlackBox<E> {
                         .worker
                         .as_mut()
                         .expect("a pooled worker is present until drop")
-                        .run(&self.shared, job, None),
+                        .run(&self.shared, job, None, None),
+                    Err(e) => Err(EnvError::Worker(e.to_string())),
+                },
+            )
+            .collect()
+    }
+
+    fn run_batch_traced(&self, jobs: &[EpisodeJob]) -> Result<Vec<TracedEpisode>, EnvError> {
+        jobs.par_iter()
+            .map_init(
+                || self.take(),
+                |worker, job| match worker {
+                    Ok(guard) => {
+                        let mut trace = None;
+                        let outcome = guard
+                            .worker
+                            .as_mut()
+                            .expect("a pooled worker is present until drop")
+                            .run(&self.shared, job, None, Some(&mut trace))?;
+                        Ok(TracedEpisode { outcome, trace })
+                    }
                     Err(e) => Err(EnvError::Worker(e.to_string())),
                 },
             )
@@ -578,6 +610,13 @@ impl<E: EpisodicTask> EpisodicBatchEnv for BlackBox<E> {
         match &self.threads {
             Some(pool) => pool.install(|| self.run_batch(jobs)),
             None => self.run_batch(jobs),
+        }
+    }
+
+    fn run_episodes_traced(&self, jobs: &[EpisodeJob]) -> Result<Vec<TracedEpisode>, EnvError> {
+        match &self.threads {
+            Some(pool) => pool.install(|| self.run_batch_traced(jobs)),
+            None => self.run_batch_traced(jobs),
         }
     }
 }

@@ -148,6 +148,12 @@ pub trait EpisodicTask: Env {
         TrajectoryCheck::Valid
     }
 
+    /// The task's simulation, for recording an episode's physics ([`crate::sim::SimTrace`],
+    /// used by the paired benches). Default `None`: the task cannot be traced.
+    fn traced_sim(&mut self) -> Option<&mut crate::sim::Sim> {
+        None
+    }
+
     /// The tracking controller of the step-based form ([`crate::VecEnv::controller`]),
     /// for step-based policies that act through it (NDP). Default: joint PD with the
     /// black-box gains, as [`EpisodicTask::track`].

@@ -31,7 +31,8 @@ mod vec_env;
 
 pub use api::Controller;
 pub use api::{
-    EpisodeJob, EpisodeOutcome, EpisodicBatchEnv, Metric, StepOutcome, StepSpec, VecEnv,
+    EpisodeJob, EpisodeOutcome, EpisodicBatchEnv, Metric, StepOutcome, StepSpec, TracedEpisode,
+    VecEnv,
 };
 pub use blackbox::{
     BlackBox, BlackBoxConfig, DesiredVelocity, EpisodeRecord, StepRecord, TimeGrid,

@@ -13,7 +13,7 @@
 
 use std::sync::Arc;
 
-use mujoco_rs::prelude::{MjData, MjModel, MjtObjBase, MjtWarning};
+use mujoco_rs::prelude::{MjData, MjModel, MjtObjBase, MjtState, MjtWarning};
 
 use crate::EnvError;
 use crate::assets;
@@ -28,6 +28,125 @@ pub struct Sim {
     model_file: &'static str,
     frame_skip: usize,
     timestep: f64,
+    /// The record of what this simulation was given since [`Sim::start_trace`]; `None`
+    /// (the default) records nothing.
+    trace: Option<Box<SimTrace>>,
+}
+
+/// One input to the physics of a traced episode, in the order the task applied them.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SimEvent {
+    /// One `mj_step` with these controls and mocap poses (empty without mocap bodies).
+    Step {
+        /// `ctrl` (length `nu`).
+        ctrl: Vec<f64>,
+        /// `mocap_pos`, flattened.
+        mocap_pos: Vec<f64>,
+        /// `mocap_quat`, flattened.
+        mocap_quat: Vec<f64>,
+    },
+    /// A state write between substeps (beer pong's ball pinned to the hand).
+    SetState {
+        /// First `qpos` index written.
+        qpos_at: usize,
+        /// The values written there.
+        qpos: Vec<f64>,
+        /// First `qvel` index written.
+        qvel_at: usize,
+        /// The values written there.
+        qvel: Vec<f64>,
+    },
+    /// `mj_resetData` (after an unstable step).
+    Reset,
+}
+
+/// What a traced episode gave the physics: the model as simulated (a task may have
+/// edited it for the episode), the full integration state when the trace started, and
+/// every substep's inputs. [`SimTrace::replay`] runs the same physics with bare
+/// `mj_step` calls; its final `qpos` is bit-identical to the traced episode's
+/// (`final_qpos`) when every input of the physics went through [`Sim`].
+#[derive(Clone, Debug)]
+pub struct SimTrace {
+    /// A copy of the model at the start of the trace.
+    pub model: Arc<MjModel>,
+    /// `mj_getState(mjSTATE_INTEGRATION)` at the start of the trace.
+    pub initial_state: Vec<f64>,
+    /// The inputs, in order.
+    pub events: Vec<SimEvent>,
+    /// `qpos` when the trace was taken.
+    pub final_qpos: Vec<f64>,
+}
+
+impl SimTrace {
+    /// Substeps (`mj_step` calls) in the trace.
+    pub fn substeps(&self) -> usize {
+        self.events
+            .iter()
+            .filter(|e| matches!(e, SimEvent::Step { .. }))
+            .count()
+    }
+
+    /// A data for [`SimTrace::replay_on`] over this trace's model.
+    pub fn new_data(&self) -> Result<MjData<Arc<MjModel>>, EnvError> {
+        MjData::try_new(self.model.clone()).map_err(|e| EnvError::ModelLoad {
+            path: "traced model".into(),
+            message: e.to_string(),
+        })
+    }
+
+    /// Replays the trace on `data` (whose model must have this trace's sizes; it is
+    /// swapped for the trace's model when it is another one): the initial state, then
+    /// the inputs with bare `mj_step`. Returns the final `qpos` through `data`.
+    pub fn replay_on(&self, data: &mut MjData<Arc<MjModel>>) -> Result<(), EnvError> {
+        let failed = |message: String| EnvError::ModelLoad {
+            path: "traced model".into(),
+            message,
+        };
+        if !std::ptr::eq(data.model(), &*self.model) {
+            data.try_swap_model(self.model.clone())
+                .map_err(|e| failed(e.to_string()))?;
+        }
+        data.set_state(&self.initial_state, MjtState::mjSTATE_INTEGRATION as u32)
+            .map_err(|e| failed(e.to_string()))?;
+        for event in &self.events {
+            match event {
+                SimEvent::Step {
+                    ctrl,
+                    mocap_pos,
+                    mocap_quat,
+                } => {
+                    data.ctrl_mut().copy_from_slice(ctrl);
+                    if !mocap_pos.is_empty() {
+                        data.mocap_pos_mut()
+                            .as_flattened_mut()
+                            .copy_from_slice(mocap_pos);
+                        data.mocap_quat_mut()
+                            .as_flattened_mut()
+                            .copy_from_slice(mocap_quat);
+                    }
+                    data.step();
+                }
+                SimEvent::SetState {
+                    qpos_at,
+                    qpos,
+                    qvel_at,
+                    qvel,
+                } => {
+                    data.qpos_mut()[*qpos_at..qpos_at + qpos.len()].copy_from_slice(qpos);
+                    data.qvel_mut()[*qvel_at..qvel_at + qvel.len()].copy_from_slice(qvel);
+                }
+                SimEvent::Reset => data.reset(),
+            }
+        }
+        Ok(())
+    }
+
+    /// [`SimTrace::replay_on`] on a fresh data; the final `qpos`.
+    pub fn replay(&self) -> Result<Vec<f64>, EnvError> {
+        let mut data = self.new_data()?;
+        self.replay_on(&mut data)?;
+        Ok(data.qpos().to_vec())
+    }
 }
 
 /// Sum of the warning counters that mean "the simulation was reset".
@@ -72,7 +191,59 @@ impl Sim {
             model_file,
             frame_skip,
             timestep,
+            trace: None,
         })
+    }
+
+    /// Starts recording every input of the physics from the current state on (see
+    /// [`SimTrace`]); a trace already running is dropped. For benches and checks only:
+    /// it allocates every substep.
+    pub fn start_trace(&mut self) {
+        let model = Arc::new(self.data.model().clone());
+        let initial_state = self
+            .data
+            .state(MjtState::mjSTATE_INTEGRATION as u32)
+            .into_vec();
+        self.trace = Some(Box::new(SimTrace {
+            model,
+            initial_state,
+            events: Vec::new(),
+            final_qpos: Vec::new(),
+        }));
+    }
+
+    /// Stops recording and returns the trace (with the current `qpos` as its final one).
+    pub fn take_trace(&mut self) -> Option<SimTrace> {
+        self.trace.take().map(|mut t| {
+            t.final_qpos = self.data.qpos().to_vec();
+            *t
+        })
+    }
+
+    fn record_step(&mut self) {
+        if let Some(t) = self.trace.as_mut() {
+            let d = &self.data;
+            t.events.push(SimEvent::Step {
+                ctrl: d.ctrl().to_vec(),
+                mocap_pos: d.mocap_pos().as_flattened().to_vec(),
+                mocap_quat: d.mocap_quat().as_flattened().to_vec(),
+            });
+        }
+    }
+
+    /// Overwrites `qpos[qpos_at..]` and `qvel[qvel_at..]` between substeps (recorded
+    /// when a trace runs).
+    pub fn write_state(&mut self, qpos_at: usize, qpos: &[f64], qvel_at: usize, qvel: &[f64]) {
+        self.data.qpos_mut()[qpos_at..qpos_at + qpos.len()].copy_from_slice(qpos);
+        self.data.qvel_mut()[qvel_at..qvel_at + qvel.len()].copy_from_slice(qvel);
+        if let Some(t) = self.trace.as_mut() {
+            t.events.push(SimEvent::SetState {
+                qpos_at,
+                qpos: qpos.to_vec(),
+                qvel_at,
+                qvel: qvel.to_vec(),
+            });
+        }
     }
 
     /// The model.
@@ -159,6 +330,9 @@ impl Sim {
     /// `mj_resetData`: the model's default state, time 0, warnings cleared.
     pub fn reset_data(&mut self) {
         self.data.reset();
+        if let Some(t) = self.trace.as_mut() {
+            t.events.push(SimEvent::Reset);
+        }
     }
 
     /// `mj_forward`: recompute everything derived from the current state.
@@ -173,6 +347,9 @@ impl Sim {
         let mut reset = false;
         for _ in 0..self.frame_skip {
             let t0 = self.data.time();
+            if self.trace.is_some() {
+                self.record_step();
+            }
             self.data.step();
             // A reset sets time to 0 before the integrator adds one timestep.
             reset |= self.data.time() < t0 + 0.5 * self.timestep;
@@ -219,6 +396,9 @@ impl Sim {
     pub fn substep(&mut self) -> bool {
         let before = instability_count(&self.data);
         let t0 = self.data.time();
+        if self.trace.is_some() {
+            self.record_step();
+        }
         self.data.step();
         self.data.time() < t0 + 0.5 * self.timestep || instability_count(&self.data) != before
     }

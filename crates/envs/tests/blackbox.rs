@@ -422,3 +422,50 @@ fn bad_jobs_are_errors() {
         Err(EnvError::NonFinite { .. })
     ));
 }
+
+/// Traced episodes return the untraced outcomes, and replaying each trace with bare
+/// `mj_step` on a fresh data ends in the executor's final `qpos`, bit for bit (beer pong:
+/// an edited cup position and the ball pinned between substeps; Meta-World: mocap
+/// poses; reacher and hopper: controls only).
+#[test]
+fn traced_episodes_replay_bit_for_bit() {
+    for name in [
+        "reacher5d_dense_bb",
+        "beer_pong_bb",
+        "hopper_jump_bb",
+        "metaworld_reach_bb",
+    ] {
+        let env = envs::make_episodic(name, 2).unwrap();
+        let seeds = [11u64, 12, 13];
+        let contexts = env.sample_contexts(&seeds).unwrap();
+        let mut rng = TaskRng::seed_from_u64(5);
+        let jobs: Vec<EpisodeJob> = seeds
+            .iter()
+            .zip(contexts)
+            .map(|(&seed, context)| EpisodeJob {
+                seed,
+                context,
+                params: (0..env.num_params())
+                    .map(|_| uniform(&mut rng, -0.3, 0.3))
+                    .collect(),
+            })
+            .collect();
+        let plain = env.run_episodes(&jobs).unwrap();
+        let traced = env.run_episodes_traced(&jobs).unwrap();
+        let mut simulated = 0;
+        for (t, p) in traced.iter().zip(&plain) {
+            assert_eq!(&t.outcome, p, "{name}: tracing changed an outcome");
+            let Some(trace) = &t.trace else { continue };
+            simulated += 1;
+            assert!(trace.substeps() > 0, "{name}: a simulated episode has substeps");
+            let end = trace.replay().unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(
+                bits(&end),
+                bits(&trace.final_qpos),
+                "{name}: the replay must end in the executor's state"
+            );
+        }
+        assert!(simulated > 0, "{name}: some episode was simulated");
+    }
+}

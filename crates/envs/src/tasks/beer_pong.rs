@@ -629,11 +629,9 @@ impl BeerPong {
     /// Pins the ball to the hand site (position and the site's linear velocity).
     fn pin_ball(&mut self) {
         let pos = self.hand_pos();
-        let d = self.sim.data_mut();
         let mut vel = [0.0; 3];
-        vel.copy_from_slice(&d.sensordata()[..3]);
-        d.qpos_mut()[7..10].copy_from_slice(&pos);
-        d.qvel_mut()[7..10].copy_from_slice(&vel);
+        vel.copy_from_slice(&self.sim.data().sensordata()[..3]);
+        self.sim.write_state(7, &pos, 7, &vel);
     }
 
     fn write_obs(&self, obs: &mut [f64]) {
@@ -945,6 +943,10 @@ impl Env for BeerPong {
 }
 
 impl EpisodicTask for BeerPong {
+    fn traced_sim(&mut self) -> Option<&mut Sim> {
+        Some(&mut self.sim)
+    }
+
     /// ProMP with 2 learned + 2 zero-start basis functions per joint, bandwidth 3, and the
     /// learned duration τ ∈ [2 dt, 3 s] first (1 + 14 = 15 parameters); τ is also the
     /// release time. PD gains [`BB_P_GAINS`], [`BB_D_GAINS`].

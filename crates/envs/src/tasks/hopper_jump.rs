@@ -586,6 +586,10 @@ impl Env for HopperJump {
 }
 
 impl EpisodicTask for HopperJump {
+    fn traced_sim(&mut self) -> Option<&mut Sim> {
+        Some(&mut self.sim)
+    }
+
     /// ProMP with 5 learned + 1 zero-start basis functions on thigh, leg and foot,
     /// bandwidth 3 (15 parameters), PD gains P = 1, D = 0.1.
     fn default_black_box(_config: &HopperJumpConfig) -> BlackBoxConfig {

@@ -373,6 +373,10 @@ impl Env for Reacher {
 }
 
 impl EpisodicTask for Reacher {
+    fn traced_sim(&mut self) -> Option<&mut Sim> {
+        Some(&mut self.sim)
+    }
+
     /// ProMP with 5 learned + 1 zero-start basis functions per joint, bandwidth 3
     /// (25 parameters), PD gains P = 1, D = 0.1.
     fn default_black_box(_config: &ReacherConfig) -> BlackBoxConfig {

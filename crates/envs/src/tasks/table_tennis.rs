@@ -854,6 +854,10 @@ impl Env for TableTennis {
 }
 
 impl EpisodicTask for TableTennis {
+    fn traced_sim(&mut self) -> Option<&mut Sim> {
+        Some(&mut self.sim)
+    }
+
     /// ProMP with 3 learned + 1 zero-start + 1 zero-goal basis functions per joint,
     /// bandwidth 3, learned τ ∈ [0.8, 1.5] s and start delay ∈ [0.05, 0.15] s first
     /// (2 + 21 = 23 parameters); PD gains [`BB_P_GAINS`], [`BB_D_GAINS`].

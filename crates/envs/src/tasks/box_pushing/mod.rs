@@ -458,6 +458,10 @@ pub const BB_P_GAINS: [f64; 7] = [1.2, 1.2, 1.2, 1.2, 0.5, 0.3, 0.1];
 pub const BB_D_GAINS: [f64; 7] = [0.1, 0.1, 0.1, 0.1, 0.06, 0.05, 0.03];
 
 impl EpisodicTask for BoxPushing {
+    fn traced_sim(&mut self) -> Option<&mut Sim> {
+        Some(&mut self.sim)
+    }
+
     /// ProMP with 5 learned + 1 zero-start basis functions per joint, bandwidth 2,
     /// weight scale 1, no learned τ or delay (35 parameters); PD gains
     /// `P = 0.01 · [120, 120, 120, 120, 50, 30, 10]`, `D = 0.01 · [10, 10, 10, 10, 6, 5, 3]`.

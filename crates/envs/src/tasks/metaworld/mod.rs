@@ -460,6 +460,10 @@ impl Env for MetaWorld {
 }
 
 impl EpisodicTask for MetaWorld {
+    fn traced_sim(&mut self) -> Option<&mut Sim> {
+        Some(&mut self.sim)
+    }
+
     /// ProMP over the mocap position in centimetres and the gripper: 5 learned + 1
     /// zero-start basis functions per degree of freedom (20 parameters), bandwidth 3,
     /// linear phase, duration 6.25 s, weight scale 1 (Table 3's rows set 10). The PD
