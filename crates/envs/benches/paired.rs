@@ -95,12 +95,7 @@ fn parse_args() -> Args {
                 i += 1;
             }
             "--tasks" => {
-                a.tasks = Some(
-                    value(i, "--tasks")
-                        .split(',')
-                        .map(str::to_string)
-                        .collect(),
-                );
+                a.tasks = Some(value(i, "--tasks").split(',').map(str::to_string).collect());
                 i += 1;
             }
             // `cargo bench` passes `--bench`; anything else is a filter it may add.
@@ -108,7 +103,10 @@ fn parse_args() -> Args {
         }
         i += 1;
     }
-    assert!(a.pairs >= 1 && a.batch >= 1, "--pairs and --batch must be positive");
+    assert!(
+        a.pairs >= 1 && a.batch >= 1,
+        "--pairs and --batch must be positive"
+    );
     a
 }
 
@@ -135,7 +133,12 @@ fn rows(table: &str) -> Rows {
         .get("hyper")
         .and_then(|h| h.as_table())
         .unwrap_or_else(|| panic!("{} has no [hyper]", path.display()));
-    let int = |k: &str| hyper.get(k).and_then(|v| v.as_integer()).map(|n| n as usize);
+    let int = |k: &str| {
+        hyper
+            .get(k)
+            .and_then(|v| v.as_integer())
+            .map(|n| n as usize)
+    };
     let float = |k: &str| {
         hyper
             .get(k)

@@ -245,9 +245,12 @@ impl<E: EpisodicTask> Worker<E> {
         }
         let tracing = trace.is_some();
         if tracing {
-            let sim = self.env.traced_sim().ok_or_else(|| EnvError::InvalidConfig {
-                what: "this task's episodes cannot be traced".into(),
-            })?;
+            let sim = self
+                .env
+                .traced_sim()
+                .ok_or_else(|| EnvError::InvalidConfig {
+                    what: "this task's episodes cannot be traced".into(),
+                })?;
             sim.start_trace();
         }
         let mut out = EpisodeOutcome::default();

@@ -457,7 +457,10 @@ fn traced_episodes_replay_bit_for_bit() {
             assert_eq!(&t.outcome, p, "{name}: tracing changed an outcome");
             let Some(trace) = &t.trace else { continue };
             simulated += 1;
-            assert!(trace.substeps() > 0, "{name}: a simulated episode has substeps");
+            assert!(
+                trace.substeps() > 0,
+                "{name}: a simulated episode has substeps"
+            );
             let end = trace.replay().unwrap();
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(
