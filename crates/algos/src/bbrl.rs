@@ -24,6 +24,9 @@ use crate::policy::{Critic, GaussianPolicy, HostScale};
 use crate::rng::{Stream, derive_seed, fill_standard_normal, stream_rng};
 use crate::tensor::{infer_device, scalar, tensor2, to_f64_vec, train_device};
 
+/// Wall time of an iteration's statistics (KL, bounds, entropy, the record), seconds.
+pub(crate) const TIME_STATISTICS: &str = "time/statistics";
+
 /// Networks, optimisers and counters of a BBRL learner.
 #[derive(Clone, Debug)]
 pub(crate) struct Core {
@@ -371,18 +374,15 @@ impl Core {
         rec.push(names::KL_COV, batch.old_scale.kl_cov_part(&scale));
     }
 
-    /// Appends timings and the task metrics.
-    pub fn finish_record(
-        rec: &mut IterationRecord,
-        batch: &Batch,
-        sampling: f64,
-        critic: f64,
-        update: f64,
-    ) {
+    /// Appends the timings (`[sampling, critic, update, statistics]`, seconds; the total
+    /// is their sum) and the task metrics.
+    pub fn finish_record(rec: &mut IterationRecord, batch: &Batch, times: [f64; 4]) {
+        let [sampling, critic, update, statistics] = times;
         rec.push(names::TIME_SAMPLING, sampling);
         rec.push(names::TIME_CRITIC, critic);
         rec.push(names::TIME_UPDATE, update);
-        rec.push(names::TIME_TOTAL, sampling + critic + update);
+        rec.push(TIME_STATISTICS, statistics);
+        rec.push(names::TIME_TOTAL, sampling + critic + update + statistics);
         batch.stats.metrics.write(rec);
     }
 

@@ -139,13 +139,15 @@ impl BbrlPpo {
         }
         check_params(&self.core.policy, i)?;
         let time_update = secs(t_update);
+        let t_stats = Instant::now();
 
         let epochs = self.cfg.episodic.epochs.max(1) as f64;
         let mut rec = self.core.record(NAME, i, &batch, critic_stats, lr);
         rec.push(names::LOSS_POLICY, loss_sum / epochs);
         rec.push(names::CLIP_FRACTION, clip_sum / epochs);
         self.core.push_policy_stats(&mut rec, &batch);
-        Core::finish_record(&mut rec, &batch, time_sampling, time_critic, time_update);
+        let times = [time_sampling, time_critic, time_update, secs(t_stats)];
+        Core::finish_record(&mut rec, &batch, times);
         Ok(rec)
     }
 

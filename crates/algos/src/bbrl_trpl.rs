@@ -266,6 +266,7 @@ impl BbrlTrpl {
         let time_update = secs(t_update);
 
         // Statistics.
+        let t_stats = Instant::now();
         let epochs = self.cfg.episodic.epochs.max(1) as f64;
         let mut rec = self.core.record(NAME, i, &batch, critic_stats, lr);
         rec.push(names::LOSS_POLICY, policy_sum / epochs);
@@ -316,7 +317,8 @@ impl BbrlTrpl {
         let scale_now = self.core.policy.scale().to_host();
         rec.push(names::ENTROPY, scale_now.entropy());
         rec.push(names::MEAN_STD, scale_now.mean_std());
-        Core::finish_record(&mut rec, &batch, time_sampling, time_critic, time_update);
+        let times = [time_sampling, time_critic, time_update, secs(t_stats)];
+        Core::finish_record(&mut rec, &batch, times);
         Ok(rec)
     }
 

@@ -2,6 +2,7 @@
 //! checkpoints, resume and the non-finite stop.
 
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 use envs::{EpisodicBatchEnv, VecEnv};
 use serde::{Deserialize, Serialize};
@@ -141,12 +142,22 @@ impl Learner {
     }
 }
 
+/// Wall-clock seconds from the previous iteration's record to this one's (from the start
+/// of this iteration for the first one of a process): the learner's phases plus what the
+/// trainer does between them (the rollback copy, the previous record's write to the sink
+/// and the previous checkpoint). Their sum over a run is its wall time.
+pub const TIME_WALL: &str = "time/wall";
+/// Wall-clock seconds of the copy of the learner kept for a rollback on a non-finite value.
+pub const TIME_ROLLBACK_COPY: &str = "time/rollback_copy";
+
 /// Trains one algorithm on one task with one seed.
 pub struct Trainer {
     learner: Learner,
     task: Task,
     identity: Identity,
     options: TrainerOptions,
+    /// When the previous iteration's record was built.
+    last_record: Option<Instant>,
 }
 
 impl Trainer {
@@ -203,6 +214,7 @@ impl Trainer {
             task,
             identity,
             options,
+            last_record: None,
         })
     }
 
@@ -272,7 +284,9 @@ impl Trainer {
     /// iteration, that state is checkpointed (if checkpoints are enabled) and the error
     /// names the iteration and the quantity. Any other error also rolls back.
     pub fn run_iteration(&mut self, sink: &mut dyn MetricsSink) -> Result<IterationRecord> {
+        let start = Instant::now();
         let last_good = self.learner.clone();
+        let time_copy = start.elapsed().as_secs_f64();
         let result = match (&mut self.learner, &mut self.task) {
             (Learner::Ppo(l), Task::Step(e)) => l.run_iteration(e.as_mut()),
             (Learner::Ndp(l), Task::Step(e)) => l.run_iteration(e.as_mut()),
@@ -280,7 +294,7 @@ impl Trainer {
             (Learner::BbrlTrpl(l), Task::Episodic(e)) => l.run_iteration(e.as_ref()),
             _ => unreachable!("the constructor pairs learners with their kind of task"),
         };
-        let rec = match result {
+        let mut rec = match result {
             Ok(rec) => rec,
             Err(e) => {
                 self.learner = last_good;
@@ -291,6 +305,11 @@ impl Trainer {
                 return Err(e);
             }
         };
+        let now = Instant::now();
+        let since = self.last_record.unwrap_or(start);
+        self.last_record = Some(now);
+        rec.push(TIME_ROLLBACK_COPY, time_copy);
+        rec.push(TIME_WALL, now.duration_since(since).as_secs_f64());
         sink.record(&rec).map_err(|source| AlgoError::Sink {
             iteration: rec.iteration,
             source,
