@@ -26,9 +26,11 @@ STEPS=(
   "results|table1|--budget paper --seeds 3 --methods bbrl_trpl,bbrl_ppo"
   "results|table4|--budget short --seeds 1 --methods bbrl_trpl,bbrl_ppo"
   "results|table5|--budget short --seeds 1 --methods bbrl_trpl,bbrl_ppo"
+  "results|table3|--budget paper --seeds 2 --methods bbrl_trpl --tasks pick-place"
+  "results|table2|--budget short --seeds 1 --methods bbrl_trpl --tasks box_pushing_temporal_sparse,box_pushing_temporal_spatial_sparse"
+  "results|table2|--budget short --seeds 1 --methods bbrl_ppo"
   "results|table3|--budget paper --seeds 3 --methods bbrl_trpl --tasks pick-place"
   "results|table3|--budget paper --seeds 1 --methods bbrl_trpl --tasks reach,push,drawer-close,button-press,window-open"
-  "results|table2|--budget short --seeds 1 --methods bbrl_trpl --tasks box_pushing_temporal_sparse,box_pushing_temporal_spatial_sparse"
 )
 
 if [[ "${1:-}" == "--list" ]]; then

@@ -9,7 +9,9 @@
 //!
 //! The first argument is the number of diagonal states per projection kind (default
 //! 100 000), the second the number of full-covariance states per kind (default a tenth of
-//! the first), the third the seed (default 23). The states are those of the property test
+//! the first), the third the seed (default 23). `BOUND_FUZZ_KINDS` (e.g. `W2-prec,Frobenius`)
+//! restricts the run to some kinds, `BOUND_FUZZ_FULL_MAX_D` the full covariances'
+//! dimension (default 64). The states are those of the property test
 //! `tests/properties.rs::bounds_hold_on_hard_inputs`, in larger numbers: dimensions 1–64,
 //! standard deviations log-uniform over [1e-8, 1e8] (full factors: a log-uniform scale with
 //! a spread of up to 10² between directions and correlated off-diagonal entries), means at
@@ -278,6 +280,21 @@ fn main() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(64);
+    // `BOUND_FUZZ_KINDS=W2-prec,Frobenius` runs only those kinds; each kind draws from a
+    // generator of its own, so a kind's rows equal those of a run of all four.
+    let only: Option<Vec<String>> = std::env::var("BOUND_FUZZ_KINDS")
+        .ok()
+        .map(|v| v.split(',').map(|k| k.trim().to_lowercase()).collect());
+    if let Some(only) = &only {
+        let known: Vec<String> = KINDS
+            .iter()
+            .map(|k| serde_label(*k).to_lowercase())
+            .collect();
+        if let Some(k) = only.iter().find(|k| !known.contains(k)) {
+            eprintln!("BOUND_FUZZ_KINDS: unknown kind `{k}` (known: KL, W2, W2-prec, Frobenius)");
+            std::process::exit(2);
+        }
+    }
     println!(
         "bound_fuzz: {diag_states} diagonal and {full_states} full states per kind \
          (full d ≤ {max_full_d}), seed {seed}"
@@ -288,6 +305,12 @@ fn main() {
     println!("| --- | --- | --- | --- | --- | --- | --- |");
     for (k, kind) in KINDS.into_iter().enumerate() {
         let name = serde_label(kind);
+        if only
+            .as_ref()
+            .is_some_and(|o| !o.contains(&name.to_lowercase()))
+        {
+            continue;
+        }
         let mut r = ChaCha8Rng::seed_from_u64(seed.wrapping_mul(8).wrapping_add(k as u64));
         let mut mw = Worst::new(format!("{name}, diag, mean"));
         let mut cw = Worst::new(format!("{name}, diag, cov"));
