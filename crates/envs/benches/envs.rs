@@ -288,33 +288,25 @@ fn step_based(c: &mut Criterion) {
 }
 
 /// Weights uniform in ±0.5, learned times (beer pong's release, table tennis' duration
-/// and delay) uniform within their bounds.
+/// and delay) uniform within the primitive's bounds in seconds. Table tennis' registered
+/// form reads its two times in normalised units, so these draws give τ ∈ [1.29, 1.41] s
+/// and a delay in [0.101, 0.104] s: valid, near the middle of both ranges.
 fn jobs(env: &dyn EpisodicBatchEnv, batch: usize) -> Vec<EpisodeJob> {
     let seeds: Vec<u64> = (0..batch as u64).collect();
-    let contexts = env.sample_contexts(&seeds).unwrap();
     let mp = envs::default_black_box(&envs::default_config(env.name()).unwrap())
         .mp
         .build()
         .unwrap();
     let (lo, hi) = mp.param_bounds();
     let mut rng = TaskRng::seed_from_u64(2);
-    seeds
-        .iter()
-        .zip(contexts)
-        .map(|(&seed, context)| EpisodeJob {
-            seed,
-            context,
-            params: (0..env.num_params())
-                .map(|k| {
-                    if lo[k].is_finite() && hi[k].is_finite() {
-                        uniform(&mut rng, lo[k], hi[k])
-                    } else {
-                        uniform(&mut rng, -0.5, 0.5)
-                    }
-                })
-                .collect(),
-        })
-        .collect()
+    EpisodeJob::batch(env, &seeds, |k| {
+        if lo[k].is_finite() && hi[k].is_finite() {
+            uniform(&mut rng, lo[k], hi[k])
+        } else {
+            uniform(&mut rng, -0.5, 0.5)
+        }
+    })
+    .unwrap()
 }
 
 fn black_box_episodes(c: &mut Criterion) {

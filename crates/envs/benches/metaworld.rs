@@ -120,19 +120,8 @@ fn black_box_episodes(c: &mut Criterion) {
         for threads in [1, 2] {
             let env = envs::make_episodic(name, threads).expect(name);
             let seeds: Vec<u64> = (0..BATCH as u64).collect();
-            let contexts = env.sample_contexts(&seeds).unwrap();
             let mut rng = TaskRng::seed_from_u64(9);
-            let jobs: Vec<EpisodeJob> = seeds
-                .iter()
-                .zip(contexts)
-                .map(|(&seed, context)| EpisodeJob {
-                    seed,
-                    context,
-                    params: (0..env.num_params())
-                        .map(|_| uniform(&mut rng, -5.0, 5.0))
-                        .collect(),
-                })
-                .collect();
+            let jobs = EpisodeJob::batch(&*env, &seeds, |_| uniform(&mut rng, -5.0, 5.0)).unwrap();
             g.throughput(Throughput::Elements(BATCH as u64));
             g.bench_function(BenchmarkId::new(name, format!("threads_{threads}")), |b| {
                 b.iter(|| black_box(env.run_episodes(&jobs).unwrap()))

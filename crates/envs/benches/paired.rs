@@ -168,24 +168,16 @@ fn build(name: &str, rows: &Rows, threads: usize) -> Box<dyn EpisodicBatchEnv> {
     envs::make_episodic_with(name, &config, bb, threads).expect("the table's task builds")
 }
 
+/// `batch` jobs with parameters N(0, std²), episode seeds 1000 + k (the recipe
+/// `tests/episode_jobs.rs` keeps the hash of).
 fn initial_policy_jobs(env: &dyn EpisodicBatchEnv, batch: usize, std: f64) -> Vec<EpisodeJob> {
     let seeds: Vec<u64> = (0..batch as u64).map(|k| 1_000 + k).collect();
-    let contexts = env.sample_contexts(&seeds).expect("contexts");
     let mut rng = ChaCha8Rng::seed_from_u64(7);
-    seeds
-        .iter()
-        .zip(contexts)
-        .map(|(&seed, context)| EpisodeJob {
-            seed,
-            context,
-            params: (0..env.num_params())
-                .map(|_| {
-                    let z: f64 = StandardNormal.sample(&mut rng);
-                    std * z
-                })
-                .collect(),
-        })
-        .collect()
+    EpisodeJob::batch(env, &seeds, |_| {
+        let z: f64 = StandardNormal.sample(&mut rng);
+        std * z
+    })
+    .expect("contexts")
 }
 
 fn replay_all(pool: &rayon::ThreadPool, traces: &[&SimTrace]) -> f64 {

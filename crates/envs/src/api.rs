@@ -183,6 +183,51 @@ pub struct EpisodeJob {
     pub params: Vec<f64>,
 }
 
+impl EpisodeJob {
+    /// One job per seed, in seed order: the context `env` samples for the seed
+    /// ([`EpisodicBatchEnv::sample_contexts`]) and `env.num_params()` parameters from
+    /// `draw`, called as `draw(k)` for parameter `k`, all of one job's parameters before
+    /// the next job's. A `draw` that samples a random stream therefore gives job `j`
+    /// the stream's values `j · num_params .. (j + 1) · num_params`.
+    ///
+    /// ```no_run
+    /// # fn main() -> Result<(), envs::EnvError> {
+    /// use envs::rng::{TaskRng, uniform};
+    /// use rand::SeedableRng;
+    ///
+    /// let env = envs::make_episodic("reacher5d_dense_bb", 0)?;
+    /// let mut rng = TaskRng::seed_from_u64(5);
+    /// let jobs = envs::EpisodeJob::batch(&*env, &[11, 12, 13], |_| uniform(&mut rng, -0.3, 0.3))?;
+    /// let outcomes = env.run_episodes(&jobs)?;
+    /// # Ok(())
+    /// # }
+    /// ```
+    pub fn batch<E: EpisodicBatchEnv + ?Sized>(
+        env: &E,
+        seeds: &[u64],
+        mut draw: impl FnMut(usize) -> f64,
+    ) -> Result<Vec<EpisodeJob>, EnvError> {
+        let contexts = env.sample_contexts(seeds)?;
+        if contexts.len() != seeds.len() {
+            return Err(EnvError::Shape {
+                what: "contexts per seed",
+                expected: seeds.len(),
+                got: contexts.len(),
+            });
+        }
+        let num_params = env.num_params();
+        Ok(seeds
+            .iter()
+            .zip(contexts)
+            .map(|(&seed, context)| EpisodeJob {
+                seed,
+                context,
+                params: (0..num_params).map(&mut draw).collect(),
+            })
+            .collect())
+    }
+}
+
 /// The aggregated result of one black-box episode.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct EpisodeOutcome {

@@ -436,20 +436,9 @@ fn traced_episodes_replay_bit_for_bit() {
         "metaworld_reach_bb",
     ] {
         let env = envs::make_episodic(name, 2).unwrap();
-        let seeds = [11u64, 12, 13];
-        let contexts = env.sample_contexts(&seeds).unwrap();
         let mut rng = TaskRng::seed_from_u64(5);
-        let jobs: Vec<EpisodeJob> = seeds
-            .iter()
-            .zip(contexts)
-            .map(|(&seed, context)| EpisodeJob {
-                seed,
-                context,
-                params: (0..env.num_params())
-                    .map(|_| uniform(&mut rng, -0.3, 0.3))
-                    .collect(),
-            })
-            .collect();
+        let jobs =
+            EpisodeJob::batch(&*env, &[11, 12, 13], |_| uniform(&mut rng, -0.3, 0.3)).unwrap();
         let plain = env.run_episodes(&jobs).unwrap();
         let traced = env.run_episodes_traced(&jobs).unwrap();
         let mut simulated = 0;
