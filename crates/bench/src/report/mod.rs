@@ -123,6 +123,17 @@ mod tests {
             .collect()
     }
 
+    /// The report input of smoke runs `states` of `table`, without paper claims.
+    fn input<'a>(table: u8, title: &'a str, states: &'a [RunState]) -> ReportInput<'a> {
+        ReportInput {
+            table,
+            title,
+            budget: BudgetLevel::Smoke,
+            runs: states,
+            paper_claims: &[],
+        }
+    }
+
     #[test]
     fn a_table_without_a_success_criterion_draws_and_pools_no_success() {
         let results =
@@ -141,13 +152,7 @@ mod tests {
         }
         let states = read_all(&results, &specs);
         let out = results.join("table1");
-        let input = ReportInput {
-            table: 1,
-            title: "5-link reacher",
-            budget: BudgetLevel::Smoke,
-            runs: &states,
-            paper_claims: &[],
-        };
+        let input = input(1, "5-link reacher", &states);
         let text = write_report(&out, &input).unwrap();
         assert!(text.contains("has no success criterion"), "{text}");
         assert!(!text.contains("![aggregate](aggregate.png)"), "{text}");
@@ -191,11 +196,8 @@ mod tests {
         let states = read_all(&results, &specs);
         let out = results.join("table2");
         let input = ReportInput {
-            table: 2,
-            title: "box pushing",
-            budget: BudgetLevel::Smoke,
-            runs: &states,
             paper_claims: &["claim"],
+            ..input(2, "box pushing", &states)
         };
         let text = write_report(&out, &input).unwrap();
         // BBRL-TRPL on dense: seeds 0.5, 0.6, 0.7 → IQM (n < 4: the mean) 0.6; the
@@ -361,13 +363,7 @@ mod tests {
         };
         write_json(&dir.join(DONE_JSON), &summary).unwrap();
         let states = read_all(&results, &specs);
-        let input = ReportInput {
-            table: 1,
-            title: "reacher",
-            budget: BudgetLevel::Smoke,
-            runs: &states,
-            paper_claims: &[],
-        };
+        let input = input(1, "reacher", &states);
         let text = write_report(&results.join("table1"), &input).unwrap();
         assert!(
             text.contains(
