@@ -309,6 +309,41 @@ mod tests {
         assert!(out[0].ret.is_finite());
     }
 
+    /// Table 6's black-box columns train on table tennis' documented black-box form:
+    /// the policy's τ and delay in normalised units (zero parameters: both at the middle
+    /// of their ranges, a valid trajectory; in seconds τ = 0 is rejected) and a rejected
+    /// episode counting the horizon against the budget.
+    #[test]
+    fn table_tennis_trains_on_its_normalised_black_box_form() {
+        for method in ["bbrl_trpl", "bbrl_ppo"] {
+            let exp = column(6, method);
+            let task = exp.tasks[0].task_for(exp.method);
+            let setup = resolve_task(exp.method, &exp.hyper, &task).unwrap();
+            let algorithm =
+                algo_config(exp.method, &exp.hyper, &envs::task_info(&task).unwrap(), 1).unwrap();
+            let Task::Episodic(env) = setup.build(&algorithm, 1).unwrap() else {
+                panic!("a black-box task")
+            };
+            let context = env.sample_contexts(&[3]).unwrap().remove(0);
+            let zero = envs::EpisodeJob {
+                seed: 3,
+                context,
+                params: vec![0.0; env.num_params()],
+            };
+            // u_τ = 5: beyond the normalised range |u| ≤ 2.
+            let mut far = zero.clone();
+            far.params[0] = 5.0;
+            let out = env.run_episodes(&[zero, far]).unwrap();
+            assert!(
+                !out[0].invalid && out[0].steps > 0,
+                "{method}: {:?}",
+                out[0]
+            );
+            assert!(out[1].invalid, "{method}: {:?}", out[1]);
+            assert_eq!(out[1].steps, env.episode_steps(), "{method}");
+        }
+    }
+
     /// A count the generator cannot take is refused with the row's name.
     #[test]
     fn a_basis_count_the_primitive_cannot_take_is_refused_by_name() {

@@ -34,7 +34,7 @@ use crate::tasks::box_pushing::{BoxPushing, BoxPushingConfig, BoxPushingPreset, 
 use crate::tasks::hopper_jump::{HopperJump, HopperJumpConfig, HopperPreset, HopperReward};
 use crate::tasks::metaworld::{MetaWorld, MetaWorldConfig, MetaWorldTask};
 use crate::tasks::reacher::{Reacher, ReacherConfig, ReacherReward};
-use crate::tasks::table_tennis::{TableTennis, TableTennisConfig};
+use crate::tasks::table_tennis::{self, TableTennis, TableTennisConfig};
 use crate::vec_env::VecOf;
 use crate::{EnvError, EpisodicBatchEnv, VecEnv};
 
@@ -293,6 +293,13 @@ pub fn make_episodic(name: &str, threads: usize) -> Result<Box<dyn EpisodicBatch
 }
 
 /// A black-box task with explicit task and black-box configurations.
+///
+/// Each family's black-box form is [`BlackBox::new`] of its task, except table tennis:
+/// [`table_tennis::black_box`], which adds what its [`TableTennisConfig`] says about
+/// the policy's units of τ and the delay (`time_params`; by default normalised, a
+/// [`blackbox::ParamMap`]) and about rejected episodes (`rejected_episode_steps`
+/// interactions and the reference's metrics). [`TableTennisConfig::literal`] gives the
+/// reference's interface read literally: seconds, 0 interactions per rejection.
 pub fn make_episodic_with(
     name: &str,
     config: &TaskConfig,
@@ -306,7 +313,7 @@ pub fn make_episodic_with(
         TaskConfig::Reacher(c) => Box::new(BlackBox::<Reacher>::new(name, c, bb, threads)?),
         TaskConfig::HopperJump(c) => Box::new(BlackBox::<HopperJump>::new(name, c, bb, threads)?),
         TaskConfig::BeerPong(c) => Box::new(BlackBox::<BeerPong>::new(name, c, bb, threads)?),
-        TaskConfig::TableTennis(c) => Box::new(BlackBox::<TableTennis>::new(name, c, bb, threads)?),
+        TaskConfig::TableTennis(c) => Box::new(table_tennis::black_box(name, c, bb, threads)?),
         TaskConfig::MetaWorld(c) => Box::new(BlackBox::<MetaWorld>::new(name, c, bb, threads)?),
     })
 }

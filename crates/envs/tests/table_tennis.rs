@@ -2,11 +2,11 @@
 //! without simulation, the no-hit episode, recorded hits whose terminal rewards are
 //! recomputed from the rally, and the black-box form's parameterisation: the initial
 //! policy's valid fraction, the normalised times against the seconds, and what a
-//! rejected episode counts and reports.
+//! rejected episode counts and reports, also through the registry and the rollout.
 //!
 //! The tests of the raw wrapper (`black_box()`, built with `BlackBox::new`) give τ and
-//! the delay in seconds; `table_tennis::black_box` adds the normalised times and the
-//! rejection accounting.
+//! the delay in seconds; `table_tennis::black_box`, which the registry builds, adds the
+//! normalised times and the rejection accounting.
 
 use envs::blackbox::ParamMap;
 use envs::tasks::table_tennis::{
@@ -16,7 +16,7 @@ use envs::tasks::table_tennis::{
 };
 use envs::{
     BlackBox, Env, EnvError, EpisodeJob, EpisodeOutcome, EpisodicBatchEnv, EpisodicTask, Metric,
-    TrajectoryCheck,
+    TaskConfig, TrajectoryCheck,
 };
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
@@ -304,24 +304,27 @@ fn mapped_black_box(config: &TableTennisConfig) -> BlackBox<TableTennis> {
 
 /// `n` jobs whose parameters are drawn from the initial policy, N(0, I): contexts and
 /// parameters from fixed seeds.
-fn initial_policy_jobs(bb: &BlackBox<TableTennis>, n: usize, seed: u64) -> Vec<EpisodeJob> {
+fn initial_policy_jobs(env: &dyn EpisodicBatchEnv, n: usize, seed: u64) -> Vec<EpisodeJob> {
     let seeds: Vec<u64> = (0..n as u64).map(|k| seed * 100_000 + k).collect();
-    let contexts = bb.sample_contexts(&seeds).unwrap();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let np = bb.num_params();
-    seeds
-        .iter()
-        .zip(contexts)
-        .map(|(&s, context)| EpisodeJob {
-            seed: s,
-            context,
-            params: (0..np).map(|_| StandardNormal.sample(&mut rng)).collect(),
-        })
-        .collect()
+    EpisodeJob::batch(env, &seeds, |_| StandardNormal.sample(&mut rng)).unwrap()
 }
 
 fn valid_fraction(out: &[EpisodeOutcome]) -> f64 {
     out.iter().filter(|o| !o.invalid).count() as f64 / out.len() as f64
+}
+
+/// The black-box form as the registry builds it for training (`bbrl train` goes through
+/// `make_episodic_with` with the task's default configuration and black-box settings).
+fn registry_black_box(config: &TableTennisConfig) -> Box<dyn EpisodicBatchEnv> {
+    let config = TaskConfig::TableTennis(config.clone());
+    envs::make_episodic_with(
+        "table_tennis_4d_bb",
+        &config,
+        envs::default_black_box(&config),
+        1,
+    )
+    .expect("bb")
 }
 
 /// Φ(x) for x ≥ 0 (Abramowitz–Stegun 7.1.26, error < 1.5e-7).
@@ -533,4 +536,130 @@ fn a_malformed_parameter_map_is_a_typed_error() {
     map.apply(&u, &mut v);
     let back = map.invert(&v);
     assert!(u.iter().zip(&back).all(|(a, b)| (a - b).abs() < 1e-12));
+}
+
+#[test]
+fn the_registry_builds_the_normalised_form_that_counts_rejections() {
+    // The initial policy's draws, N(0, I) (Table 6: initial_std 1), through the registry.
+    let n = 300;
+    let default = envs::make_episodic("table_tennis_4d_bb", 1).expect("bb");
+    assert_eq!(
+        envs::default_config("table_tennis_4d_bb").unwrap(),
+        TaskConfig::TableTennis(TableTennisConfig::default())
+    );
+    let jobs = initial_policy_jobs(&*default, n, 13);
+    let out = default.run_episodes(&jobs).unwrap();
+    let rejected = 1.0 - valid_fraction(&out);
+    eprintln!("registry: rejected fraction {rejected}");
+    // docs/envs.md: 54 % of the initial policy's draws rejected (8 % for the times,
+    // about half of the rest for the joint bounds); 300 draws: standard error 0.03.
+    assert!(
+        (0.42..=0.66).contains(&rejected),
+        "rejected fraction {rejected} through the registry"
+    );
+    // A rejected episode counts the horizon and reports no hit, as documented; a
+    // simulated one its steps.
+    for (k, o) in out.iter().enumerate() {
+        if o.invalid {
+            assert_eq!(o.steps, MAX_STEPS, "job {k}");
+            assert_eq!(metric(&o.metrics, "hit_ball"), 0.0, "job {k}");
+            assert_eq!(metric(&o.metrics, "ball_returned"), 0.0, "job {k}");
+            assert_eq!(
+                metric(&o.metrics, "land_dist_error"),
+                NO_LANDING_DIST,
+                "job {k}"
+            );
+        } else {
+            assert!(o.steps > 0 && o.steps <= MAX_STEPS, "job {k}: {o:?}");
+        }
+    }
+    // The same outcomes as `table_tennis::black_box` and as the explicit configuration.
+    let head = &jobs[..40];
+    let mapped = mapped_black_box(&TableTennisConfig::default());
+    let explicit = registry_black_box(&TableTennisConfig::default());
+    assert_eq!(mapped.run_episodes(head).unwrap(), out[..40]);
+    assert_eq!(explicit.run_episodes(head).unwrap(), out[..40]);
+
+    // The literal reading through the same registry: τ and delay in seconds, far more
+    // rejections (from the parameterisation at least 99.4 %), none of them counted.
+    let literal = registry_black_box(&TableTennisConfig::literal());
+    let out = literal.run_episodes(&jobs).unwrap();
+    let rejected_literal = 1.0 - valid_fraction(&out);
+    eprintln!("registry, literal: rejected fraction {rejected_literal}");
+    assert!(
+        rejected_literal >= 0.97,
+        "literal rejected fraction {rejected_literal}"
+    );
+    for o in out.iter().filter(|o| o.invalid) {
+        assert_eq!(o.steps, 0, "{o:?}");
+    }
+}
+
+#[test]
+fn a_rejected_episode_counts_the_configured_steps_through_the_registry() {
+    for steps in [MAX_STEPS, 0, 1] {
+        let config = TableTennisConfig {
+            rejected_episode_steps: steps,
+            ..TableTennisConfig::default()
+        };
+        let env = registry_black_box(&config);
+        let context = env.sample_contexts(&[3]).unwrap().remove(0);
+        // u_τ = 5 is beyond the normalised range (|u| ≤ 2); u = 0 is its middle.
+        let mut params = vec![0.0; 23];
+        params[0] = 5.0;
+        let rejected = EpisodeJob {
+            seed: 3,
+            context,
+            params,
+        };
+        let mut valid = rejected.clone();
+        valid.params[0] = 0.0;
+        let out = env.run_episodes(&[rejected, valid]).unwrap();
+        assert!(
+            out[0].invalid && out[0].steps == steps,
+            "{steps}: {:?}",
+            out[0]
+        );
+        assert_eq!(metric(&out[0].metrics, "land_dist_error"), NO_LANDING_DIST);
+        assert!(!out[1].invalid && out[1].steps > 0, "{steps}: {:?}", out[1]);
+    }
+}
+
+#[test]
+fn a_rollout_of_the_black_box_task_runs_the_registry_form() {
+    let env = envs::make_episodic("table_tennis_4d_bb", 1).unwrap();
+    // Zero parameters: both times at the middle of their ranges, the arm holding its
+    // start posture; valid in normalised units (in seconds τ = 0 would be rejected).
+    for (params, invalid) in [
+        (vec![0.0; 23], false),
+        (
+            {
+                let mut p = vec![0.0; 23];
+                p[1] = -3.0;
+                p
+            },
+            true,
+        ),
+    ] {
+        let req = envs::RolloutRequest {
+            task: "table_tennis_4d_bb".into(),
+            seed: 4,
+            params: Some(params.clone()),
+            ..envs::RolloutRequest::default()
+        };
+        let doc = envs::rollout_json(&req).expect("rollout");
+        let context: Vec<f64> = serde_json::from_value(doc["context"].clone()).unwrap();
+        let out = env
+            .run_episodes(&[EpisodeJob {
+                seed: 4,
+                context,
+                params,
+            }])
+            .unwrap()
+            .remove(0);
+        assert_eq!(out.invalid, invalid, "{out:?}");
+        assert_eq!(doc["final"]["invalid"].as_bool(), Some(invalid));
+        assert_eq!(doc["final"]["return"].as_f64().unwrap(), out.ret);
+        assert_eq!(doc["final"]["steps"].as_u64(), Some(out.steps as u64));
+    }
 }
