@@ -359,14 +359,23 @@ fn diag_projections_match_the_reference_bit_for_bit() {
         }
         eprintln!("{kind:?}: mean {mc:?}, cov {cc:?}");
         // Every path is exercised, for every kind.
-        assert!(mc.inactive >= 50 && mc.one_pass >= 50 && mc.shrunk >= 50, "{kind:?} {mc:?}");
+        assert!(
+            mc.inactive >= 50 && mc.one_pass >= 50 && mc.shrunk >= 50,
+            "{kind:?} {mc:?}"
+        );
         if kind != ProjectionKind::Kl {
-            assert!(cc.inactive >= 50 && cc.one_pass >= 50 && cc.shrunk >= 50, "{kind:?} {cc:?}");
+            assert!(
+                cc.inactive >= 50 && cc.one_pass >= 50 && cc.shrunk >= 50,
+                "{kind:?} {cc:?}"
+            );
         }
     }
     eprintln!(
         "{states} states; digest {:#018x}, exact-bits digest {:#018x}",
         digest.0, exact.0
     );
-    assert_eq!(digest.0, GOLDEN, "digest of the diagonal projections changed");
+    assert_eq!(
+        digest.0, GOLDEN,
+        "digest of the diagonal projections changed"
+    );
 }
