@@ -5,9 +5,10 @@
 //! - `reproduce <table> [options]`: setup if needed, then run a paper experiment with
 //!   the `bbrl` runner in release mode.
 
+mod root;
 mod setup;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, ExitCode};
 
 use anyhow::{Context, Result, bail};
@@ -42,7 +43,6 @@ fn main() -> ExitCode {
 
 fn run() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let root = project_root();
     match args.first().map(String::as_str) {
         Some("setup") => {
             let force = match args.get(1).map(String::as_str) {
@@ -50,29 +50,21 @@ fn run() -> Result<()> {
                 Some("--force") => true,
                 Some(other) => bail!("unknown option `{other}` for setup\n\n{USAGE}"),
             };
-            setup::run(&root, force)
+            setup::run(&root::project_root()?, force)
         }
         Some("test") => {
             if args.len() > 1 {
                 bail!("`test` takes no options\n\n{USAGE}");
             }
-            test(&root)
+            test(&root::project_root()?)
         }
-        Some("reproduce") => reproduce(&root, &args[1..]),
+        Some("reproduce") => reproduce(&root::project_root()?, &args[1..]),
         Some("-h" | "--help" | "help") | None => {
             print!("{USAGE}");
             Ok(())
         }
         Some(other) => bail!("unknown command `{other}`\n\n{USAGE}"),
     }
-}
-
-/// The workspace root: the parent of this crate's manifest folder.
-fn project_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("xtask lives one folder below the workspace root")
-        .to_path_buf()
 }
 
 /// Runs `cargo <args>` in the workspace root and fails if it fails.
@@ -130,27 +122,32 @@ fn test(root: &Path) -> Result<()> {
 
 /// Builds the runner in release mode and hands the experiment to it: `bbrl reproduce`,
 /// or `bbrl sweep` (a SLURM job array) when `--slurm` is among the options.
+///
+/// The runner is started through `cargo run`, which knows where the binary is; a path
+/// such as `<root>/target/release/bbrl` would be wrong (or stale) when the target dir is
+/// elsewhere (`CARGO_TARGET_DIR`, `build.target-dir`).
 fn reproduce(root: &Path, args: &[String]) -> Result<()> {
     let slurm = args.iter().any(|a| a == "--slurm");
-    let args: Vec<String> = args.iter().filter(|a| *a != "--slurm").cloned().collect();
+    let args: Vec<&str> = args
+        .iter()
+        .map(String::as_str)
+        .filter(|a| *a != "--slurm")
+        .collect();
     let command = if slurm { "sweep" } else { "reproduce" };
     if args.is_empty() {
         bail!("`reproduce` needs a table, e.g. `cargo xtask reproduce table2`\n\n{USAGE}");
     }
     setup::run(root, false)?;
-    cargo(
-        root,
-        &["build", "--release", "--package", "bench", "--bin", "bbrl"],
-    )?;
-    let bin = root.join("target/release/bbrl");
-    let status = Command::new(&bin)
-        .arg(command)
-        .args(&args)
-        .current_dir(root)
-        .status()
-        .with_context(|| format!("could not start {}", bin.display()))?;
-    if !status.success() {
-        bail!("`bbrl {command} {}` failed ({status})", args.join(" "));
-    }
-    Ok(())
+    let mut cargo_args = vec![
+        "run",
+        "--release",
+        "--package",
+        "bench",
+        "--bin",
+        "bbrl",
+        "--",
+        command,
+    ];
+    cargo_args.extend(args);
+    cargo(root, &cargo_args)
 }
