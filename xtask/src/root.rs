@@ -135,8 +135,14 @@ mod tests {
             "[workspace]  # the project\nmembers = [\"crates/*\", \"xtask\"]\n\n\
              [workspace.package]\nversion = \"0.1.0\"\n",
         );
-        write(&root.join("xtask/Cargo.toml"), "[package]\nname = \"xtask\"\n");
-        write(&root.join("crates/a/Cargo.toml"), "[package]\nname = \"a\"\n");
+        write(
+            &root.join("xtask/Cargo.toml"),
+            "[package]\nname = \"xtask\"\n",
+        );
+        write(
+            &root.join("crates/a/Cargo.toml"),
+            "[package]\nname = \"a\"\n",
+        );
         write(
             &root.join("tests/downstream/user/Cargo.toml"),
             "[package]\nname = \"user\"\n[workspace.lints]\n",
@@ -187,13 +193,19 @@ mod tests {
         let lone = tmp.0.join("lone/pkg");
         // A package manifest and an xtask folder, but no [workspace] table.
         write(&lone.join("Cargo.toml"), "[package]\nname = \"lone\"\n");
-        write(&lone.join("xtask/Cargo.toml"), "[package]\nname = \"xtask\"\n");
+        write(
+            &lone.join("xtask/Cargo.toml"),
+            "[package]\nname = \"xtask\"\n",
+        );
         match find_root(&lone) {
             Err(RootError::NotFound { start }) => assert_eq!(start, lone),
             other => panic!("expected NotFound, got {other:?}"),
         }
         let message = find_root(&lone).unwrap_err().to_string();
-        assert!(message.contains("must run inside the project checkout"), "{message}");
+        assert!(
+            message.contains("must run inside the project checkout"),
+            "{message}"
+        );
     }
 
     #[test]
