@@ -160,6 +160,29 @@ fn the_initial_std_variant_changes_only_scale_and_std() {
     assert_eq!(same, base, "{}", path.display());
 }
 
+/// The budget variant of Table 3's BBRL-TRPL column (2e7 interactions per task) differs
+/// from the default file only in its paper budget and the title.
+#[test]
+fn the_metaworld_budget_variant_changes_only_the_paper_budget() {
+    let variant = workspace_root().join("configs/variants/metaworld-2e7");
+    let configs = table_configs(&variant, 3).unwrap();
+    let methods: Vec<Method> = configs.iter().map(|(_, c)| c.method).collect();
+    assert_eq!(methods, [Method::BbrlTrpl]);
+    let (path, config) = &configs[0];
+    let base = load(3, "bbrl_trpl");
+    assert_eq!(base.budget.paper_interactions, 10_000_000);
+    assert_eq!(
+        config.budget.paper_interactions,
+        20_000_000,
+        "{}",
+        path.display()
+    );
+    let mut same = config.clone();
+    same.budget.paper_interactions = base.budget.paper_interactions;
+    same.title = base.title.clone();
+    assert_eq!(same, base, "{}", path.display());
+}
+
 /// The two readings of Table 2 that runs have to decide (docs/reproduce.md): each
 /// variant differs from the table's file only in its one row and the title.
 #[test]

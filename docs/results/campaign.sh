@@ -29,6 +29,7 @@ STEPS=(
   "results|table3|--budget paper --seeds 2 --methods bbrl_trpl --tasks pick-place"
   "results|table2|--budget short --seeds 1 --methods bbrl_trpl --tasks box_pushing_temporal_sparse,box_pushing_temporal_spatial_sparse"
   "results|table2|--budget short --seeds 1 --methods bbrl_ppo"
+  "results-metaworld-2e7|table3|--configs configs/variants/metaworld-2e7 --budget paper --seeds 1 --methods bbrl_trpl --tasks pick-place"
   "results|table3|--budget paper --seeds 3 --methods bbrl_trpl --tasks pick-place"
   "results|table3|--budget paper --seeds 1 --methods bbrl_trpl --tasks reach,push,drawer-close,button-press,window-open"
 )
