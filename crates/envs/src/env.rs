@@ -126,21 +126,6 @@ pub trait EpisodicTask: Env {
     /// configuration.
     fn default_black_box(config: &Self::Config) -> BlackBoxConfig;
 
-    /// The black-box form the registry builds for this task (`make_episodic_with`, the
-    /// debug rollout): [`crate::blackbox::BlackBox::new`], unless the task adds to it
-    /// (table tennis: its parameter map and its accounting of rejected episodes).
-    fn registered_black_box(
-        name: &str,
-        config: &Self::Config,
-        bb: BlackBoxConfig,
-        threads: usize,
-    ) -> Result<crate::blackbox::BlackBox<Self>, EnvError>
-    where
-        Self: Sized,
-    {
-        crate::blackbox::BlackBox::new(name, config, bb, threads)
-    }
-
     /// Number of controlled degrees of freedom (the trajectory's dimension).
     fn num_dof(&self) -> usize;
 

@@ -26,7 +26,7 @@ use std::sync::OnceLock;
 use serde::{Deserialize, Serialize};
 
 use crate::assets;
-use crate::blackbox::{self, BlackBoxConfig};
+use crate::blackbox::{self, BlackBox, BlackBoxConfig};
 use crate::env::Env;
 use crate::env::EpisodicTask;
 use crate::tasks::beer_pong::{BeerPong, BeerPongConfig, BeerPongForm, BeerPongPreset};
@@ -34,7 +34,7 @@ use crate::tasks::box_pushing::{BoxPushing, BoxPushingConfig, BoxPushingPreset, 
 use crate::tasks::hopper_jump::{HopperJump, HopperJumpConfig, HopperPreset, HopperReward};
 use crate::tasks::metaworld::{MetaWorld, MetaWorldConfig, MetaWorldTask};
 use crate::tasks::reacher::{Reacher, ReacherConfig, ReacherReward};
-use crate::tasks::table_tennis::{TableTennis, TableTennisConfig};
+use crate::tasks::table_tennis::{self, TableTennis, TableTennisConfig};
 use crate::vec_env::VecOf;
 use crate::{EnvError, EpisodicBatchEnv, VecEnv};
 
@@ -294,12 +294,11 @@ pub fn make_episodic(name: &str, threads: usize) -> Result<Box<dyn EpisodicBatch
 
 /// A black-box task with explicit task and black-box configurations.
 ///
-/// Each family's black-box form is its [`EpisodicTask::registered_black_box`]:
-/// [`blackbox::BlackBox::new`] of its task, except table tennis:
-/// [`crate::tasks::table_tennis::black_box`], which adds what its [`TableTennisConfig`]
-/// says about the policy's units of τ and the delay (`time_params`; by default
-/// normalised, a [`blackbox::ParamMap`]) and about rejected episodes
-/// (`rejected_episode_steps` interactions and the reference's metrics). [`TableTennisConfig::literal`] gives the
+/// Each family's black-box form is [`BlackBox::new`] of its task, except table tennis:
+/// [`table_tennis::black_box`], which adds what its [`TableTennisConfig`] says about
+/// the policy's units of τ and the delay (`time_params`; by default normalised, a
+/// [`blackbox::ParamMap`]) and about rejected episodes (`rejected_episode_steps`
+/// interactions and the reference's metrics). [`TableTennisConfig::literal`] gives the
 /// reference's interface read literally: seconds, 0 interactions per rejection.
 pub fn make_episodic_with(
     name: &str,
@@ -310,20 +309,12 @@ pub fn make_episodic_with(
     entry_of_kind(name, TaskKind::BlackBox)?;
     check_family(name, config)?;
     Ok(match config {
-        TaskConfig::BoxPushing(c) => {
-            Box::new(BoxPushing::registered_black_box(name, c, bb, threads)?)
-        }
-        TaskConfig::Reacher(c) => Box::new(Reacher::registered_black_box(name, c, bb, threads)?),
-        TaskConfig::HopperJump(c) => {
-            Box::new(HopperJump::registered_black_box(name, c, bb, threads)?)
-        }
-        TaskConfig::BeerPong(c) => Box::new(BeerPong::registered_black_box(name, c, bb, threads)?),
-        TaskConfig::TableTennis(c) => {
-            Box::new(TableTennis::registered_black_box(name, c, bb, threads)?)
-        }
-        TaskConfig::MetaWorld(c) => {
-            Box::new(MetaWorld::registered_black_box(name, c, bb, threads)?)
-        }
+        TaskConfig::BoxPushing(c) => Box::new(BlackBox::<BoxPushing>::new(name, c, bb, threads)?),
+        TaskConfig::Reacher(c) => Box::new(BlackBox::<Reacher>::new(name, c, bb, threads)?),
+        TaskConfig::HopperJump(c) => Box::new(BlackBox::<HopperJump>::new(name, c, bb, threads)?),
+        TaskConfig::BeerPong(c) => Box::new(BlackBox::<BeerPong>::new(name, c, bb, threads)?),
+        TaskConfig::TableTennis(c) => Box::new(table_tennis::black_box(name, c, bb, threads)?),
+        TaskConfig::MetaWorld(c) => Box::new(BlackBox::<MetaWorld>::new(name, c, bb, threads)?),
     })
 }
 

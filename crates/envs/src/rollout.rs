@@ -16,7 +16,7 @@
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value, json};
 
-use crate::blackbox::{BlackBoxConfig, EpisodeRecord};
+use crate::blackbox::{BlackBox, BlackBoxConfig, EpisodeRecord};
 use crate::env::{Env, EpisodicTask, StepInfo};
 use crate::registry::{TaskConfig, TaskKind, default_black_box, default_config, task_info};
 use crate::rng::context_rng;
@@ -25,7 +25,7 @@ use crate::tasks::box_pushing::BoxPushing;
 use crate::tasks::hopper_jump::HopperJump;
 use crate::tasks::metaworld::MetaWorld;
 use crate::tasks::reacher::Reacher;
-use crate::tasks::table_tennis::TableTennis;
+use crate::tasks::table_tennis::{self, TableTennis};
 use crate::{EnvError, EpisodeJob, EpisodeOutcome, Metric};
 
 /// What to roll out.
@@ -86,28 +86,30 @@ pub fn rollout_json(request: &RolloutRequest) -> Result<Value, EnvError> {
     let mut doc = match (info.kind, &config) {
         (TaskKind::StepBased, TaskConfig::BoxPushing(c)) => step_rollout::<BoxPushing>(request, c)?,
         (TaskKind::StepBased, TaskConfig::Reacher(c)) => step_rollout::<Reacher>(request, c)?,
-        (TaskKind::BlackBox, TaskConfig::BoxPushing(c)) => {
-            bb_rollout::<BoxPushing>(request, c, &config)?
-        }
-        (TaskKind::BlackBox, TaskConfig::Reacher(c)) => bb_rollout::<Reacher>(request, c, &config)?,
+        (TaskKind::BlackBox, TaskConfig::BoxPushing(c)) => bb_rollout(request, &config, |bb| {
+            BlackBox::<BoxPushing>::new(&request.task, c, bb, 1)
+        })?,
+        (TaskKind::BlackBox, TaskConfig::Reacher(c)) => bb_rollout(request, &config, |bb| {
+            BlackBox::<Reacher>::new(&request.task, c, bb, 1)
+        })?,
         (TaskKind::StepBased, TaskConfig::HopperJump(c)) => step_rollout::<HopperJump>(request, c)?,
-        (TaskKind::BlackBox, TaskConfig::HopperJump(c)) => {
-            bb_rollout::<HopperJump>(request, c, &config)?
-        }
+        (TaskKind::BlackBox, TaskConfig::HopperJump(c)) => bb_rollout(request, &config, |bb| {
+            BlackBox::<HopperJump>::new(&request.task, c, bb, 1)
+        })?,
         (TaskKind::StepBased, TaskConfig::BeerPong(c)) => step_rollout::<BeerPong>(request, c)?,
-        (TaskKind::BlackBox, TaskConfig::BeerPong(c)) => {
-            bb_rollout::<BeerPong>(request, c, &config)?
-        }
+        (TaskKind::BlackBox, TaskConfig::BeerPong(c)) => bb_rollout(request, &config, |bb| {
+            BlackBox::<BeerPong>::new(&request.task, c, bb, 1)
+        })?,
         (TaskKind::StepBased, TaskConfig::TableTennis(c)) => {
             step_rollout::<TableTennis>(request, c)?
         }
-        (TaskKind::BlackBox, TaskConfig::TableTennis(c)) => {
-            bb_rollout::<TableTennis>(request, c, &config)?
-        }
+        (TaskKind::BlackBox, TaskConfig::TableTennis(c)) => bb_rollout(request, &config, |bb| {
+            table_tennis::black_box(&request.task, c, bb, 1)
+        })?,
         (TaskKind::StepBased, TaskConfig::MetaWorld(c)) => step_rollout::<MetaWorld>(request, c)?,
-        (TaskKind::BlackBox, TaskConfig::MetaWorld(c)) => {
-            bb_rollout::<MetaWorld>(request, c, &config)?
-        }
+        (TaskKind::BlackBox, TaskConfig::MetaWorld(c)) => bb_rollout(request, &config, |bb| {
+            BlackBox::<MetaWorld>::new(&request.task, c, bb, 1)
+        })?,
     };
     doc["task"] = json!(request.task);
     doc["kind"] = json!(info.kind);
@@ -185,12 +187,12 @@ fn step_rollout<E: Env>(request: &RolloutRequest, config: &E::Config) -> Result<
     }))
 }
 
-/// A black-box rollout on the registry's form of the task
-/// ([`EpisodicTask::registered_black_box`], as [`crate::make_episodic_with`] builds it).
+/// A black-box rollout on the wrapper `build` makes from the black-box settings (the
+/// registry's form of the task, see [`crate::make_episodic_with`]).
 fn bb_rollout<E: EpisodicTask>(
     request: &RolloutRequest,
-    config: &E::Config,
     task_config: &TaskConfig,
+    build: impl FnOnce(BlackBoxConfig) -> Result<BlackBox<E>, EnvError>,
 ) -> Result<Value, EnvError> {
     if request.actions.is_some() {
         return Err(bad("a black-box task takes `params`, not `actions`"));
@@ -199,7 +201,7 @@ fn bb_rollout<E: EpisodicTask>(
         Some(b) => b.clone(),
         None => default_black_box(task_config),
     };
-    let bb = E::registered_black_box(&request.task, config, bb_config.clone(), 1)?;
+    let bb = build(bb_config.clone())?;
     let params = request
         .params
         .clone()

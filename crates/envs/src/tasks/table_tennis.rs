@@ -854,16 +854,6 @@ impl Env for TableTennis {
 }
 
 impl EpisodicTask for TableTennis {
-    /// [`black_box`]: the parameter map and rejection accounting of the configuration.
-    fn registered_black_box(
-        name: &str,
-        config: &TableTennisConfig,
-        bb: BlackBoxConfig,
-        threads: usize,
-    ) -> Result<BlackBox<TableTennis>, EnvError> {
-        black_box(name, config, bb, threads)
-    }
-
     fn traced_sim(&mut self) -> Option<&mut Sim> {
         Some(&mut self.sim)
     }
