@@ -27,6 +27,7 @@ STEPS=(
   "results|table4|--budget short --seeds 1 --methods bbrl_trpl,bbrl_ppo"
   "results|table5|--budget short --seeds 1 --methods bbrl_trpl,bbrl_ppo"
   "results|table3|--budget paper --seeds 2 --methods bbrl_trpl --tasks pick-place"
+  "results|table6|--budget short --seeds 1 --methods bbrl_trpl,bbrl_ppo"
   "results|table2|--budget short --seeds 1 --methods bbrl_trpl --tasks box_pushing_temporal_sparse,box_pushing_temporal_spatial_sparse"
   "results|table2|--budget short --seeds 1 --methods bbrl_ppo"
   "results-metaworld-2e7|table3|--configs configs/variants/metaworld-2e7 --budget paper --seeds 1 --methods bbrl_trpl --tasks pick-place"
