@@ -51,17 +51,18 @@ fn workspace_respects_the_crate_layers() {
 #[test]
 fn an_upward_dependency_is_reported_by_name() {
     let meta = json!({"packages": [
-        {"name": "movprim", "dependencies": [{"name": "envs", "kind": null}]},
+        {"name": "movprim", "dependencies": [{"name": "bbrl-envs", "kind": null}]},
         {"name": "trpl-core", "dependencies": [{"name": "movprim", "kind": "dev"}]},
-        {"name": "algos", "dependencies": [{"name": "envs", "kind": null}, {"name": "trpl-core", "kind": null}]},
-        {"name": "xtask", "dependencies": [{"name": "envs", "kind": null}]},
-        {"name": "envs", "dependencies": [{"name": "envs", "kind": "dev"}]},
+        {"name": "bbrl-algos", "dependencies": [{"name": "bbrl-envs", "kind": null}, {"name": "trpl-core", "kind": null}]},
+        {"name": "xtask", "dependencies": [{"name": "bbrl-envs", "kind": null}]},
+        {"name": "bbrl-envs", "dependencies": [{"name": "bbrl-envs", "kind": "dev"}]},
     ]});
     let violations = layering_violations(&meta);
     assert_eq!(violations.len(), 3, "{violations:#?}");
     assert!(
-        violations[0].contains("`movprim` (layer 0)") && violations[0].contains("`envs` (layer 1)")
+        violations[0].contains("`movprim` (layer 0)")
+            && violations[0].contains("`bbrl-envs` (layer 1)")
     );
     assert!(violations[1].contains("dev dependency on `movprim`"));
-    assert!(violations[2].starts_with("xtask depends on `envs`"));
+    assert!(violations[2].starts_with("xtask depends on `bbrl-envs`"));
 }

@@ -5,13 +5,15 @@ use serde_json::Value;
 pub mod modgraph;
 pub mod runs;
 
-/// The layer of each library crate: a crate may depend only on crates of a lower layer.
+/// The layer of each library crate, by package name: a crate may depend only on crates
+/// of a lower layer. The packages `bbrl-envs`, `bbrl-algos` and `bbrl-bench` hold the
+/// libraries `envs`, `algos` and `bench`.
 pub const LAYERS: &[(&str, u32)] = &[
     ("trpl-core", 0),
     ("movprim", 0),
-    ("envs", 1),
-    ("algos", 2),
-    ("bench", 3),
+    ("bbrl-envs", 1),
+    ("bbrl-algos", 2),
+    ("bbrl-bench", 3),
 ];
 
 /// The workspace root (this package lives one folder below it).
@@ -57,13 +59,13 @@ pub fn layering_violations(metadata: &Value) -> Vec<String> {
                 continue;
             };
             // A dev-dependency of a crate on itself only turns on its own test features
-            // (`algos` with `testing`); it is no edge between two crates.
+            // (`bbrl-algos` with `testing`); it is no edge between two crates.
             let on_itself = dep_name == name && kind == "dev";
             if dep_layer >= own_layer && !on_itself {
                 violations.push(format!(
                     "`{name}` (layer {own_layer}) has a {kind} dependency on `{dep_name}` (layer \
                      {dep_layer}); a crate may depend only on crates below it: trpl-core and \
-                     movprim (0) < envs (1) < algos (2) < bench (3)"
+                     movprim (0) < bbrl-envs (1) < bbrl-algos (2) < bbrl-bench (3)"
                 ));
             }
         }

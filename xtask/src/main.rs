@@ -142,7 +142,7 @@ fn reproduce(root: &Path, args: &[String]) -> Result<()> {
         "run",
         "--release",
         "--package",
-        "bench",
+        "bbrl-bench",
         "--bin",
         "bbrl",
         "--",

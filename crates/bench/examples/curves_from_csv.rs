@@ -1,7 +1,7 @@
 //! Redraws a report's learning curves from its combined `metrics.csv` alone:
 //!
 //! ```sh
-//! cargo run -p bench --example curves_from_csv -- docs/results/<name>/metrics.csv \
+//! cargo run -p bbrl-bench --example curves_from_csv -- docs/results/<name>/metrics.csv \
 //!     docs/results/<name> "Meta-World ML1"
 //! ```
 //!

@@ -9,7 +9,7 @@
 //! - `black_box/<task>/threads_<n>`: batches of black-box episodes (trajectory generation,
 //!   PD tracking, simulation) on n threads.
 //!
-//! Run with `cargo bench -p envs --bench envs -- --warm-up-time 1 --measurement-time 3`.
+//! Run with `cargo bench -p bbrl-envs --bench envs -- --warm-up-time 1 --measurement-time 3`.
 
 use std::hint::black_box;
 

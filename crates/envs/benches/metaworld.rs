@@ -9,7 +9,7 @@
 //! - `metaworld_black_box/<task>/threads_<n>`: batches of 16 black-box episodes (ProMP,
 //!   end-effector delta controller, simulation) on n threads, for Table 3's eight tasks.
 //!
-//! Run with `cargo bench -p envs --bench metaworld -- --warm-up-time 1 --measurement-time 3`
+//! Run with `cargo bench -p bbrl-envs --bench metaworld -- --warm-up-time 1 --measurement-time 3`
 //! (every registered Meta-World task; about 12 minutes).
 
 use std::hint::black_box;

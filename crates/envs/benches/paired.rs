@@ -25,7 +25,7 @@
 //! hand-reset substeps), the raw replay's does not.
 //!
 //! ```text
-//! cargo bench -p envs --bench paired -- [--pairs 10] [--batch 32] [--threads 1,2]
+//! cargo bench -p bbrl-envs --bench paired -- [--pairs 10] [--batch 32] [--threads 1,2]
 //!     [--tasks beer_pong_bb,hopper_jump_bb]
 //! ```
 //! It prints the load average and one markdown table.

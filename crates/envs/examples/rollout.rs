@@ -2,11 +2,11 @@
 //! per-step actions, observations and rewards, and the final outcome.
 //!
 //! ```text
-//! cargo run -p envs --example rollout -- --task box_pushing_dense_bb --seed 3 \
+//! cargo run -p bbrl-envs --example rollout -- --task box_pushing_dense_bb --seed 3 \
 //!     --params "[0.1, 0.0, ...35 numbers...]"
-//! cargo run -p envs --example rollout -- --task reacher5d_sparse --actions "[[0.1,0,0,0,0]]"
-//! cargo run -p envs --example rollout -- --request request.json   # or `-` for stdin
-//! cargo run -p envs --example rollout -- --list
+//! cargo run -p bbrl-envs --example rollout -- --task reacher5d_sparse --actions "[[0.1,0,0,0,0]]"
+//! cargo run -p bbrl-envs --example rollout -- --request request.json   # or `-` for stdin
+//! cargo run -p bbrl-envs --example rollout -- --list
 //! ```
 //! Without `--params`, a black-box rollout uses zero parameters (the robot holds its start
 //! posture); without `--actions`, a step-based one takes a full episode of zero actions.

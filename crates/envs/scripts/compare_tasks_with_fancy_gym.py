@@ -6,7 +6,7 @@ Needs `mujoco==3.17.0 gymnasium numpy` and the fancy_gym 0.3.0 sources (MIT) unp
 FANCY_GYM_SRC (default: the workspace's .downloads/fancy_gym_src). Only the environment
 modules are imported, with their model folders pointed at the workspace's assets.
 
-    cargo build -p envs --example rollout
+    cargo build -p bbrl-envs --example rollout
     python compare_tasks_with_fancy_gym.py [path/to/rollout]
 
 Prints, per task, the largest absolute differences of the reset observation, the

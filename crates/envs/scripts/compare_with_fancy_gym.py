@@ -1,7 +1,7 @@
 """Replays the reference rollouts of `fancy_gym_reference.py` with this crate's `rollout`
 example and prints the largest differences.
 
-    cargo build -p envs --example rollout
+    cargo build -p bbrl-envs --example rollout
     python compare_with_fancy_gym.py REF.json [path/to/rollout]
 
 The sparse box-pushing rewards are compared twice: with the default (paper-era)
