@@ -331,6 +331,22 @@ impl<E> Drop for Pooled<'_, E> {
     }
 }
 
+/// The black-box form under which the registry offers a task, to training
+/// (`make_episodic_with`) and to the debug rollout (`rollout_json`) alike: by default
+/// [`BlackBox::new`]. A task whose configuration also says how the policy's parameters
+/// map onto the primitive or how rejected episodes count overrides it (table tennis).
+pub(crate) trait RegisteredBlackBox: EpisodicTask + Sized {
+    /// Builds the registered form; the arguments are those of [`BlackBox::new`].
+    fn registered_black_box(
+        name: &str,
+        config: &Self::Config,
+        bb: BlackBoxConfig,
+        threads: usize,
+    ) -> Result<BlackBox<Self>, EnvError> {
+        BlackBox::new(name, config, bb, threads)
+    }
+}
+
 /// A task in its black-box form: the [`EpisodicBatchEnv`] the BBRL algorithms train on.
 #[derive(Debug)]
 pub struct BlackBox<E: EpisodicTask> {

@@ -26,7 +26,7 @@ use std::sync::OnceLock;
 use serde::{Deserialize, Serialize};
 
 use crate::assets;
-use crate::blackbox::{self, BlackBox, BlackBoxConfig};
+use crate::blackbox::{self, BlackBox, BlackBoxConfig, RegisteredBlackBox};
 use crate::env::Env;
 use crate::env::EpisodicTask;
 use crate::tasks::beer_pong::{BeerPong, BeerPongConfig, BeerPongForm, BeerPongPreset};
@@ -34,7 +34,7 @@ use crate::tasks::box_pushing::{BoxPushing, BoxPushingConfig, BoxPushingPreset, 
 use crate::tasks::hopper_jump::{HopperJump, HopperJumpConfig, HopperPreset, HopperReward};
 use crate::tasks::metaworld::{MetaWorld, MetaWorldConfig, MetaWorldTask};
 use crate::tasks::reacher::{Reacher, ReacherConfig, ReacherReward};
-use crate::tasks::table_tennis::{self, TableTennis, TableTennisConfig};
+use crate::tasks::table_tennis::{TableTennis, TableTennisConfig};
 use crate::vec_env::VecOf;
 use crate::{EnvError, EpisodicBatchEnv, VecEnv};
 
@@ -295,11 +295,12 @@ pub fn make_episodic(name: &str, threads: usize) -> Result<Box<dyn EpisodicBatch
 /// A black-box task with explicit task and black-box configurations.
 ///
 /// Each family's black-box form is [`BlackBox::new`] of its task, except table tennis:
-/// [`table_tennis::black_box`], which adds what its [`TableTennisConfig`] says about
-/// the policy's units of τ and the delay (`time_params`; by default normalised, a
-/// [`blackbox::ParamMap`]) and about rejected episodes (`rejected_episode_steps`
-/// interactions and the reference's metrics). [`TableTennisConfig::literal`] gives the
-/// reference's interface read literally: seconds, 0 interactions per rejection.
+/// [`table_tennis::black_box`](crate::tasks::table_tennis::black_box), which adds what
+/// its [`TableTennisConfig`] says about the policy's units of τ and the delay
+/// (`time_params`; by default normalised, a [`blackbox::ParamMap`]) and about rejected
+/// episodes (`rejected_episode_steps` interactions and the reference's metrics).
+/// [`TableTennisConfig::literal`] gives the reference's interface read literally:
+/// seconds, 0 interactions per rejection. [`crate::rollout_json`] builds the same form.
 pub fn make_episodic_with(
     name: &str,
     config: &TaskConfig,
@@ -309,14 +310,31 @@ pub fn make_episodic_with(
     entry_of_kind(name, TaskKind::BlackBox)?;
     check_family(name, config)?;
     Ok(match config {
-        TaskConfig::BoxPushing(c) => Box::new(BlackBox::<BoxPushing>::new(name, c, bb, threads)?),
-        TaskConfig::Reacher(c) => Box::new(BlackBox::<Reacher>::new(name, c, bb, threads)?),
-        TaskConfig::HopperJump(c) => Box::new(BlackBox::<HopperJump>::new(name, c, bb, threads)?),
-        TaskConfig::BeerPong(c) => Box::new(BlackBox::<BeerPong>::new(name, c, bb, threads)?),
-        TaskConfig::TableTennis(c) => Box::new(table_tennis::black_box(name, c, bb, threads)?),
-        TaskConfig::MetaWorld(c) => Box::new(BlackBox::<MetaWorld>::new(name, c, bb, threads)?),
+        TaskConfig::BoxPushing(c) => Box::new(registered::<BoxPushing>(name, c, bb, threads)?),
+        TaskConfig::Reacher(c) => Box::new(registered::<Reacher>(name, c, bb, threads)?),
+        TaskConfig::HopperJump(c) => Box::new(registered::<HopperJump>(name, c, bb, threads)?),
+        TaskConfig::BeerPong(c) => Box::new(registered::<BeerPong>(name, c, bb, threads)?),
+        TaskConfig::TableTennis(c) => Box::new(registered::<TableTennis>(name, c, bb, threads)?),
+        TaskConfig::MetaWorld(c) => Box::new(registered::<MetaWorld>(name, c, bb, threads)?),
     })
 }
+
+fn registered<E: RegisteredBlackBox>(
+    name: &str,
+    config: &E::Config,
+    bb: BlackBoxConfig,
+    threads: usize,
+) -> Result<BlackBox<E>, EnvError> {
+    E::registered_black_box(name, config, bb, threads)
+}
+
+// Every family but table tennis (which overrides it in its module) is offered as
+// `BlackBox::new` of its task.
+impl RegisteredBlackBox for BoxPushing {}
+impl RegisteredBlackBox for Reacher {}
+impl RegisteredBlackBox for HopperJump {}
+impl RegisteredBlackBox for BeerPong {}
+impl RegisteredBlackBox for MetaWorld {}
 
 /// The paper's black-box settings (primitive, PD gains, grid) of a task configuration.
 pub fn default_black_box(config: &TaskConfig) -> BlackBoxConfig {

@@ -16,8 +16,8 @@
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value, json};
 
-use crate::blackbox::{BlackBox, BlackBoxConfig, EpisodeRecord};
-use crate::env::{Env, EpisodicTask, StepInfo};
+use crate::blackbox::{BlackBoxConfig, EpisodeRecord, RegisteredBlackBox};
+use crate::env::{Env, StepInfo};
 use crate::registry::{TaskConfig, TaskKind, default_black_box, default_config, task_info};
 use crate::rng::context_rng;
 use crate::tasks::beer_pong::BeerPong;
@@ -25,7 +25,7 @@ use crate::tasks::box_pushing::BoxPushing;
 use crate::tasks::hopper_jump::HopperJump;
 use crate::tasks::metaworld::MetaWorld;
 use crate::tasks::reacher::Reacher;
-use crate::tasks::table_tennis::{self, TableTennis};
+use crate::tasks::table_tennis::TableTennis;
 use crate::{EnvError, EpisodeJob, EpisodeOutcome, Metric};
 
 /// What to roll out.
@@ -86,30 +86,28 @@ pub fn rollout_json(request: &RolloutRequest) -> Result<Value, EnvError> {
     let mut doc = match (info.kind, &config) {
         (TaskKind::StepBased, TaskConfig::BoxPushing(c)) => step_rollout::<BoxPushing>(request, c)?,
         (TaskKind::StepBased, TaskConfig::Reacher(c)) => step_rollout::<Reacher>(request, c)?,
-        (TaskKind::BlackBox, TaskConfig::BoxPushing(c)) => bb_rollout(request, &config, |bb| {
-            BlackBox::<BoxPushing>::new(&request.task, c, bb, 1)
-        })?,
-        (TaskKind::BlackBox, TaskConfig::Reacher(c)) => bb_rollout(request, &config, |bb| {
-            BlackBox::<Reacher>::new(&request.task, c, bb, 1)
-        })?,
         (TaskKind::StepBased, TaskConfig::HopperJump(c)) => step_rollout::<HopperJump>(request, c)?,
-        (TaskKind::BlackBox, TaskConfig::HopperJump(c)) => bb_rollout(request, &config, |bb| {
-            BlackBox::<HopperJump>::new(&request.task, c, bb, 1)
-        })?,
         (TaskKind::StepBased, TaskConfig::BeerPong(c)) => step_rollout::<BeerPong>(request, c)?,
-        (TaskKind::BlackBox, TaskConfig::BeerPong(c)) => bb_rollout(request, &config, |bb| {
-            BlackBox::<BeerPong>::new(&request.task, c, bb, 1)
-        })?,
         (TaskKind::StepBased, TaskConfig::TableTennis(c)) => {
             step_rollout::<TableTennis>(request, c)?
         }
-        (TaskKind::BlackBox, TaskConfig::TableTennis(c)) => bb_rollout(request, &config, |bb| {
-            table_tennis::black_box(&request.task, c, bb, 1)
-        })?,
         (TaskKind::StepBased, TaskConfig::MetaWorld(c)) => step_rollout::<MetaWorld>(request, c)?,
-        (TaskKind::BlackBox, TaskConfig::MetaWorld(c)) => bb_rollout(request, &config, |bb| {
-            BlackBox::<MetaWorld>::new(&request.task, c, bb, 1)
-        })?,
+        (TaskKind::BlackBox, TaskConfig::BoxPushing(c)) => {
+            bb_rollout::<BoxPushing>(request, &config, c)?
+        }
+        (TaskKind::BlackBox, TaskConfig::Reacher(c)) => bb_rollout::<Reacher>(request, &config, c)?,
+        (TaskKind::BlackBox, TaskConfig::HopperJump(c)) => {
+            bb_rollout::<HopperJump>(request, &config, c)?
+        }
+        (TaskKind::BlackBox, TaskConfig::BeerPong(c)) => {
+            bb_rollout::<BeerPong>(request, &config, c)?
+        }
+        (TaskKind::BlackBox, TaskConfig::TableTennis(c)) => {
+            bb_rollout::<TableTennis>(request, &config, c)?
+        }
+        (TaskKind::BlackBox, TaskConfig::MetaWorld(c)) => {
+            bb_rollout::<MetaWorld>(request, &config, c)?
+        }
     };
     doc["task"] = json!(request.task);
     doc["kind"] = json!(info.kind);
@@ -187,12 +185,12 @@ fn step_rollout<E: Env>(request: &RolloutRequest, config: &E::Config) -> Result<
     }))
 }
 
-/// A black-box rollout on the wrapper `build` makes from the black-box settings (the
-/// registry's form of the task, see [`crate::make_episodic_with`]).
-fn bb_rollout<E: EpisodicTask>(
+/// One episode of the task's registered black-box form, the one training runs (see
+/// [`crate::make_episodic_with`]), built from the request's black-box settings.
+fn bb_rollout<E: RegisteredBlackBox>(
     request: &RolloutRequest,
     task_config: &TaskConfig,
-    build: impl FnOnce(BlackBoxConfig) -> Result<BlackBox<E>, EnvError>,
+    config: &E::Config,
 ) -> Result<Value, EnvError> {
     if request.actions.is_some() {
         return Err(bad("a black-box task takes `params`, not `actions`"));
@@ -201,7 +199,7 @@ fn bb_rollout<E: EpisodicTask>(
         Some(b) => b.clone(),
         None => default_black_box(task_config),
     };
-    let bb = build(bb_config.clone())?;
+    let bb = E::registered_black_box(&request.task, config, bb_config.clone(), 1)?;
     let params = request
         .params
         .clone()

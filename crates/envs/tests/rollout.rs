@@ -79,6 +79,83 @@ fn a_black_box_rollout_matches_the_batch_episode() {
     assert_eq!(doc["trajectory"]["times"][0], 0.02);
 }
 
+/// Every family's debug rollout runs the form training runs: the same outcome as the
+/// registry's environment for the same job, rejected episodes included (table tennis maps
+/// normalised times and counts 350 interactions per rejection; the raw wrapper would not).
+#[test]
+fn the_rollout_runs_the_registered_black_box_form_of_every_family() {
+    let tasks = [
+        "box_pushing_dense_bb",
+        "reacher5d_dense_bb",
+        "hopper_jump_bb",
+        "beer_pong_bb",
+        "table_tennis_4d_bb",
+        "metaworld_reach_bb",
+    ];
+    let (mut table_tennis_rejected, mut table_tennis_valid) = (0, 0);
+    for task in tasks {
+        let Ok(env) = envs::make_episodic(task, 1) else {
+            panic!("`{task}` is not a registered black-box task");
+        };
+        for seed in 0..4u64 {
+            // Small to large draws: the large ones leave table tennis' time bounds.
+            let scale = [0.3, 1.0, 3.0, 5.0][seed as usize];
+            let params: Vec<f64> = (0..env.num_params())
+                .map(|i| scale * wave(i, seed as usize + 1))
+                .collect();
+            let req = RolloutRequest {
+                task: task.into(),
+                seed,
+                params: Some(params.clone()),
+                ..RolloutRequest::default()
+            };
+            let doc = rollout_json(&req).unwrap_or_else(|e| panic!("{task}: {e}"));
+            let context = env.sample_contexts(&[seed]).unwrap().remove(0);
+            let out = env
+                .run_episodes(&[EpisodeJob {
+                    seed,
+                    context,
+                    params,
+                }])
+                .unwrap()
+                .remove(0);
+            let fin = &doc["final"];
+            assert_eq!(
+                fin["return"].as_f64().unwrap(),
+                out.ret,
+                "{task} seed {seed}"
+            );
+            assert_eq!(
+                fin["steps"].as_u64().unwrap(),
+                out.steps as u64,
+                "{task} seed {seed}"
+            );
+            assert_eq!(
+                fin["invalid"].as_bool().unwrap(),
+                out.invalid,
+                "{task} seed {seed}"
+            );
+            assert_eq!(
+                fin["success"].as_bool().unwrap(),
+                out.success,
+                "{task} seed {seed}"
+            );
+            if task.starts_with("table_tennis") {
+                if out.invalid {
+                    table_tennis_rejected += 1;
+                    // A rejection counts the configured horizon, not zero interactions.
+                    assert_eq!(out.steps, 350, "{task} seed {seed}");
+                } else {
+                    table_tennis_valid += 1;
+                }
+            }
+        }
+    }
+    // The draws exercise both paths of table tennis.
+    assert!(table_tennis_rejected > 0, "no rejected table-tennis draw");
+    assert!(table_tennis_valid > 0, "no valid table-tennis draw");
+}
+
 #[test]
 fn malformed_requests_are_errors() {
     let too_many = RolloutRequest {

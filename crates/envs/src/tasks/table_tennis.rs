@@ -38,7 +38,9 @@ use movprim::{MovementPrimitive, MpCommon, MpConfig, ProMpConfig};
 
 use crate::api::StepSpec;
 use crate::assets::model_files;
-use crate::blackbox::{BlackBox, BlackBoxConfig, DesiredVelocity, ParamMap, Rejection, TimeGrid};
+use crate::blackbox::{
+    BlackBox, BlackBoxConfig, DesiredVelocity, ParamMap, RegisteredBlackBox, Rejection, TimeGrid,
+};
 use crate::env::{
     Env, EpisodicTask, PdGains, Step, StepInfo, TrajectoryCheck, check_finite, check_len,
 };
@@ -324,6 +326,17 @@ pub fn black_box(
     match map {
         Some(map) => b.with_param_map(map),
         None => Ok(b),
+    }
+}
+
+impl RegisteredBlackBox for TableTennis {
+    fn registered_black_box(
+        name: &str,
+        config: &TableTennisConfig,
+        bb: BlackBoxConfig,
+        threads: usize,
+    ) -> Result<BlackBox<TableTennis>, EnvError> {
+        black_box(name, config, bb, threads)
     }
 }
 
