@@ -47,6 +47,60 @@ pub struct Claim {
     pub check: Check,
 }
 
+/// One of the paper's own measures of a task beside success and return, read from a
+/// run's final evaluation (`done.json`'s `final_metrics`: the means over the deterministic
+/// mean policy's evaluation episodes).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TaskMeasure {
+    /// The metric's key in `final_metrics`.
+    pub key: &'static str,
+    /// Its name in report text, with its unit.
+    pub name: &'static str,
+    /// Decimals printed.
+    pub digits: usize,
+}
+
+/// The paper's own measures of `table` beside success and return: what its figures or
+/// text report for the task (empty where success and return are all it reports).
+pub fn table_measures(table: u8) -> &'static [TaskMeasure] {
+    const fn m(key: &'static str, name: &'static str, digits: usize) -> TaskMeasure {
+        TaskMeasure { key, name, digits }
+    }
+    match table {
+        1 => &[m(
+            "task/tip_goal_dist",
+            "final fingertip–goal distance [m]",
+            4,
+        )],
+        2 => &[
+            m("task/box_goal_pos_dist", "final box–goal distance [m]", 3),
+            m("task/box_goal_rot_dist", "final box–goal rotation [rad]", 3),
+        ],
+        4 => &[
+            m("task/max_height", "maximum height [m]", 3),
+            m(
+                "task/contact_dist",
+                "landing–goal distance [m] (5 without a landing)",
+                3,
+            ),
+        ],
+        5 => &[
+            m("task/ball_in_cup", "ball in the cup at the end", 3),
+            m(
+                "task/min_ball_cup_top_dist",
+                "closest ball–cup distance [m]",
+                3,
+            ),
+        ],
+        6 => &[
+            m("task/hit_ball", "hit rate", 3),
+            m("task/ball_returned", "returned onto the table", 3),
+            m("task/land_dist_error", "landing–goal distance [m]", 3),
+        ],
+        _ => &[],
+    }
+}
+
 /// The checkable claims of `table` (empty where the paper shows curves only).
 pub fn table_claims(table: u8) -> &'static [Claim] {
     use Check::*;

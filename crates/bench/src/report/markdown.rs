@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use super::data::{ReportInput, RunState, labels_in_order};
 use super::summary::{RowSummary, TableSummary, judge, sci, seeds_text};
-use crate::claims::{Measure, table_claims};
+use crate::claims::{Measure, table_claims, table_measures};
 use crate::config::BudgetLevel;
 use crate::plot::CURVE_BINS;
 use crate::stats::{BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, MIN_SEEDS_FOR_IMPROVEMENT, RowStats};
@@ -155,6 +155,8 @@ pub(super) fn report_markdown_with(input: &ReportInput<'_>, summary: &TableSumma
             }
         }
     }
+
+    write_task_measures(&mut md, input);
 
     // Curves.
     let _ = writeln!(md, "\n## Learning curves\n");
@@ -362,4 +364,61 @@ pub(super) fn report_markdown_with(input: &ReportInput<'_>, summary: &TableSumma
          --logdir` on the results folder)."
     );
     md
+}
+
+/// The table's own measures (hopper height, table-tennis hit rate, ...) per row: IQM over
+/// the finished seeds with its bootstrap interval, then each seed's value.
+fn write_task_measures(md: &mut String, input: &ReportInput<'_>) {
+    let measures = table_measures(input.table);
+    if measures.is_empty() {
+        return;
+    }
+    let runs = input.runs;
+    let _ = writeln!(md, "\n## The paper's measures\n");
+    let _ = writeln!(
+        md,
+        "The measures the paper reports for this task besides success and return, from the \
+         final evaluation of the deterministic mean policy (`final_metrics` in each run's \
+         `done.json`, means over its evaluation episodes): IQM over the finished seeds [95 % \
+         bootstrap interval, {BOOTSTRAP_RESAMPLES} resamples], then each seed's value in \
+         seed order. \"–\": no finished run records the measure.\n"
+    );
+    let mut head = String::from("| task variant | method |");
+    let mut rule = String::from("| --- | --- |");
+    for m in measures {
+        let _ = write!(head, " {} |", m.name);
+        rule.push_str(" --- |");
+    }
+    let _ = writeln!(md, "{head} seeds |\n{rule} --- |");
+    for label in labels_in_order(runs) {
+        for method in super::data::methods_in_order(runs) {
+            let mut cell: Vec<&RunState> = runs
+                .iter()
+                .filter(|r| r.spec.label == label && r.spec.method == method)
+                .filter(|r| r.summary.is_some())
+                .collect();
+            if cell.is_empty() {
+                continue;
+            }
+            cell.sort_by_key(|r| r.spec.seed);
+            let _ = write!(md, "| {label} | {} |", method.display_name());
+            for m in measures {
+                let values: Vec<f64> = cell
+                    .iter()
+                    .filter_map(|r| r.summary.as_ref()?.final_metrics.get(m.key).copied())
+                    .collect();
+                let text = match RowStats::of(&values) {
+                    None => "–".to_string(),
+                    Some(stats) if values.len() == 1 => stats.iqm_cell(m.digits),
+                    Some(stats) => {
+                        let each: Vec<String> =
+                            values.iter().map(|v| format!("{v:.*}", m.digits)).collect();
+                        format!("{} ({})", stats.iqm_cell(m.digits), each.join(", "))
+                    }
+                };
+                let _ = write!(md, " {text} |");
+            }
+            let _ = writeln!(md, " {} |", seeds_text(cell.len()));
+        }
+    }
 }

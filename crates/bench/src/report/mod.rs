@@ -71,6 +71,7 @@ mod tests {
     use crate::plot::{Layout, Rect, curve_figure};
     use crate::rundir::{DONE_JSON, MetricRecord, RunSpec, RunSummary};
     use crate::rundir::{RUN_JSON, write_json, write_metrics};
+    use crate::stats::RowStats;
 
     fn spec(label: &str, method: Method, seed: u64) -> RunSpec {
         RunSpec {
@@ -316,6 +317,75 @@ mod tests {
         let last = dense_trpl.points.last().unwrap();
         assert!((last.0 - 2985.0).abs() < 1e-9 && (last.1 - 0.6).abs() < 1e-12);
         assert!(last.2 >= 0.5 && last.3 <= 0.7 && last.2 < last.3);
+        std::fs::remove_dir_all(&results).unwrap();
+    }
+
+    #[test]
+    fn the_paper_measures_of_a_table_come_from_the_final_evaluation() {
+        let results =
+            std::env::temp_dir().join(format!("bench-report-measures-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&results);
+        let mut specs = Vec::new();
+        for seed in 0..3 {
+            let mut s = spec("4d", Method::BbrlTrpl, seed);
+            s.table = 6;
+            specs.push(s);
+        }
+        let mut ppo = spec("4d", Method::BbrlPpo, 0);
+        ppo.table = 6;
+        specs.push(ppo);
+        let hits = [0.9, 0.2, 0.4, 0.05];
+        for (s, hit) in specs.iter().zip(hits) {
+            fake_run(&results, s, 0.0, true);
+            let mut final_metrics = BTreeMap::new();
+            final_metrics.insert("task/hit_ball".to_string(), hit);
+            // Only BBRL-PPO's run records the landing distance.
+            if s.method == Method::BbrlPpo {
+                final_metrics.insert("task/land_dist_error".to_string(), 1.25);
+            }
+            let summary = RunSummary {
+                iterations: 3,
+                interactions: 3000,
+                final_success_rate: 0.0,
+                final_return: 0.1,
+                eval_episodes: 10,
+                final_metrics,
+                wall_time_s: 2.0,
+            };
+            write_json(&rundir::run_dir(&results, s).join(DONE_JSON), &summary).unwrap();
+        }
+        let states = read_all(&results, &specs);
+        let text =
+            write_report(&results.join("table6"), &input(6, "table tennis", &states)).unwrap();
+        assert!(
+            text.contains("| task variant | method | hit rate | returned onto the table | landing–goal distance [m] | seeds |"),
+            "{text}"
+        );
+        // Three seeds: the IQM with its interval, then the seeds' values in seed order.
+        let stats = RowStats::of(&[0.9, 0.2, 0.4]).unwrap();
+        let trpl = format!(
+            "| 4d | BBRL-TRPL | {} (0.900, 0.200, 0.400) | – | – | 3 seeds |",
+            stats.iqm_cell(3)
+        );
+        assert!(text.contains(&trpl), "{trpl}\n{text}");
+        assert!(stats.iqm.lo <= stats.iqm.point && stats.iqm.point <= stats.iqm.hi);
+        // One seed: the value alone.
+        assert!(
+            text.contains("| 4d | BBRL-PPO | 0.050 | – | 1.250 | 1 seed |"),
+            "{text}"
+        );
+        // The section sits between the results and the curves.
+        let at = |needle: &str| text.find(needle).unwrap();
+        assert!(at("## Results") < at("## The paper's measures"));
+        assert!(at("## The paper's measures") < at("## Learning curves"));
+        // Meta-World's measure is its success flag, already in the results table.
+        let mut mw = spec("reach", Method::BbrlTrpl, 0);
+        mw.table = 3;
+        fake_run(&results, &mw, 1.0, true);
+        let mw_states = read_all(&results, &[mw]);
+        let text =
+            write_report(&results.join("table3"), &input(3, "Meta-World", &mw_states)).unwrap();
+        assert!(!text.contains("## The paper's measures"), "{text}");
         std::fs::remove_dir_all(&results).unwrap();
     }
 
