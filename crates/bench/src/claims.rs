@@ -66,37 +66,42 @@ pub fn table_measures(table: u8) -> &'static [TaskMeasure] {
     const fn m(key: &'static str, name: &'static str, digits: usize) -> TaskMeasure {
         TaskMeasure { key, name, digits }
     }
+    const REACHER: &[TaskMeasure] = &[m(
+        "task/tip_goal_dist",
+        "final fingertip–goal distance [m]",
+        4,
+    )];
+    const BOX_PUSHING: &[TaskMeasure] = &[
+        m("task/box_goal_pos_dist", "final box–goal distance [m]", 3),
+        m("task/box_goal_rot_dist", "final box–goal rotation [rad]", 3),
+    ];
+    const HOPPER_JUMP: &[TaskMeasure] = &[
+        m("task/max_height", "maximum height [m]", 3),
+        m(
+            "task/contact_dist",
+            "landing–goal distance [m] (5 without a landing)",
+            3,
+        ),
+    ];
+    const BEER_PONG: &[TaskMeasure] = &[
+        m("task/ball_in_cup", "ball in the cup at the end", 3),
+        m(
+            "task/min_ball_cup_top_dist",
+            "closest ball–cup distance [m]",
+            3,
+        ),
+    ];
+    const TABLE_TENNIS: &[TaskMeasure] = &[
+        m("task/hit_ball", "hit rate", 3),
+        m("task/ball_returned", "returned onto the table", 3),
+        m("task/land_dist_error", "landing–goal distance [m]", 3),
+    ];
     match table {
-        1 => &[m(
-            "task/tip_goal_dist",
-            "final fingertip–goal distance [m]",
-            4,
-        )],
-        2 => &[
-            m("task/box_goal_pos_dist", "final box–goal distance [m]", 3),
-            m("task/box_goal_rot_dist", "final box–goal rotation [rad]", 3),
-        ],
-        4 => &[
-            m("task/max_height", "maximum height [m]", 3),
-            m(
-                "task/contact_dist",
-                "landing–goal distance [m] (5 without a landing)",
-                3,
-            ),
-        ],
-        5 => &[
-            m("task/ball_in_cup", "ball in the cup at the end", 3),
-            m(
-                "task/min_ball_cup_top_dist",
-                "closest ball–cup distance [m]",
-                3,
-            ),
-        ],
-        6 => &[
-            m("task/hit_ball", "hit rate", 3),
-            m("task/ball_returned", "returned onto the table", 3),
-            m("task/land_dist_error", "landing–goal distance [m]", 3),
-        ],
+        1 => REACHER,
+        2 => BOX_PUSHING,
+        4 => HOPPER_JUMP,
+        5 => BEER_PONG,
+        6 => TABLE_TENNIS,
         _ => &[],
     }
 }
