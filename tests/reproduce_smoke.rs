@@ -107,10 +107,26 @@ fn smoke_reproduction_survives_a_kill_and_reports_twelve_rows() {
 
     let table = results.join("table2");
     let report = std::fs::read_to_string(table.join("report.md")).unwrap();
-    for label in ["dense", "temporal sparse", "temporal-spatial sparse"] {
-        for method in ["PPO", "NDP", "BBRL-PPO", "BBRL-TRPL"] {
-            let row = format!("| {label} | {method} |");
-            assert_eq!(report.matches(&row).count(), 1, "row `{row}` in:\n{report}");
+    // One row per reward × method in the results table, and again in the table of the
+    // paper's own measures (box–goal distances).
+    let section = |heading: &str| -> &str {
+        let after = report
+            .split(heading)
+            .nth(1)
+            .unwrap_or_else(|| panic!("no `{heading}` in:\n{report}"));
+        after.split("\n## ").next().unwrap()
+    };
+    for heading in ["## Results", "## The paper's measures"] {
+        let part = section(heading);
+        for label in ["dense", "temporal sparse", "temporal-spatial sparse"] {
+            for method in ["PPO", "NDP", "BBRL-PPO", "BBRL-TRPL"] {
+                let row = format!("| {label} | {method} |");
+                assert_eq!(
+                    part.matches(&row).count(),
+                    1,
+                    "row `{row}` under {heading} in:\n{report}"
+                );
+            }
         }
     }
     assert!(
