@@ -29,16 +29,19 @@ STEPS=(
   "results|table3|--budget paper --seeds 2 --methods bbrl_trpl --tasks pick-place"
   "results|table6|--budget short --seeds 1 --methods bbrl_trpl,bbrl_ppo"
   "results|table2|--budget short --seeds 1 --methods bbrl_trpl --tasks box_pushing_temporal_sparse"
-  "results|table6|--budget paper --seeds 1 --methods bbrl_trpl,bbrl_ppo"
+  "results-paper|table6|--budget paper --seeds 1 --methods bbrl_trpl,bbrl_ppo"
+  # Paper-budget runs of tables 4-6 go to their own results folder: a run directory does
+  # not name its budget, so `reproduce --budget paper` would count the short runs above,
+  # in `results`, as finished (see the campaign log).
   # From here on: one long run (box pushing, about 1.8 h) first in a working block, then
   # short ones (beer pong and table tennis, 12-20 min each); see the campaign log.
   "results|table2|--budget short --seeds 1 --methods bbrl_trpl --tasks box_pushing_temporal_spatial_sparse"
-  "results|table5|--budget paper --seeds 1 --methods bbrl_trpl,bbrl_ppo"
-  "results|table6|--budget paper --seeds 3 --methods bbrl_trpl,bbrl_ppo"
+  "results-paper|table5|--budget paper --seeds 1 --methods bbrl_trpl,bbrl_ppo"
+  "results-paper|table6|--budget paper --seeds 3 --methods bbrl_trpl,bbrl_ppo"
   "results|table2|--budget short --seeds 1 --methods bbrl_ppo --tasks box_pushing_dense"
-  "results|table5|--budget paper --seeds 3 --methods bbrl_trpl,bbrl_ppo"
+  "results-paper|table5|--budget paper --seeds 3 --methods bbrl_trpl,bbrl_ppo"
   "results|table2|--budget short --seeds 1 --methods bbrl_ppo --tasks box_pushing_temporal_sparse"
-  "results|table4|--budget paper --seeds 1 --methods bbrl_trpl,bbrl_ppo"
+  "results-paper|table4|--budget paper --seeds 1 --methods bbrl_trpl,bbrl_ppo"
   "results|table2|--budget short --seeds 1 --methods bbrl_ppo --tasks box_pushing_temporal_spatial_sparse"
   "results-metaworld-2e7|table3|--configs configs/variants/metaworld-2e7 --budget paper --seeds 1 --methods bbrl_trpl --tasks pick-place"
   "results|table3|--budget paper --seeds 3 --methods bbrl_trpl --tasks pick-place"
