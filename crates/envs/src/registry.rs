@@ -26,7 +26,7 @@ use std::sync::OnceLock;
 use serde::{Deserialize, Serialize};
 
 use crate::assets;
-use crate::blackbox::{self, BlackBox, BlackBoxConfig, RegisteredBlackBox};
+use crate::blackbox::{self, BlackBoxConfig, RegisteredBlackBox};
 use crate::env::Env;
 use crate::env::EpisodicTask;
 use crate::tasks::beer_pong::{BeerPong, BeerPongConfig, BeerPongForm, BeerPongPreset};
@@ -294,7 +294,8 @@ pub fn make_episodic(name: &str, threads: usize) -> Result<Box<dyn EpisodicBatch
 
 /// A black-box task with explicit task and black-box configurations.
 ///
-/// Each family's black-box form is [`BlackBox::new`] of its task, except table tennis:
+/// Each family's black-box form is [`BlackBox::new`](blackbox::BlackBox::new) of its
+/// task, except table tennis:
 /// [`table_tennis::black_box`](crate::tasks::table_tennis::black_box), which adds what
 /// its [`TableTennisConfig`] says about the policy's units of τ and the delay
 /// (`time_params`; by default normalised, a [`blackbox::ParamMap`]) and about rejected
@@ -310,22 +311,21 @@ pub fn make_episodic_with(
     entry_of_kind(name, TaskKind::BlackBox)?;
     check_family(name, config)?;
     Ok(match config {
-        TaskConfig::BoxPushing(c) => Box::new(registered::<BoxPushing>(name, c, bb, threads)?),
-        TaskConfig::Reacher(c) => Box::new(registered::<Reacher>(name, c, bb, threads)?),
-        TaskConfig::HopperJump(c) => Box::new(registered::<HopperJump>(name, c, bb, threads)?),
-        TaskConfig::BeerPong(c) => Box::new(registered::<BeerPong>(name, c, bb, threads)?),
-        TaskConfig::TableTennis(c) => Box::new(registered::<TableTennis>(name, c, bb, threads)?),
-        TaskConfig::MetaWorld(c) => Box::new(registered::<MetaWorld>(name, c, bb, threads)?),
+        TaskConfig::BoxPushing(c) => {
+            Box::new(BoxPushing::registered_black_box(name, c, bb, threads)?)
+        }
+        TaskConfig::Reacher(c) => Box::new(Reacher::registered_black_box(name, c, bb, threads)?),
+        TaskConfig::HopperJump(c) => {
+            Box::new(HopperJump::registered_black_box(name, c, bb, threads)?)
+        }
+        TaskConfig::BeerPong(c) => Box::new(BeerPong::registered_black_box(name, c, bb, threads)?),
+        TaskConfig::TableTennis(c) => {
+            Box::new(TableTennis::registered_black_box(name, c, bb, threads)?)
+        }
+        TaskConfig::MetaWorld(c) => {
+            Box::new(MetaWorld::registered_black_box(name, c, bb, threads)?)
+        }
     })
-}
-
-fn registered<E: RegisteredBlackBox>(
-    name: &str,
-    config: &E::Config,
-    bb: BlackBoxConfig,
-    threads: usize,
-) -> Result<BlackBox<E>, EnvError> {
-    E::registered_black_box(name, config, bb, threads)
 }
 
 // Every family but table tennis (which overrides it in its module) is offered as

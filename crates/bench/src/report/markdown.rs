@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use super::data::{ReportInput, RunState, labels_in_order};
+use super::data::{ReportInput, RunState, labels_in_order, methods_in_order};
 use super::summary::{RowSummary, TableSummary, judge, sci, seeds_text};
 use crate::claims::{Measure, table_claims, table_measures};
 use crate::config::BudgetLevel;
@@ -391,7 +391,7 @@ fn write_task_measures(md: &mut String, input: &ReportInput<'_>) {
     }
     let _ = writeln!(md, "{head} seeds |\n{rule} --- |");
     for label in labels_in_order(runs) {
-        for method in super::data::methods_in_order(runs) {
+        for method in methods_in_order(runs) {
             let mut cell: Vec<&RunState> = runs
                 .iter()
                 .filter(|r| r.spec.label == label && r.spec.method == method)
@@ -403,16 +403,20 @@ fn write_task_measures(md: &mut String, input: &ReportInput<'_>) {
             cell.sort_by_key(|r| r.spec.seed);
             let _ = write!(md, "| {label} | {} |", method.display_name());
             for m in measures {
-                let values: Vec<f64> = cell
+                // One entry per finished seed, in seed order ("–" where a run lacks it).
+                let per_seed: Vec<Option<f64>> = cell
                     .iter()
-                    .filter_map(|r| r.summary.as_ref()?.final_metrics.get(m.key).copied())
+                    .map(|r| r.summary.as_ref()?.final_metrics.get(m.key).copied())
                     .collect();
+                let values: Vec<f64> = per_seed.iter().flatten().copied().collect();
                 let text = match RowStats::of(&values) {
                     None => "–".to_string(),
-                    Some(stats) if values.len() == 1 => stats.iqm_cell(m.digits),
+                    Some(stats) if per_seed.len() == 1 => stats.iqm_cell(m.digits),
                     Some(stats) => {
-                        let each: Vec<String> =
-                            values.iter().map(|v| format!("{v:.*}", m.digits)).collect();
+                        let each: Vec<String> = per_seed
+                            .iter()
+                            .map(|v| v.map_or("–".into(), |v| format!("{v:.*}", m.digits)))
+                            .collect();
                         format!("{} ({})", stats.iqm_cell(m.digits), each.join(", "))
                     }
                 };
