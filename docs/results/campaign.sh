@@ -33,13 +33,15 @@ STEPS=(
   # Paper-budget runs of tables 4-6 go to their own results folder: a run directory does
   # not name its budget, so `reproduce --budget paper` would count the short runs above,
   # in `results`, as finished (see the campaign log).
-  # From here on: one long run (box pushing, about 1.8 h) first in a working block, then
-  # short ones (beer pong and table tennis, 12-20 min each); see the campaign log.
-  "results|table2|--budget short --seeds 1 --methods bbrl_trpl --tasks box_pushing_temporal_spatial_sparse"
+  # From here on: the short paper-budget runs of tables 5 and 6 (15-30 min each, each
+  # committed when it finishes) come before the long box-pushing runs (about 2 h each,
+  # kept only if they finish inside the working block); see the campaign log.
+  "results-trpl-bounds-x10|table6|--configs configs/variants/trpl-bounds-x10 --budget paper --seeds 1 --methods bbrl_trpl"
   "results-paper|table5|--budget paper --seeds 1 --methods bbrl_trpl,bbrl_ppo"
   "results-paper|table6|--budget paper --seeds 3 --methods bbrl_trpl,bbrl_ppo"
-  "results|table2|--budget short --seeds 1 --methods bbrl_ppo --tasks box_pushing_dense"
   "results-paper|table5|--budget paper --seeds 3 --methods bbrl_trpl,bbrl_ppo"
+  "results|table2|--budget short --seeds 1 --methods bbrl_trpl --tasks box_pushing_temporal_spatial_sparse"
+  "results|table2|--budget short --seeds 1 --methods bbrl_ppo --tasks box_pushing_dense"
   "results|table2|--budget short --seeds 1 --methods bbrl_ppo --tasks box_pushing_temporal_sparse"
   "results-paper|table4|--budget paper --seeds 1 --methods bbrl_trpl,bbrl_ppo"
   "results|table2|--budget short --seeds 1 --methods bbrl_ppo --tasks box_pushing_temporal_spatial_sparse"
