@@ -115,23 +115,40 @@ fn unknown_fields_and_bad_values_are_rejected() {
     assert!(ExperimentConfig::parse(&missing).is_err());
 }
 
+/// Checks that the variant folder `folder` holds exactly `methods`' files of `table`,
+/// each the table's default file with `row` applied to it and its own title: a variant
+/// changes only the rows it is about.
+fn assert_variant_changes_only(
+    folder: &str,
+    table: u8,
+    methods: &[Method],
+    row: &dyn Fn(&mut ExperimentConfig),
+) {
+    let configs = table_configs(&workspace_root().join(folder), table).unwrap();
+    let found: Vec<Method> = configs.iter().map(|(_, c)| c.method).collect();
+    assert_eq!(found, methods, "{folder}");
+    for (path, config) in configs {
+        let mut base = load(table, config.method.slug());
+        assert_ne!(base, config, "{}", path.display());
+        row(&mut base);
+        base.title = config.title.clone();
+        assert_eq!(base, config, "{}", path.display());
+    }
+}
+
 /// Table 3's black-box columns default to weight scale 10 (a documented deviation), and
 /// the literal-weight-scale-1 variant differs from them only in `weight_scale` (and the
 /// title); `reproduce` finds exactly those two methods in it.
 #[test]
 fn the_literal_weight_scale_variant_changes_only_the_weight_scale() {
-    let variant = workspace_root().join("configs/variants/literal-weight-scale-1");
-    let configs = table_configs(&variant, 3).unwrap();
-    let methods: Vec<Method> = configs.iter().map(|(_, c)| c.method).collect();
-    assert_eq!(methods, [Method::BbrlPpo, Method::BbrlTrpl]);
-    for (path, config) in configs {
-        let base = load(3, config.method.slug());
-        assert_eq!(base.hyper.weight_scale, Some(10.0));
-        assert_eq!(config.hyper.weight_scale, Some(1.0), "{}", path.display());
-        let mut same = config.clone();
-        same.hyper.weight_scale = base.hyper.weight_scale;
-        same.title = base.title.clone();
-        assert_eq!(same, base, "{}", path.display());
+    for method in ["bbrl_ppo", "bbrl_trpl"] {
+        assert_eq!(load(3, method).hyper.weight_scale, Some(10.0));
+    }
+    let folder = "configs/variants/literal-weight-scale-1";
+    assert_variant_changes_only(folder, 3, &[Method::BbrlPpo, Method::BbrlTrpl], &|c| {
+        c.hyper.weight_scale = Some(1.0)
+    });
+    for (_, config) in table_configs(&workspace_root().join(folder), 3).unwrap() {
         assert!(
             config.title.ends_with("literal weight scale 1"),
             "{}",
@@ -140,72 +157,86 @@ fn the_literal_weight_scale_variant_changes_only_the_weight_scale() {
     }
 }
 
+/// The weight-scale variants of tables 4 and 5: hopper jump at weight scale 10 (its
+/// default keeps the literal 1) and beer pong at the literal 1 (its default is 0.3, a
+/// documented deviation) change only the weight scale.
+#[test]
+fn the_weight_scale_variants_of_tables_4_and_5_change_only_the_weight_scale() {
+    for method in ["bbrl_ppo", "bbrl_trpl"] {
+        assert_eq!(load(4, method).hyper.weight_scale, Some(1.0));
+        assert_eq!(load(5, method).hyper.weight_scale, Some(0.3));
+    }
+    let both = [Method::BbrlPpo, Method::BbrlTrpl];
+    assert_variant_changes_only("configs/variants/weight-scale-10", 4, &both, &|c| {
+        c.hyper.weight_scale = Some(10.0)
+    });
+    assert_variant_changes_only("configs/variants/literal-weight-scale-1", 5, &both, &|c| {
+        c.hyper.weight_scale = Some(1.0)
+    });
+}
+
 /// The diagnostic variant of Table 3's BBRL-TRPL column (literal weight scale 1, initial
 /// std 10) differs from the default file only in those two rows and the title.
 #[test]
 fn the_initial_std_variant_changes_only_scale_and_std() {
-    let variant = workspace_root().join("configs/variants/weight-scale-1-initial-std-10");
-    let configs = table_configs(&variant, 3).unwrap();
-    let methods: Vec<Method> = configs.iter().map(|(_, c)| c.method).collect();
-    assert_eq!(methods, [Method::BbrlTrpl]);
-    let (path, config) = &configs[0];
-    let base = load(3, "bbrl_trpl");
-    assert_eq!(config.hyper.weight_scale, Some(1.0), "{}", path.display());
-    assert_eq!(config.hyper.initial_std, 10.0, "{}", path.display());
-    assert_eq!(base.hyper.initial_std, 1.0);
-    let mut same = config.clone();
-    same.hyper.weight_scale = base.hyper.weight_scale;
-    same.hyper.initial_std = base.hyper.initial_std;
-    same.title = base.title.clone();
-    assert_eq!(same, base, "{}", path.display());
+    assert_eq!(load(3, "bbrl_trpl").hyper.initial_std, 1.0);
+    assert_variant_changes_only(
+        "configs/variants/weight-scale-1-initial-std-10",
+        3,
+        &[Method::BbrlTrpl],
+        &|c| {
+            c.hyper.weight_scale = Some(1.0);
+            c.hyper.initial_std = 10.0;
+        },
+    );
 }
 
 /// The budget variant of Table 3's BBRL-TRPL column (2e7 interactions per task) differs
 /// from the default file only in its paper budget and the title.
 #[test]
 fn the_metaworld_budget_variant_changes_only_the_paper_budget() {
-    let variant = workspace_root().join("configs/variants/metaworld-2e7");
-    let configs = table_configs(&variant, 3).unwrap();
-    let methods: Vec<Method> = configs.iter().map(|(_, c)| c.method).collect();
-    assert_eq!(methods, [Method::BbrlTrpl]);
-    let (path, config) = &configs[0];
-    let base = load(3, "bbrl_trpl");
-    assert_eq!(base.budget.paper_interactions, 10_000_000);
-    assert_eq!(
-        config.budget.paper_interactions,
-        20_000_000,
-        "{}",
-        path.display()
+    assert_eq!(load(3, "bbrl_trpl").budget.paper_interactions, 10_000_000);
+    assert_variant_changes_only(
+        "configs/variants/metaworld-2e7",
+        3,
+        &[Method::BbrlTrpl],
+        &|c| c.budget.paper_interactions = 20_000_000,
     );
-    let mut same = config.clone();
-    same.budget.paper_interactions = base.budget.paper_interactions;
-    same.title = base.title.clone();
-    assert_eq!(same, base, "{}", path.display());
+}
+
+/// The diagnostic variant of Table 6's BBRL-TRPL column differs from the table's file
+/// only in its two trust-region bounds (ten times the table's) and the title.
+#[test]
+fn the_table6_bounds_variant_changes_only_the_two_bounds() {
+    let base = load(6, "bbrl_trpl");
+    assert_eq!(
+        (base.hyper.eps_mean, base.hyper.eps_cov),
+        (Some(0.0005), Some(5e-5))
+    );
+    assert_variant_changes_only(
+        "configs/variants/trpl-bounds-x10",
+        6,
+        &[Method::BbrlTrpl],
+        &|c| {
+            c.hyper.eps_mean = Some(0.005);
+            c.hyper.eps_cov = Some(5e-4);
+        },
+    );
 }
 
 /// The two readings of Table 2 that runs have to decide (docs/reproduce.md): each
 /// variant differs from the table's file only in its one row and the title.
 #[test]
 fn the_table2_reading_variants_change_only_their_row() {
-    let check = |folder: &str, methods: &[Method], row: &dyn Fn(&mut ExperimentConfig)| {
-        let configs = table_configs(&workspace_root().join(folder), 2).unwrap();
-        let found: Vec<Method> = configs.iter().map(|(_, c)| c.method).collect();
-        assert_eq!(found, methods, "{folder}");
-        for (path, config) in configs {
-            let mut base = load(2, config.method.slug());
-            assert_ne!(base.hyper, config.hyper, "{}", path.display());
-            row(&mut base);
-            base.title = config.title.clone();
-            assert_eq!(base, config, "{}", path.display());
-        }
-    };
-    check(
+    assert_variant_changes_only(
         "configs/variants/no-critic-clip",
+        2,
         &[Method::BbrlPpo],
         &|c| c.hyper.critic_clip = Some(0.0),
     );
-    check(
+    assert_variant_changes_only(
         "configs/variants/ppo-160000-samples",
+        2,
         &[Method::Ppo, Method::Ndp],
         &|c| c.hyper.number_samples = 160_000,
     );

@@ -52,7 +52,8 @@ pub fn summary_without_time(dir: &Path) -> Value {
 }
 
 /// Every finished run directory (holding `done.json`) below `table/runs`, by its path
-/// relative to that folder (`<task>/<method>/seed_<k>`), sorted.
+/// below the budget's folder (`<task>/<method>/seed_<k>` of `runs/<budget>/…`, the key the
+/// golden files have used since before the budget was part of the path), sorted.
 pub fn finished_runs(table: &Path) -> BTreeMap<String, PathBuf> {
     fn walk(dir: &Path, root: &Path, out: &mut BTreeMap<String, PathBuf>) {
         let Ok(entries) = std::fs::read_dir(dir) else {
@@ -64,12 +65,12 @@ pub fn finished_runs(table: &Path) -> BTreeMap<String, PathBuf> {
                 walk(&p, root, out);
             } else if p.file_name().is_some_and(|n| n == "done.json") {
                 let run = p.parent().unwrap().to_path_buf();
-                let rel = run
-                    .strip_prefix(root)
-                    .unwrap()
-                    .to_string_lossy()
-                    .into_owned();
-                out.insert(rel, run);
+                let rel = run.strip_prefix(root).unwrap();
+                let below_budget = match rel.iter().next().and_then(|c| c.to_str()) {
+                    Some("smoke" | "short" | "paper") => rel.iter().skip(1).collect(),
+                    _ => rel.to_path_buf(),
+                };
+                out.insert(below_budget.to_string_lossy().into_owned(), run);
             }
         }
     }

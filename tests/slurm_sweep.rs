@@ -283,7 +283,7 @@ impl Drop for Cluster {
 
 fn run_dir(results: &Path, task: &str, method: &str) -> PathBuf {
     results
-        .join("table2/runs")
+        .join("table2/runs/smoke")
         .join(task)
         .join(method)
         .join("seed_0")

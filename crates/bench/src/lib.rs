@@ -93,6 +93,20 @@ pub enum BenchError {
         /// Stored and new values of the first differing row.
         detail: String,
     },
+    /// A run directory holds another finished run than the one planned for it (another
+    /// budget or iteration count, typically): its results are not the planned run's.
+    #[error(
+        "{} holds another finished run than the one planned: {}; use another results \
+         folder or remove the run directory",
+        dir.display(),
+        differences.join(", ")
+    )]
+    RunMismatch {
+        /// The run directory.
+        dir: PathBuf,
+        /// What differs, field by field, as `<field> <stored> (planned: <planned>)`.
+        differences: Vec<String>,
+    },
     /// The environment layer failed.
     #[error(transparent)]
     Env(#[from] envs::EnvError),

@@ -47,7 +47,7 @@ enum Cmd {
         /// Iterations to run instead of the budget's.
         #[arg(long)]
         iterations: Option<u64>,
-        /// Run directory (default: `<results>/tableN/runs/<task>/<method>/seed_<k>`).
+        /// Run directory (default: `<results>/tableN/runs/<budget>/<task>/<method>/seed_<k>`).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Results folder for the default run directory.

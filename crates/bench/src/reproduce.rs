@@ -233,6 +233,12 @@ pub fn reproduce(opts: &ReproduceOptions, exe: &Path) -> Result<(String, usize),
     for note in &notes {
         tracing::warn!("{note}");
     }
+    // Before any run starts: a directory holding another run than the planned one (a
+    // finished short run where a paper run is planned, say) stops the reproduction here,
+    // rather than being skipped as finished or reported as the planned run.
+    for run in &runs {
+        rundir::check_spec(&rundir::locate(&opts.results, &run.spec), &run.spec)?;
+    }
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let jobs = opts.jobs.max(1);
     let threads = (cores / jobs).max(1);
@@ -308,7 +314,7 @@ pub fn report_table(opts: &ReproduceOptions, runs: &[PlannedRun]) -> Result<Stri
 pub const MATMUL_THREADS_VAR: &str = "MATMUL_NUM_THREADS";
 
 fn run_child(exe: &Path, opts: &ReproduceOptions, run: &PlannedRun, threads: usize) -> Outcome {
-    let dir = rundir::run_dir(&opts.results, &run.spec);
+    let dir = rundir::locate(&opts.results, &run.spec);
     if dir.join(DONE_JSON).is_file() {
         return Outcome::Skipped;
     }
@@ -491,5 +497,156 @@ mod table_plans {
                 Err(e) => panic!("table {table}: {e}"),
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod budgets {
+    use super::*;
+    use crate::rundir::{MetricRecord, RUN_JSON, RunSummary, legacy_run_dir, write_json};
+
+    fn options(results: &Path, budget: BudgetLevel) -> ReproduceOptions {
+        let mut o = ReproduceOptions::new(6);
+        o.configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+        o.results = results.to_path_buf();
+        o.methods = vec![Method::BbrlTrpl];
+        o.budget = budget;
+        o
+    }
+
+    fn only_spec(o: &ReproduceOptions) -> RunSpec {
+        let (runs, _) = plan(o).unwrap();
+        assert_eq!(runs.len(), 1);
+        runs[0].spec.clone()
+    }
+
+    /// Writes a finished run whose `run.json` is `stored` into `dir`.
+    fn finished(dir: &Path, stored: &RunSpec, success: f64) {
+        std::fs::create_dir_all(dir).unwrap();
+        write_json(&dir.join(RUN_JSON), stored).unwrap();
+        let record = MetricRecord {
+            iteration: 1,
+            values: [(crate::report::INTERACTIONS_KEY.to_string(), 350.0)]
+                .into_iter()
+                .collect(),
+        };
+        rundir::write_metrics(dir, &[record]).unwrap();
+        let summary = RunSummary {
+            iterations: stored.iterations,
+            interactions: 350 * stored.iterations,
+            final_success_rate: success,
+            final_return: 1.0,
+            eval_episodes: 10,
+            final_metrics: Default::default(),
+            wall_time_s: 1.0,
+        };
+        write_json(&dir.join(DONE_JSON), &summary).unwrap();
+    }
+
+    fn temp(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("bench-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        dir
+    }
+
+    /// The bug this guards against: a finished short-budget run, in the run-directory
+    /// layout that did not name the budget, was skipped by `reproduce --budget paper` as
+    /// "already finished" and reported as the paper run.
+    #[test]
+    fn a_finished_run_of_one_budget_is_never_a_finished_run_of_another() {
+        let results = temp("budgets");
+        let short = options(&results, BudgetLevel::Short);
+        let paper = options(&results, BudgetLevel::Paper);
+        let (short_spec, paper_spec) = (only_spec(&short), only_spec(&paper));
+        assert!(short_spec.iterations < paper_spec.iterations);
+        // Both layouts: the finished short run in the older one.
+        let legacy = legacy_run_dir(&results, &short_spec);
+        assert_eq!(legacy, legacy_run_dir(&results, &paper_spec));
+        assert_ne!(
+            rundir::run_dir(&results, &short_spec),
+            rundir::run_dir(&results, &paper_spec)
+        );
+        finished(&legacy, &short_spec, 0.25);
+
+        // The short run is found where it is and read as itself ...
+        assert_eq!(rundir::locate(&results, &short_spec), legacy);
+        let read = RunState::read(&results, &short_spec).unwrap();
+        assert_eq!(read.dir, legacy);
+        assert_eq!(read.summary.unwrap().final_success_rate, 0.25);
+        // ... and the paper run is not it: not run yet, in its own directory.
+        let paper_dir = rundir::locate(&results, &paper_spec);
+        assert_eq!(paper_dir, rundir::run_dir(&results, &paper_spec));
+        assert!(
+            RunState::read(&results, &paper_spec)
+                .unwrap()
+                .summary
+                .is_none()
+        );
+
+        // `reproduce --budget paper` tries to run it (and fails only because the
+        // executable does not exist), where it used to skip it as finished.
+        let missing_exe = results.join("no-such-bbrl");
+        let (_, failed) = reproduce(&paper, &missing_exe).unwrap();
+        assert_eq!(failed, 1);
+        // `reproduce --budget short` skips its finished run: no child is started.
+        let (_, failed) = reproduce(&short, &missing_exe).unwrap();
+        assert_eq!(failed, 0);
+        // The finished short run is untouched.
+        assert_eq!(
+            rundir::read_json::<RunSpec>(&legacy.join(RUN_JSON)).unwrap(),
+            short_spec
+        );
+
+        // An older-layout directory whose `run.json` cannot be read is not taken for
+        // the planned run either.
+        std::fs::write(legacy.join(RUN_JSON), "{\"table\": 6,").unwrap();
+        assert_eq!(
+            rundir::locate(&results, &short_spec),
+            rundir::run_dir(&results, &short_spec)
+        );
+        let _ = std::fs::remove_dir_all(&results);
+    }
+
+    /// A run directory at the planned place that holds another finished run (here one
+    /// trained with `bbrl train --iterations 5`) is a typed error naming the directory
+    /// and the fields that differ, for the report and for `reproduce`, before any run
+    /// starts.
+    #[test]
+    fn a_run_directory_holding_another_run_is_a_typed_error_naming_it() {
+        let results = temp("mismatch");
+        let paper = options(&results, BudgetLevel::Paper);
+        let spec = only_spec(&paper);
+        let dir = rundir::run_dir(&results, &spec);
+        let mut stored = spec.clone();
+        stored.iterations = 5;
+        finished(&dir, &stored, 1.0);
+
+        let expected = format!("iterations 5 (planned: {})", spec.iterations);
+        let check = |e: BenchError| match &e {
+            BenchError::RunMismatch {
+                dir: d,
+                differences,
+            } => {
+                assert_eq!(d, &dir);
+                assert_eq!(differences, &vec![expected.clone()]);
+                let text = e.to_string();
+                assert_eq!(text.matches(&*dir.to_string_lossy()).count(), 1, "{text}");
+            }
+            other => panic!("{other:?}"),
+        };
+        check(RunState::read(&results, &spec).unwrap_err());
+        check(reproduce(&paper, &results.join("no-such-bbrl")).unwrap_err());
+        // The stored run is left as it was.
+        assert_eq!(
+            rundir::read_json::<RunSpec>(&dir.join(RUN_JSON)).unwrap(),
+            stored
+        );
+        // Unfinished, the same directory is the planned run in progress: training
+        // resumes it to the planned iterations, and the report shows it as running.
+        std::fs::remove_file(dir.join(DONE_JSON)).unwrap();
+        let state = RunState::read(&results, &spec).unwrap();
+        assert!(state.summary.is_none());
+        assert_eq!(state.metrics.len(), 1);
+        let _ = std::fs::remove_dir_all(&results);
     }
 }

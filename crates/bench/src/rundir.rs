@@ -1,7 +1,7 @@
 //! Run directories: everything one training run leaves behind.
 //!
 //! ```text
-//! <results>/table<N>/runs/<task>/<method>/seed_<k>/
+//! <results>/table<N>/runs/<budget>/<task>/<method>/seed_<k>/
 //!     run.json          what was run (RunSpec)
 //!     config.toml       the resolved experiment config
 //!     provenance.json   commit, versions, model digests, machine
@@ -10,6 +10,12 @@
 //!     done.json         the final summary; present only when the run finished
 //! ```
 //! Reports read run directories only, so local and cluster runs report the same way.
+//!
+//! The budget is part of the path, so the runs of one cell at two budgets live side by
+//! side and a finished run of one budget is never taken for a finished run of another.
+//! Run directories written before that (`…/runs/<task>/<method>/seed_<k>/`) are still
+//! found by [`locate`] when their `run.json` is exactly the planned run, and every reader
+//! checks a directory's `run.json` against the planned run ([`check_spec`]).
 
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -85,14 +91,93 @@ pub const CHECKPOINT_DIR: &str = "checkpoint";
 /// Present once the run finished.
 pub const DONE_JSON: &str = "done.json";
 
-/// The directory of one run below a results folder.
+/// The directory of one run below a results folder:
+/// `<results>/table<N>/runs/<budget>/<task>/<method>/seed_<k>`.
 pub fn run_dir(results: &Path, spec: &RunSpec) -> PathBuf {
+    results
+        .join(format!("table{}", spec.table))
+        .join("runs")
+        .join(spec.budget.name())
+        .join(&spec.task)
+        .join(spec.method.slug())
+        .join(format!("seed_{}", spec.seed))
+}
+
+/// Where the run directory of `spec` was before the budget was part of the path:
+/// `<results>/table<N>/runs/<task>/<method>/seed_<k>`.
+pub fn legacy_run_dir(results: &Path, spec: &RunSpec) -> PathBuf {
     results
         .join(format!("table{}", spec.table))
         .join("runs")
         .join(&spec.task)
         .join(spec.method.slug())
         .join(format!("seed_{}", spec.seed))
+}
+
+/// The directory that holds (or will hold) the run of `spec`: [`run_dir`], unless that
+/// does not exist and the older layout's [`legacy_run_dir`] holds a `run.json` equal to
+/// `spec`. A directory of the older layout whose `run.json` is another run (another
+/// budget, say), unreadable or missing, is not this run and is left alone.
+pub fn locate(results: &Path, spec: &RunSpec) -> PathBuf {
+    let dir = run_dir(results, spec);
+    if dir.exists() {
+        return dir;
+    }
+    let legacy = legacy_run_dir(results, spec);
+    let path = legacy.join(RUN_JSON);
+    if path.is_file() {
+        match read_json::<RunSpec>(&path) {
+            Ok(stored) if stored == *spec => return legacy,
+            Ok(_) => {}
+            Err(e) => tracing::warn!("{e}; not taken for the planned run"),
+        }
+    }
+    dir
+}
+
+/// Checks that a finished run in `dir` is the run `spec`: a finished run (`done.json`)
+/// whose `run.json` is another run (another budget or iteration count, say) is a
+/// [`BenchError::RunMismatch`] naming the directory and what differs, never a result of
+/// the planned run. An unfinished run passes: training resumes it as `spec` (and refuses
+/// it if its configuration differs), which may extend it to more iterations.
+pub fn check_spec(dir: &Path, spec: &RunSpec) -> Result<(), BenchError> {
+    let path = dir.join(RUN_JSON);
+    if !path.is_file() || !dir.join(DONE_JSON).is_file() {
+        return Ok(());
+    }
+    let stored: RunSpec = read_json(&path)?;
+    if stored == *spec {
+        return Ok(());
+    }
+    let mut differences = Vec::new();
+    let mut differ = |field: &str, stored: String, planned: String| {
+        if stored != planned {
+            differences.push(format!("{field} {stored} (planned: {planned})"));
+        }
+    };
+    differ("table", stored.table.to_string(), spec.table.to_string());
+    differ("label", stored.label.clone(), spec.label.clone());
+    differ("task", stored.task.clone(), spec.task.clone());
+    differ(
+        "method",
+        stored.method.slug().to_string(),
+        spec.method.slug().to_string(),
+    );
+    differ("seed", stored.seed.to_string(), spec.seed.to_string());
+    differ(
+        "budget",
+        stored.budget.name().to_string(),
+        spec.budget.name().to_string(),
+    );
+    differ(
+        "iterations",
+        stored.iterations.to_string(),
+        spec.iterations.to_string(),
+    );
+    Err(BenchError::RunMismatch {
+        dir: dir.to_path_buf(),
+        differences,
+    })
 }
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same folder, then rename.

@@ -157,7 +157,7 @@ impl SweepPlan {
                     index,
                     config: r.config_path.clone(),
                     spec: r.spec.clone(),
-                    dir: rundir::run_dir(results, &r.spec),
+                    dir: rundir::locate(results, &r.spec),
                 })
                 .collect(),
         }

@@ -236,7 +236,8 @@ pub fn train(req: &TrainRequest) -> Result<RunSummary, BenchError> {
     let dir = req
         .out
         .clone()
-        .unwrap_or_else(|| rundir::run_dir(&req.results, &spec));
+        .unwrap_or_else(|| rundir::locate(&req.results, &spec));
+    rundir::check_spec(&dir, &spec)?;
     std::fs::create_dir_all(&dir).map_err(|source| BenchError::Io {
         path: dir.clone(),
         source,

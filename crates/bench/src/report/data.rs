@@ -37,9 +37,12 @@ pub struct RunState {
 }
 
 impl RunState {
-    /// Reads the state of `spec`'s run directory under `results`.
+    /// Reads the state of `spec`'s run directory under `results` ([`rundir::locate`]).
+    /// A directory holding another run (another budget, say) is a
+    /// [`BenchError::RunMismatch`], not a result of `spec`.
     pub fn read(results: &Path, spec: &RunSpec) -> Result<Self, BenchError> {
-        let dir = rundir::run_dir(results, spec);
+        let dir = rundir::locate(results, spec);
+        rundir::check_spec(&dir, spec)?;
         let summary = dir
             .join(DONE_JSON)
             .is_file()

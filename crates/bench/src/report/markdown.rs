@@ -156,7 +156,7 @@ pub(super) fn report_markdown_with(input: &ReportInput<'_>, summary: &TableSumma
         }
     }
 
-    write_task_measures(&mut md, input);
+    write_task_measures(&mut md, input, summary);
 
     // Curves.
     let _ = writeln!(md, "\n## Learning curves\n");
@@ -368,12 +368,11 @@ pub(super) fn report_markdown_with(input: &ReportInput<'_>, summary: &TableSumma
 
 /// The table's own measures (hopper height, table-tennis hit rate, ...) per row: IQM over
 /// the finished seeds with its bootstrap interval, then each seed's value.
-fn write_task_measures(md: &mut String, input: &ReportInput<'_>) {
+fn write_task_measures(md: &mut String, input: &ReportInput<'_>, summary: &TableSummary) {
     let measures = table_measures(input.table);
     if measures.is_empty() {
         return;
     }
-    let runs = input.runs;
     let _ = writeln!(md, "\n## The paper's measures\n");
     let _ = writeln!(
         md,
@@ -390,39 +389,24 @@ fn write_task_measures(md: &mut String, input: &ReportInput<'_>) {
         rule.push_str(" --- |");
     }
     let _ = writeln!(md, "{head} seeds |\n{rule} --- |");
-    for label in labels_in_order(runs) {
-        for method in methods_in_order(runs) {
-            let mut cell: Vec<&RunState> = runs
-                .iter()
-                .filter(|r| r.spec.label == label && r.spec.method == method)
-                .filter(|r| r.summary.is_some())
-                .collect();
-            if cell.is_empty() {
-                continue;
-            }
-            cell.sort_by_key(|r| r.spec.seed);
-            let _ = write!(md, "| {label} | {} |", method.display_name());
-            for m in measures {
-                // One entry per finished seed, in seed order ("–" where a run lacks it).
-                let per_seed: Vec<Option<f64>> = cell
-                    .iter()
-                    .map(|r| r.summary.as_ref()?.final_metrics.get(m.key).copied())
-                    .collect();
-                let values: Vec<f64> = per_seed.iter().flatten().copied().collect();
-                let text = match RowStats::of(&values) {
-                    None => "–".to_string(),
-                    Some(stats) if per_seed.len() == 1 => stats.iqm_cell(m.digits),
-                    Some(stats) => {
-                        let each: Vec<String> = per_seed
-                            .iter()
-                            .map(|v| v.map_or("–".into(), |v| format!("{v:.*}", m.digits)))
-                            .collect();
-                        format!("{} ({})", stats.iqm_cell(m.digits), each.join(", "))
-                    }
-                };
-                let _ = write!(md, " {text} |");
-            }
-            let _ = writeln!(md, " {} |", seeds_text(cell.len()));
+    for row in summary.rows.iter().filter(|r| r.finished > 0) {
+        let _ = write!(md, "| {} | {} |", row.label, row.method.display_name());
+        for m in measures {
+            let measure = row.task_measure(m.key);
+            let text = match &measure.stats {
+                None => "–".to_string(),
+                Some(stats) if measure.per_seed.len() == 1 => stats.iqm_cell(m.digits),
+                Some(stats) => {
+                    let each: Vec<String> = measure
+                        .per_seed
+                        .iter()
+                        .map(|v| v.map_or("–".into(), |v| format!("{v:.*}", m.digits)))
+                        .collect();
+                    format!("{} ({})", stats.iqm_cell(m.digits), each.join(", "))
+                }
+            };
+            let _ = write!(md, " {text} |");
         }
+        let _ = writeln!(md, " {} |", seeds_text(row.finished));
     }
 }

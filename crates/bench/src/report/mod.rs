@@ -26,7 +26,7 @@ pub use data::{
     INTERACTIONS_KEY, PROFILE_STEPS, RETURN_KEY, ReportInput, RunMetrics, RunState, SUCCESS_KEY,
 };
 pub use markdown::report_markdown;
-pub use summary::{Improvement, RowSummary, TableSummary};
+pub use summary::{Improvement, RowSummary, TableSummary, TaskMeasureSummary};
 
 /// Writes `report.md`, `metrics.csv`, `curves.{png,svg}` and (when some run finished)
 /// `aggregate.{png,svg}` into `out`. Returns the report text. Works on partial results:
@@ -343,6 +343,11 @@ mod tests {
             if s.method == Method::BbrlPpo {
                 final_metrics.insert("task/land_dist_error".to_string(), 1.25);
             }
+            // BBRL-TRPL's seed 1 lacks the returned fraction that seeds 0 and 2 record.
+            if s.method == Method::BbrlTrpl && s.seed != 1 {
+                let returned = if s.seed == 0 { 0.5 } else { 0.125 };
+                final_metrics.insert("task/ball_returned".to_string(), returned);
+            }
             let summary = RunSummary {
                 iterations: 3,
                 interactions: 3000,
@@ -362,10 +367,14 @@ mod tests {
             "{text}"
         );
         // Three seeds: the IQM with its interval, then the seeds' values in seed order.
+        // A seed without a measure keeps its place ("–"), and the statistics are those
+        // of the seeds that have it.
         let stats = RowStats::of(&[0.9, 0.2, 0.4]).unwrap();
+        let returned = RowStats::of(&[0.5, 0.125]).unwrap();
         let trpl = format!(
-            "| 4d | BBRL-TRPL | {} (0.900, 0.200, 0.400) | – | – | 3 seeds |",
-            stats.iqm_cell(3)
+            "| 4d | BBRL-TRPL | {} (0.900, 0.200, 0.400) | {} (0.500, –, 0.125) | – | 3 seeds |",
+            stats.iqm_cell(3),
+            returned.iqm_cell(3)
         );
         assert!(text.contains(&trpl), "{trpl}\n{text}");
         assert!(stats.iqm.lo <= stats.iqm.point && stats.iqm.point <= stats.iqm.hi);

@@ -1,6 +1,8 @@
 //! The numbers of a report: per-row statistics over seeds, the aggregate over tasks, and
 //! the verdict on each of the paper's claims.
 
+use std::collections::BTreeMap;
+
 use super::data::{PROFILE_STEPS, RunState, labels_in_order, methods_in_order};
 use crate::claims::{Check, Claim, Measure};
 use crate::config::Method;
@@ -31,6 +33,21 @@ pub struct RowSummary {
     pub finished: usize,
     /// Planned seeds.
     pub planned: usize,
+    /// The seeds of the finished runs, in seed order (the order of `success`, `returns`
+    /// and `final_metrics`).
+    pub seeds: Vec<u64>,
+    /// The task's own measures of each finished run's final evaluation (`done.json`'s
+    /// `final_metrics`), in seed order.
+    pub final_metrics: Vec<BTreeMap<String, f64>>,
+}
+
+/// One of a task's own measures over a row's finished seeds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TaskMeasureSummary {
+    /// Each finished seed's value, in seed order; `None` where that run lacks the measure.
+    pub per_seed: Vec<Option<f64>>,
+    /// Statistics of the values present.
+    pub stats: Option<RowStats>,
 }
 
 impl RowSummary {
@@ -42,6 +59,20 @@ impl RowSummary {
                 .map_or("–".into(), |i| format!("{} interactions", sci(i))),
             seeds_text(self.finished)
         )
+    }
+
+    /// The task measure `key` (`task/hit_ball`, ...) over the finished seeds.
+    pub fn task_measure(&self, key: &str) -> TaskMeasureSummary {
+        let per_seed: Vec<Option<f64>> = self
+            .final_metrics
+            .iter()
+            .map(|m| m.get(key).copied())
+            .collect();
+        let present: Vec<f64> = per_seed.iter().flatten().copied().collect();
+        TaskMeasureSummary {
+            stats: RowStats::of(&present),
+            per_seed,
+        }
     }
 
     pub(super) fn stats(&self, m: Measure) -> Option<&RowStats> {
@@ -103,15 +134,18 @@ impl TableSummary {
         let mut rows = Vec::new();
         for label in labels_in_order(runs) {
             for method in methods_in_order(runs) {
-                let cell: Vec<&RunState> = runs
+                let mut cell: Vec<&RunState> = runs
                     .iter()
                     .filter(|r| r.spec.label == label && r.spec.method == method)
                     .collect();
                 if cell.is_empty() {
                     continue;
                 }
-                let finished: Vec<&RunSummary> =
-                    cell.iter().filter_map(|r| r.summary.as_ref()).collect();
+                cell.sort_by_key(|r| r.spec.seed);
+                let (seeds, finished): (Vec<u64>, Vec<&RunSummary>) = cell
+                    .iter()
+                    .filter_map(|r| Some((r.spec.seed, r.summary.as_ref()?)))
+                    .unzip();
                 let success: Vec<f64> = finished.iter().map(|s| s.final_success_rate).collect();
                 let returns: Vec<f64> = finished.iter().map(|s| s.final_return).collect();
                 let inter: Vec<f64> = finished.iter().map(|s| s.interactions as f64).collect();
@@ -127,6 +161,8 @@ impl TableSummary {
                     wall_time_s: mean(&wall),
                     finished: finished.len(),
                     planned: cell.len(),
+                    seeds,
+                    final_metrics: finished.iter().map(|s| s.final_metrics.clone()).collect(),
                 });
             }
         }
