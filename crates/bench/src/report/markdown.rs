@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use super::data::{ReportInput, RunState, labels_in_order, methods_in_order};
+use super::data::{ReportInput, RunState, labels_in_order};
 use super::summary::{RowSummary, TableSummary, judge, sci, seeds_text};
 use crate::claims::{Measure, table_claims, table_measures};
 use crate::config::BudgetLevel;
