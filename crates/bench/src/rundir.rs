@@ -15,7 +15,7 @@
 //! side and a finished run of one budget is never taken for a finished run of another.
 //! Run directories written before that (`…/runs/<task>/<method>/seed_<k>/`) are still
 //! found by [`locate`] when their `run.json` is exactly the planned run, and every reader
-//! checks a directory's `run.json` against the planned run ([`check_spec`]).
+//! checks a finished run's `run.json` against the planned run ([`check_spec`]).
 
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -94,21 +94,23 @@ pub const DONE_JSON: &str = "done.json";
 /// The directory of one run below a results folder:
 /// `<results>/table<N>/runs/<budget>/<task>/<method>/seed_<k>`.
 pub fn run_dir(results: &Path, spec: &RunSpec) -> PathBuf {
-    results
-        .join(format!("table{}", spec.table))
-        .join("runs")
-        .join(spec.budget.name())
-        .join(&spec.task)
-        .join(spec.method.slug())
-        .join(format!("seed_{}", spec.seed))
+    cell_dir(&runs_root(results, spec).join(spec.budget.name()), spec)
 }
 
 /// Where the run directory of `spec` was before the budget was part of the path:
 /// `<results>/table<N>/runs/<task>/<method>/seed_<k>`.
 pub fn legacy_run_dir(results: &Path, spec: &RunSpec) -> PathBuf {
-    results
-        .join(format!("table{}", spec.table))
-        .join("runs")
+    cell_dir(&runs_root(results, spec), spec)
+}
+
+/// `<results>/table<N>/runs`.
+fn runs_root(results: &Path, spec: &RunSpec) -> PathBuf {
+    results.join(format!("table{}", spec.table)).join("runs")
+}
+
+/// `<below>/<task>/<method>/seed_<k>`.
+fn cell_dir(below: &Path, spec: &RunSpec) -> PathBuf {
+    below
         .join(&spec.task)
         .join(spec.method.slug())
         .join(format!("seed_{}", spec.seed))
