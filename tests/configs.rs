@@ -260,6 +260,22 @@ fn the_full_covariance_variants_change_only_the_covariance() {
     });
 }
 
+/// The primitive-duration variant of Table 4's black-box columns differs from the
+/// table's files only in the `primitive_tau` row (absent, i.e. the whole episode, in
+/// every shipped column) and the title.
+#[test]
+fn the_primitive_tau_variant_changes_only_the_primitive_duration() {
+    for method in ["bbrl_trpl", "bbrl_ppo"] {
+        assert_eq!(load(4, method).hyper.primitive_tau, None);
+    }
+    assert_variant_changes_only(
+        "configs/variants/primitive-tau-0.8",
+        4,
+        &[Method::BbrlPpo, Method::BbrlTrpl],
+        &|c| c.hyper.primitive_tau = Some(0.8),
+    );
+}
+
 /// The two readings of Table 2 that runs have to decide (docs/reproduce.md): each
 /// variant differs from the table's file only in its one row and the title.
 #[test]

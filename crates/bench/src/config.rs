@@ -205,6 +205,13 @@ pub struct Hyper {
     /// variant's choice (the group's later black-box code learns a full covariance).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub covariance: Option<Covariance>,
+    /// Duration τ in seconds over which the black-box methods' movement primitive runs
+    /// (its phase goes from 0 to 1 in τ; after τ the desired trajectory holds its end
+    /// point for the rest of the episode). No appendix table has this row: absent means
+    /// the task's own (the whole episode for every registered ProMP task); a variant sets
+    /// it as a diagnostic.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub primitive_tau: Option<f64>,
 }
 
 impl Hyper {
@@ -214,7 +221,7 @@ impl Hyper {
         let step_based = !method.is_black_box();
         // PPO and NDP always learn a critic (a `use_critic = false` there is refused).
         let critic = self.use_critic || step_based;
-        let rows: [(&str, bool, bool); 19] = [
+        let rows: [(&str, bool, bool); 20] = [
             // (row, set, acts)
             (
                 "eps_mean",
@@ -287,6 +294,7 @@ impl Hyper {
                 method != Method::BbrlTrpl,
             ),
             ("covariance", self.covariance.is_some(), !step_based),
+            ("primitive_tau", self.primitive_tau.is_some(), !step_based),
         ];
         rows.iter()
             .filter(|(_, set, acts)| *set && !*acts)
@@ -351,6 +359,7 @@ impl ExperimentConfig {
             ("eps_cov", h.eps_cov),
             ("lr_critic", h.lr_critic),
             ("weight_scale", h.weight_scale),
+            ("primitive_tau", h.primitive_tau),
         ];
         for (name, value) in positive {
             if let Some(v) = value

@@ -172,12 +172,22 @@ pub fn resolve_task(method: Method, h: &Hyper, task: &str) -> Result<TaskSetup, 
         if let Some(scale) = h.weight_scale {
             bb.mp = bb.mp.with_weight_scale(scale);
         }
+        if let Some(tau) = h.primitive_tau {
+            if bb.mp.common().learn_tau {
+                return Err(BenchError::Unsupported(format!(
+                    "primitive_tau: task `{task}` learns its primitive's duration, so a \
+                     fixed one does not apply"
+                )));
+            }
+            bb.mp = bb.mp.with_tau(Some(tau));
+        }
         if let Err(e) = bb.mp.build() {
             let changed: Vec<String> = rows
                 .iter()
                 .zip(counts)
                 .filter(|((_, row, default), _)| row.is_some_and(|n| n as usize != *default))
                 .map(|((name, _, default), n)| format!("{name} = {n} (the task's is {default})"))
+                .chain(h.primitive_tau.map(|tau| format!("primitive_tau = {tau}")))
                 .collect();
             return Err(BenchError::Unsupported(format!(
                 "the movement-primitive rows do not fit task `{task}`: {}: {e}",
@@ -375,6 +385,77 @@ mod tests {
         let algorithm =
             algo_config(bb.method, &bb.hyper, &envs::task_info(&bb_task).unwrap(), 1).unwrap();
         assert!(setup.build(&algorithm, 1).is_err());
+    }
+
+    /// The `primitive_tau` row: absent keeps the task's primitive, which runs over the
+    /// whole episode; 0.8 s on hopper jump's 2 s episode makes the same weights play the
+    /// movement in the first 0.8 s and hold its end point afterwards; a step-based
+    /// column with the row, or a non-positive τ, is refused by name.
+    #[test]
+    fn the_primitive_tau_row_sets_how_long_the_primitive_runs() {
+        let mut exp = column(4, "bbrl_trpl");
+        let task = exp.tasks[0].task_for(exp.method);
+        let mp = |exp: &ExperimentConfig| {
+            let setup = resolve_task(exp.method, &exp.hyper, &task).unwrap();
+            setup.black_box.unwrap().mp.build().unwrap()
+        };
+        let whole = mp(&exp);
+        assert_eq!(exp.hyper.primitive_tau, None);
+        assert_eq!(whole.config().tau(), None);
+        exp.hyper.primitive_tau = Some(0.8);
+        let short = mp(&exp);
+        assert_eq!(short.config().tau(), Some(0.8));
+        assert_eq!(short.num_params(), whole.num_params());
+        assert_eq!(short.num_times(), whole.num_times());
+        let params: Vec<f64> = (0..whole.num_params())
+            .map(|i| ((i * 7 % 11) as f64 - 5.0) / 2.0)
+            .collect();
+        let dof = whole.num_dof();
+        let start = vec![0.1; dof];
+        let zero = vec![0.0; dof];
+        let a = whole.trajectory(&params, 0.0, &start, &zero).unwrap();
+        let b = short.trajectory(&params, 0.0, &start, &zero).unwrap();
+        let at = |t: &movprim::Trajectory, time: f64| {
+            let i = t
+                .times
+                .iter()
+                .position(|&x| (x - time).abs() < 1e-9)
+                .unwrap();
+            t.pos_at(i).to_vec()
+        };
+        // The phase reaches 1 at τ: the short primitive is at the whole one's end point
+        // at 0.8 s and stays there to the end of the episode.
+        let end = at(&a, a.times[a.num_times() - 1]);
+        for time in [0.8, 1.2, a.times[a.num_times() - 1]] {
+            for (x, y) in at(&b, time).iter().zip(&end) {
+                assert!((x - y).abs() < 1e-9, "t = {time}: {x} vs {y}");
+            }
+        }
+        // Halfway through its 0.8 s it is where the whole primitive is at 1 s.
+        for (x, y) in at(&b, 0.4).iter().zip(&at(&a, 1.0)) {
+            assert!((x - y).abs() < 1e-9, "{x} vs {y}");
+        }
+        assert_ne!(at(&b, 0.4), at(&a, 0.4));
+
+        let text = |file: &str, row: &str| {
+            std::fs::read_to_string(
+                Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../configs/{file}")),
+            )
+            .unwrap()
+            .replace("[hyper]\n", &format!("[hyper]\n{row}\n"))
+        };
+        let err =
+            ExperimentConfig::parse(&text("table4/ppo.toml", "primitive_tau = 0.8")).unwrap_err();
+        assert!(
+            err.contains("hyper.primitive_tau does nothing for PPO"),
+            "{err}"
+        );
+        let err = ExperimentConfig::parse(&text("table4/bbrl_trpl.toml", "primitive_tau = 0.0"))
+            .unwrap_err();
+        assert!(
+            err.contains("hyper.primitive_tau must be finite and > 0"),
+            "{err}"
+        );
     }
 
     /// The `covariance` row: absent is the diagonal of every shipped column, `full`

@@ -44,6 +44,20 @@ impl MpConfig {
         self
     }
 
+    /// The fixed phase duration τ in seconds, `None` when it is the grid's `duration`.
+    pub fn tau(&self) -> Option<f64> {
+        self.common().tau
+    }
+
+    /// The same configuration with another fixed phase duration τ (`None`: the grid's
+    /// `duration`; validated by [`build`]).
+    ///
+    /// [`build`]: MpConfig::build
+    pub fn with_tau(mut self, tau: Option<f64>) -> Self {
+        self.common_mut().tau = tau;
+        self
+    }
+
     /// Basis functions per degree of freedom: learned ones, zero-start ones and
     /// zero-goal ones (the tables' `basis_functions`, `zero_basis`, `zero_goal_basis`).
     pub fn basis_counts(&self) -> (usize, usize, usize) {
