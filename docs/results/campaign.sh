@@ -53,11 +53,15 @@ STEPS=(
   # bounds-x10 variant.
   "results-full-covariance|table5|--configs configs/variants/full-covariance --budget paper --seeds 3 --methods bbrl_ppo"
   "results-full-covariance|table4|--configs configs/variants/full-covariance --budget paper --seeds 1 --methods bbrl_trpl"
+  # Hopper jump with the primitive played over 0.8 s (diagnostic; needs a binary that
+  # reads the `primitive_tau` row), then Table 4 at the paper budget with its defaults
+  # (about 30 min per run on two cores).
+  "results-primitive-tau-0.8|table4|--configs configs/variants/primitive-tau-0.8 --budget paper --seeds 1 --methods bbrl_trpl,bbrl_ppo"
+  "results-paper|table4|--budget paper --seeds 1 --methods bbrl_trpl,bbrl_ppo"
   "results-trpl-bounds-x10|table6|--configs configs/variants/trpl-bounds-x10 --budget paper --seeds 3 --methods bbrl_trpl"
   "results|table2|--budget short --seeds 1 --methods bbrl_trpl --tasks box_pushing_temporal_spatial_sparse"
   "results|table2|--budget short --seeds 1 --methods bbrl_ppo --tasks box_pushing_dense"
   "results|table2|--budget short --seeds 1 --methods bbrl_ppo --tasks box_pushing_temporal_sparse"
-  "results-paper|table4|--budget paper --seeds 1 --methods bbrl_trpl,bbrl_ppo"
   "results|table2|--budget short --seeds 1 --methods bbrl_ppo --tasks box_pushing_temporal_spatial_sparse"
   "results-metaworld-2e7|table3|--configs configs/variants/metaworld-2e7 --budget paper --seeds 1 --methods bbrl_trpl --tasks pick-place"
   "results|table3|--budget paper --seeds 3 --methods bbrl_trpl --tasks pick-place"
