@@ -58,6 +58,13 @@ STEPS=(
   # (about 30 min per run on two cores).
   "results-primitive-tau-0.8|table4|--configs configs/variants/primitive-tau-0.8 --budget paper --seeds 1 --methods bbrl_trpl,bbrl_ppo"
   "results-paper|table4|--budget paper --seeds 1 --methods bbrl_trpl,bbrl_ppo"
+  # Step-based PPO at the short budget on tables 4-6 (about 10 min each), then PPO and
+  # NDP on Table 3's eight tasks (1e6 each, about 5 min per run): the step-based rows of
+  # the scoreboard that have no run at all.
+  "results|table4|--budget short --seeds 1 --methods ppo"
+  "results|table5|--budget short --seeds 1 --methods ppo"
+  "results|table6|--budget short --seeds 1 --methods ppo"
+  "results|table3|--budget short --seeds 1 --methods ppo,ndp"
   "results-trpl-bounds-x10|table6|--configs configs/variants/trpl-bounds-x10 --budget paper --seeds 3 --methods bbrl_trpl"
   "results|table2|--budget short --seeds 1 --methods bbrl_trpl --tasks box_pushing_temporal_spatial_sparse"
   "results|table2|--budget short --seeds 1 --methods bbrl_ppo --tasks box_pushing_dense"
