@@ -167,8 +167,10 @@ fn the_weight_scale_variants_of_tables_4_and_5_change_only_the_weight_scale() {
         assert_eq!(load(5, method).hyper.weight_scale, Some(0.3));
     }
     let both = [Method::BbrlPpo, Method::BbrlTrpl];
+    // Made against the literal 2 s primitive (see the primitive-duration test).
     assert_variant_changes_only("configs/variants/weight-scale-10", 4, &both, &|c| {
-        c.hyper.weight_scale = Some(10.0)
+        c.hyper.weight_scale = Some(10.0);
+        c.hyper.primitive_tau = None;
     });
     assert_variant_changes_only("configs/variants/literal-weight-scale-1", 5, &both, &|c| {
         c.hyper.weight_scale = Some(1.0)
@@ -240,6 +242,8 @@ fn the_table4_bounds_variant_changes_only_the_two_bounds() {
         &|c| {
             c.hyper.eps_mean = Some(0.05);
             c.hyper.eps_cov = Some(5e-3);
+            // Made against the literal 2 s primitive (see the primitive-duration test).
+            c.hyper.primitive_tau = None;
         },
     );
 }
@@ -252,28 +256,40 @@ fn the_full_covariance_variants_change_only_the_covariance() {
         assert_eq!(load(table, method).hyper.covariance, None);
     }
     let folder = "configs/variants/full-covariance";
+    // Made against the literal 2 s primitive (see the primitive-duration test).
     assert_variant_changes_only(folder, 4, &[Method::BbrlTrpl], &|c| {
-        c.hyper.covariance = Some(Covariance::Full)
+        c.hyper.covariance = Some(Covariance::Full);
+        c.hyper.primitive_tau = None;
     });
     assert_variant_changes_only(folder, 5, &[Method::BbrlPpo, Method::BbrlTrpl], &|c| {
         c.hyper.covariance = Some(Covariance::Full)
     });
 }
 
-/// The primitive-duration variant of Table 4's black-box columns differs from the
-/// table's files only in the `primitive_tau` row (absent, i.e. the whole episode, in
-/// every shipped column) and the title.
+/// Table 4's black-box columns play the primitive over 0.8 s (`primitive_tau`, a
+/// documented deviation; every other table keeps the task's primitive over the whole
+/// episode). The literal variant differs from them only in that row (absent: the whole
+/// 2 s) and the title; the folder the first 0.8 s runs were made with equals the
+/// defaults but for its title.
 #[test]
-fn the_primitive_tau_variant_changes_only_the_primitive_duration() {
+fn table4_plays_the_primitive_over_0_8_s_and_the_literal_variant_over_2_s() {
     for method in ["bbrl_trpl", "bbrl_ppo"] {
-        assert_eq!(load(4, method).hyper.primitive_tau, None);
+        assert_eq!(load(4, method).hyper.primitive_tau, Some(0.8));
     }
-    assert_variant_changes_only(
-        "configs/variants/primitive-tau-0.8",
-        4,
-        &[Method::BbrlPpo, Method::BbrlTrpl],
-        &|c| c.hyper.primitive_tau = Some(0.8),
-    );
+    for table in [1, 2, 3, 5, 6] {
+        for method in ["bbrl_trpl", "bbrl_ppo"] {
+            assert_eq!(
+                load(table, method).hyper.primitive_tau,
+                None,
+                "table {table}"
+            );
+        }
+    }
+    let both = [Method::BbrlPpo, Method::BbrlTrpl];
+    assert_variant_changes_only("configs/variants/literal-primitive-2s", 4, &both, &|c| {
+        c.hyper.primitive_tau = None
+    });
+    assert_variant_changes_only("configs/variants/primitive-tau-0.8", 4, &both, &|_| {});
 }
 
 /// The two readings of Table 2 that runs have to decide (docs/reproduce.md): each

@@ -261,7 +261,8 @@ mod tests {
     }
 
     /// The shipped black-box columns give the task's own primitive: their basis rows are
-    /// the task's counts, so resolving changes nothing but the weight scale.
+    /// the task's counts, so resolving changes nothing but the weight scale and (Table 4)
+    /// the duration.
     #[test]
     fn shipped_black_box_columns_keep_the_task_primitive() {
         for table in 1..=6u8 {
@@ -273,9 +274,10 @@ mod tests {
                     let bb = setup.black_box.as_ref().expect("black-box settings");
                     let default = envs::default_black_box(&envs::default_config(&task).unwrap());
                     let scale = exp.hyper.weight_scale.unwrap_or(default.mp.weight_scale());
+                    let tau = exp.hyper.primitive_tau.or(default.mp.tau());
                     assert_eq!(
                         bb.mp,
-                        default.mp.clone().with_weight_scale(scale),
+                        default.mp.clone().with_weight_scale(scale).with_tau(tau),
                         "table {table} {method} {task}"
                     );
                     assert_eq!(
@@ -399,8 +401,11 @@ mod tests {
             let setup = resolve_task(exp.method, &exp.hyper, &task).unwrap();
             setup.black_box.unwrap().mp.build().unwrap()
         };
+        // Table 4's default is 0.8 s (a documented deviation); without the row the
+        // primitive is the task's own.
+        assert_eq!(exp.hyper.primitive_tau, Some(0.8));
+        exp.hyper.primitive_tau = None;
         let whole = mp(&exp);
-        assert_eq!(exp.hyper.primitive_tau, None);
         assert_eq!(whole.config().tau(), None);
         exp.hyper.primitive_tau = Some(0.8);
         let short = mp(&exp);
@@ -450,7 +455,7 @@ mod tests {
             err.contains("hyper.primitive_tau does nothing for PPO"),
             "{err}"
         );
-        let err = ExperimentConfig::parse(&text("table4/bbrl_trpl.toml", "primitive_tau = 0.0"))
+        let err = ExperimentConfig::parse(&text("table5/bbrl_trpl.toml", "primitive_tau = 0.0"))
             .unwrap_err();
         assert!(
             err.contains("hyper.primitive_tau must be finite and > 0"),
