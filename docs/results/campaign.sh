@@ -53,11 +53,12 @@ STEPS=(
   # bounds-x10 variant.
   "results-full-covariance|table5|--configs configs/variants/full-covariance --budget paper --seeds 3 --methods bbrl_ppo"
   "results-full-covariance|table4|--configs configs/variants/full-covariance --budget paper --seeds 1 --methods bbrl_trpl"
-  # Hopper jump with the primitive played over 0.8 s (diagnostic; needs a binary that
-  # reads the `primitive_tau` row), then Table 4 at the paper budget with its defaults
-  # (about 30 min per run on two cores).
+  # Hopper jump with the primitive played over 0.8 s (needs a binary that reads the
+  # `primitive_tau` row; about 30 min per run on two cores). The folder equals Table 4's
+  # defaults since they took the row (a documented deviation), so its three seeds are
+  # the Table 4 rows of the scoreboard.
   "results-primitive-tau-0.8|table4|--configs configs/variants/primitive-tau-0.8 --budget paper --seeds 1 --methods bbrl_trpl,bbrl_ppo"
-  "results-paper|table4|--budget paper --seeds 1 --methods bbrl_trpl,bbrl_ppo"
+  "results-primitive-tau-0.8|table4|--configs configs/variants/primitive-tau-0.8 --budget paper --seeds 3 --methods bbrl_trpl,bbrl_ppo"
   # Step-based PPO at the short budget on tables 4-6 (about 10 min each), then PPO and
   # NDP on Table 3's eight tasks (1e6 each, about 5 min per run): the step-based rows of
   # the scoreboard that have no run at all.
@@ -65,6 +66,9 @@ STEPS=(
   "results|table5|--budget short --seeds 1 --methods ppo"
   "results|table6|--budget short --seeds 1 --methods ppo"
   "results|table3|--budget short --seeds 1 --methods ppo,ndp"
+  # The literal 2 s primitive at the paper budget with the table's bounds (BBRL-TRPL was
+  # stopped at 3e6 before; BBRL-PPO ran only the short budget).
+  "results-literal-primitive-2s|table4|--configs configs/variants/literal-primitive-2s --budget paper --seeds 1 --methods bbrl_trpl,bbrl_ppo"
   "results-trpl-bounds-x10|table6|--configs configs/variants/trpl-bounds-x10 --budget paper --seeds 3 --methods bbrl_trpl"
   "results|table2|--budget short --seeds 1 --methods bbrl_trpl --tasks box_pushing_temporal_spatial_sparse"
   "results|table2|--budget short --seeds 1 --methods bbrl_ppo --tasks box_pushing_dense"
