@@ -8,14 +8,16 @@
 //! - [`bbrl_ppo`], [`bbrl_trpl`]: episodic (black-box) learners over movement-primitive
 //!   parameters, sharing [`bbrl`]'s sampling and critic.
 //! - [`policy`]: Gaussian policies (MLP mean, state-independent diagonal or Cholesky
-//!   covariance) and the critic; [`nn`], [`optim`]: MLPs and Adam on burn tensors.
+//!   covariance) and the critic; [`nn`], [`optim`]: MLPs and Adam on burn tensors;
+//!   [`shard`]: a minibatch's gradient computed over a fixed number of shards in parallel.
 //! - [`trainer`]: the uniform entry point with metrics, checkpoints and resume;
 //!   [`metrics`]: the per-iteration record and the sink trait; [`checkpoint`]: the file
 //!   format.
 //!
 //! Determinism: every random draw comes from a generator keyed by (seed, iteration,
-//! index, purpose); network computations are single-threaded; so a run is a
-//! function of its configuration, task and seed, whatever the thread count.
+//! index, purpose); each network computation is single-threaded, and the shards of a
+//! minibatch gradient ([`shard`]) are added in a fixed order; so a run is a function of
+//! its configuration, task and seed, whatever the thread count.
 
 pub mod bbrl;
 pub mod bbrl_ppo;
@@ -32,6 +34,7 @@ pub mod optim;
 pub mod policy;
 pub mod ppo;
 pub(crate) mod rng;
+pub mod shard;
 pub(crate) mod tensor;
 /// Small pure-Rust tasks and tensor helpers for this crate's own tests and benches
 /// (feature `testing`); not part of the supported API.

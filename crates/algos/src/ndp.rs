@@ -41,7 +41,8 @@
 //!   exists); every step of the segment gets A_s, value targets are A_s + V(o_s).
 //!   Advantages are normalised over the steps.
 //! - Minibatches are shuffled segments (`number_minibatches` chunks), the loss averaged
-//!   over their steps.
+//!   over their steps; the gradient is summed over [`crate::shard::SHARDS`] segment
+//!   shards computed in parallel, as PPO's.
 
 use std::time::Instant;
 
@@ -62,7 +63,8 @@ use crate::optim::Adam;
 use crate::policy::{Critic, MIN_STD, POLICY_OUTPUT_GAIN, softplus_inv};
 use crate::ppo::{check_step_env, eval_rounds, fit_critic};
 use crate::rng::{Stream, derive_seed, fill_standard_normal, permutation, stream_rng};
-use crate::tensor::{leaf, scalar, tensor2, to_f64_vec, train_device};
+use crate::shard::{SHARDS, sharded_gradients};
+use crate::tensor::{leaf, tensor2, to_f64_vec, train_device};
 
 /// Name of the algorithm in records and checkpoints.
 pub const NAME: &str = "ndp";
@@ -871,36 +873,47 @@ impl Ndp {
                 num_seg,
             );
             for idx in perm.chunks(chunk) {
-                let b = idx.len();
-                let m_host = gather_rows(&mask, t_seg, idx);
-                let count: f64 = m_host.iter().sum();
-                let m = tensor2(&m_host, b, t_seg, &device);
-                let logp_old = tensor2(&gather_rows(&old_logp, t_seg, idx), b, t_seg, &device);
-                let a = tensor2(&gather_rows(&adv, t_seg, idx), b, t_seg, &device);
-                let (logp, _) = self.score(&self.policy, &seg, idx, &device);
-                let ratio = (logp - logp_old).exp();
-                let surr1 = ratio.clone() * a.clone();
-                let surr2 = ratio.clone().clamp(1.0 - eps, 1.0 + eps) * a;
-                let mut loss = (surr1.min_pair(surr2) * m).sum().div_scalar(count).neg();
-                if self.cfg.ppo.entropy_loss_penalty > 0.0 {
-                    let entropy = self
-                        .policy
-                        .std()
-                        .log()
-                        .sum()
-                        .add_scalar(0.5 * dof as f64 * (1.0 + LN_2PI));
-                    loss = loss - entropy.mul_scalar(self.cfg.ppo.entropy_loss_penalty);
-                }
-                let grads = loss.backward();
-                self.policy_opt.step(&mut self.policy, &grads, lr);
-                loss_sum += check_value(scalar(&loss), names::LOSS_POLICY, i)?;
-                let r = to_f64_vec(&ratio);
-                let clipped = r
-                    .iter()
-                    .zip(&m_host)
-                    .filter(|(x, m)| **m > 0.0 && (*x - 1.0).abs() > eps)
-                    .count();
-                clip_sum += clipped as f64 / count;
+                let count: f64 = gather_rows(&mask, t_seg, idx).iter().sum();
+                // The minibatch's mean over its valid steps as the sum of its shards'
+                // masked sums over `count`; the entropy term weighted by the shard's
+                // share of valid steps.
+                let sharded =
+                    sharded_gradients(&self.policy, idx.len(), SHARDS, |policy, range| {
+                        let rows = &idx[range];
+                        let b = rows.len();
+                        let m_host = gather_rows(&mask, t_seg, rows);
+                        let shard_count: f64 = m_host.iter().sum();
+                        let m = tensor2(&m_host, b, t_seg, &device);
+                        let logp_old =
+                            tensor2(&gather_rows(&old_logp, t_seg, rows), b, t_seg, &device);
+                        let a = tensor2(&gather_rows(&adv, t_seg, rows), b, t_seg, &device);
+                        let (logp, _) = self.score(policy, &seg, rows, &device);
+                        let ratio = (logp - logp_old).exp();
+                        let surr1 = ratio.clone() * a.clone();
+                        let surr2 = ratio.clone().clamp(1.0 - eps, 1.0 + eps) * a;
+                        let mut loss = (surr1.min_pair(surr2) * m).sum().div_scalar(count).neg();
+                        if self.cfg.ppo.entropy_loss_penalty > 0.0 {
+                            let entropy = policy
+                                .std()
+                                .log()
+                                .sum()
+                                .add_scalar(0.5 * dof as f64 * (1.0 + LN_2PI));
+                            loss = loss
+                                - entropy.mul_scalar(
+                                    self.cfg.ppo.entropy_loss_penalty * shard_count / count,
+                                );
+                        }
+                        let clipped = to_f64_vec(&ratio)
+                            .iter()
+                            .zip(&m_host)
+                            .filter(|(x, m)| **m > 0.0 && (*x - 1.0).abs() > eps)
+                            .count();
+                        (loss, clipped)
+                    });
+                loss_sum += check_value(sharded.loss, names::LOSS_POLICY, i)?;
+                self.policy_opt
+                    .step_with(&mut self.policy, sharded.grads, lr);
+                clip_sum += sharded.aux.iter().sum::<usize>() as f64 / count;
                 steps_done += 1;
             }
         }

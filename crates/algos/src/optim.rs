@@ -56,13 +56,35 @@ impl Adam {
     /// One update of every parameter of `model` with learning rate `lr`, using the
     /// gradients of a loss that was computed from `model`'s current tensors.
     pub fn step(&mut self, model: &mut impl Parameters, grads: &Gradients, lr: f64) {
+        let mut per_param = Vec::new();
+        model.visit(&mut |_, p| per_param.push(p.grad(grads)));
+        self.step_with(model, per_param, lr);
+    }
+
+    /// [`Self::step`] with the gradients given per parameter, in the model's visiting
+    /// order (`None`: no gradient, the parameter is left untouched), e.g. the summed
+    /// shard gradients of [`crate::shard::sharded_gradients`].
+    pub fn step_with(
+        &mut self,
+        model: &mut impl Parameters,
+        grads: Vec<Option<Tensor<2>>>,
+        lr: f64,
+    ) {
+        assert_eq!(
+            grads.len(),
+            self.moments.len(),
+            "one gradient entry per parameter"
+        );
         let eps = self.eps;
         let mut i = 0;
         let moments = &mut self.moments;
+        let mut grads = grads.into_iter();
         model.visit_mut(&mut |_, p| {
             let slot = &mut moments[i];
             i += 1;
-            let Some(g) = p.grad(grads) else { return };
+            let Some(g) = grads.next().flatten() else {
+                return;
+            };
             let (t, m, v) = match slot.take() {
                 Some(Moments { t, m, v }) => (
                     t + 1,

@@ -15,7 +15,9 @@
 //! 4. Policy: `epochs` passes over `number_minibatches` shuffled minibatches (shuffle
 //!    keyed by (s, i, epoch)) of
 //!    `L = −mean(min(ρ A, clip(ρ, 1 − ε, 1 + ε) A)) − c_H H`, `ρ = exp(log π(a|o) −
-//!    log π_old(a|o))`, Adam.
+//!    log π_old(a|o))`, Adam. Each minibatch's gradient is the sum, in shard order, of
+//!    the gradients of its [`crate::shard::SHARDS`] row shards, computed in parallel
+//!    (the critic's too).
 //! 5. Critic: `epochs_critic` passes of `mean(max((V − R)², (V_old + clip(V − V_old, ±c)
 //!    − R)²))` (plain squared error when the clip is 0), its own Adam and learning rate.
 //!
@@ -41,7 +43,8 @@ use crate::normalize::{RewardScaler, RunningMeanStd};
 use crate::optim::Adam;
 use crate::policy::{CovarianceKind, Critic, GaussianPolicy, HostScale};
 use crate::rng::{Stream, derive_seed, fill_standard_normal, permutation, stream_rng};
-use crate::tensor::{scalar, tensor2, to_f64_vec, train_device};
+use crate::shard::{SHARDS, sharded_gradients};
+use crate::tensor::{tensor2, to_f64_vec, train_device};
 
 /// Name of the algorithm in records and checkpoints.
 pub const NAME: &str = "ppo";
@@ -363,27 +366,35 @@ impl Ppo {
                 batch,
             );
             for chunk in perm.chunks(mb) {
-                let obs = tensor2(&gather_rows(&ro.obs, od, chunk), mb, od, &device);
-                let act = tensor2(&gather_rows(&ro.actions, ad, chunk), mb, ad, &device);
-                let logp_old = tensor2(&gather_rows(&old_logp, 1, chunk), mb, 1, &device);
-                let a = tensor2(&gather_rows(&adv, 1, chunk), mb, 1, &device);
-
-                let dist = self.policy.forward(obs);
-                let ratio = (dist.log_prob(act) - logp_old).exp();
-                let surr1 = ratio.clone() * a.clone();
-                let surr2 = ratio.clone().clamp(1.0 - eps, 1.0 + eps) * a;
-                let mut loss = surr1.min_pair(surr2).mean().neg();
-                if self.cfg.entropy_loss_penalty > 0.0 {
-                    loss = loss
-                        - crate::policy::entropy_tensor(&dist.scale)
-                            .mul_scalar(self.cfg.entropy_loss_penalty);
-                }
-
-                let grads = loss.backward();
-                self.policy_opt.step(&mut self.policy, &grads, lr);
-                loss_sum += check_value(scalar(&loss), names::LOSS_POLICY, i)?;
-                let r = to_f64_vec(&ratio);
-                clip_sum += r.iter().filter(|x| (*x - 1.0).abs() > eps).count() as f64 / mb as f64;
+                // The minibatch mean as the sum of its shards' sums over `mb`; the
+                // entropy term (one per minibatch) weighted by the shard's share of rows.
+                let sharded = sharded_gradients(&self.policy, mb, SHARDS, |policy, range| {
+                    let rows = &chunk[range];
+                    let n = rows.len();
+                    let obs = tensor2(&gather_rows(&ro.obs, od, rows), n, od, &device);
+                    let act = tensor2(&gather_rows(&ro.actions, ad, rows), n, ad, &device);
+                    let logp_old = tensor2(&gather_rows(&old_logp, 1, rows), n, 1, &device);
+                    let a = tensor2(&gather_rows(&adv, 1, rows), n, 1, &device);
+                    let dist = policy.forward(obs);
+                    let ratio = (dist.log_prob(act) - logp_old).exp();
+                    let surr1 = ratio.clone() * a.clone();
+                    let surr2 = ratio.clone().clamp(1.0 - eps, 1.0 + eps) * a;
+                    let mut loss = surr1.min_pair(surr2).sum().div_scalar(mb as f64).neg();
+                    if self.cfg.entropy_loss_penalty > 0.0 {
+                        loss = loss
+                            - crate::policy::entropy_tensor(&dist.scale)
+                                .mul_scalar(self.cfg.entropy_loss_penalty * n as f64 / mb as f64);
+                    }
+                    let clipped = to_f64_vec(&ratio)
+                        .iter()
+                        .filter(|x| (*x - 1.0).abs() > eps)
+                        .count();
+                    (loss, clipped)
+                });
+                loss_sum += check_value(sharded.loss, names::LOSS_POLICY, i)?;
+                self.policy_opt
+                    .step_with(&mut self.policy, sharded.grads, lr);
+                clip_sum += sharded.aux.iter().sum::<usize>() as f64 / mb as f64;
                 steps_done += 1;
             }
         }
@@ -536,20 +547,25 @@ pub(crate) fn fit_critic(
         let perm = permutation(&mut stream_rng(seed, i, key, Stream::Minibatch), rows);
         for idx in perm.chunks(chunk) {
             let mb = idx.len();
-            let obs = tensor2(&gather_rows(obs, od, idx), mb, od, &device);
-            let target = tensor2(&gather_rows(returns, 1, idx), mb, 1, &device);
-            let v = critic.values(obs);
-            let err = (v.clone() - target.clone()).square();
-            let loss = if clip > 0.0 {
-                let v_old = tensor2(&gather_rows(values, 1, idx), mb, 1, &device);
-                let v_clipped = v_old.clone() + (v - v_old).clamp(-clip, clip);
-                err.max_pair((v_clipped - target).square()).mean()
-            } else {
-                err.mean()
-            };
-            let grads = loss.backward();
-            opt.step(critic, &grads, lr_critic);
-            critic_sum += check_value(scalar(&loss), names::LOSS_CRITIC, i)?;
+            // The minibatch mean as the sum of its shards' sums over `mb`.
+            let sharded = sharded_gradients(critic, mb, SHARDS, |critic, range| {
+                let rows = &idx[range];
+                let n = rows.len();
+                let obs = tensor2(&gather_rows(obs, od, rows), n, od, &device);
+                let target = tensor2(&gather_rows(returns, 1, rows), n, 1, &device);
+                let v = critic.values(obs);
+                let err = (v.clone() - target.clone()).square();
+                let per_row = if clip > 0.0 {
+                    let v_old = tensor2(&gather_rows(values, 1, rows), n, 1, &device);
+                    let v_clipped = v_old.clone() + (v - v_old).clamp(-clip, clip);
+                    err.max_pair((v_clipped - target).square())
+                } else {
+                    err
+                };
+                (per_row.sum().div_scalar(mb as f64), ())
+            });
+            critic_sum += check_value(sharded.loss, names::LOSS_CRITIC, i)?;
+            opt.step_with(critic, sharded.grads, lr_critic);
             critic_steps += 1;
         }
     }
