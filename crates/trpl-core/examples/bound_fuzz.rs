@@ -18,9 +18,17 @@
 //! scales 1e-8…1e8, bounds log-uniform over [1e-9, 1]; a tenth of the states equal the old
 //! Gaussian, a fifth are tiny perturbations of it (relative 1e-16…1e-4), the rest moderate
 //! to large changes.
+//!
+//! Batches run in parallel on the rayon pool (`RAYON_NUM_THREADS`); batch `b` of a kind
+//! draws from stream `b` of that kind's generator, and tallies merge by sums and maxima, so
+//! the table does not depend on the thread count. `BOUND_FUZZ_MAX_SECONDS` caps the time per
+//! kind and covariance type (the rows then give the states actually run, the first ones of
+//! the full run); `BOUND_FUZZ_CHECK_BEFORE=1` re-evaluates the full covariance part before
+//! projection (otherwise taken from the projection's step record) and asserts the two agree.
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 use trpl_core::divergence::FullScratch;
 use trpl_core::{
     DiagProjection, FullProjection, ProjectionConfig, ProjectionKind, cov_part_diag, cov_part_full,
@@ -83,8 +91,11 @@ fn clamp_std(s: f64) -> f64 {
     s.clamp(1e-8, 1e8)
 }
 
+/// The tally of one projection kind, covariance type and part. Tallies of disjoint sets of
+/// states merge by sums and a maximum, so the result does not depend on how the states
+/// were split between threads.
+#[derive(Clone, Copy)]
 struct Worst {
-    label: String,
     states: usize,
     active: usize,
     worst: f64,
@@ -93,10 +104,9 @@ struct Worst {
     old_returned: usize,
 }
 
-impl Worst {
-    fn new(label: String) -> Self {
+impl Default for Worst {
+    fn default() -> Self {
         Self {
-            label,
             states: 0,
             active: 0,
             worst: f64::NEG_INFINITY,
@@ -105,18 +115,21 @@ impl Worst {
             old_returned: 0,
         }
     }
+}
 
-    /// `is_old`: the projection returned the old value itself.
-    fn add(&mut self, before: f64, after: f64, eps: f64, is_old: bool) {
+impl Worst {
+    /// `active`: the part before projection exceeded `eps (1 + 1e-9)`; `is_old`: the
+    /// projection returned the old value itself.
+    fn add(&mut self, active: bool, after: f64, eps: f64, is_old: bool, what: &str) {
         self.states += 1;
-        if before > eps * (1.0 + 1e-9) {
+        if active {
             self.active += 1;
             if is_old {
                 self.old_returned += 1;
             }
         }
         let rel = (after - eps) / eps;
-        assert!(rel.is_finite(), "{}: non-finite part {after}", self.label);
+        assert!(rel.is_finite(), "{what}: non-finite part {after}");
         self.worst = self.worst.max(rel);
         if rel > 1e-9 {
             self.over_1e9 += 1;
@@ -126,21 +139,32 @@ impl Worst {
         }
     }
 
-    fn print(&self) {
+    fn merge(mut self, o: Self) -> Self {
+        self.states += o.states;
+        self.active += o.active;
+        self.worst = self.worst.max(o.worst);
+        self.over_1e9 += o.over_1e9;
+        self.over_0 += o.over_0;
+        self.old_returned += o.old_returned;
+        self
+    }
+
+    fn print(&self, label: &str) {
         println!(
-            "| {} | {} | {} | {} | {:.2e} | {} | {} |",
-            self.label,
-            self.states,
-            self.active,
-            self.old_returned,
-            self.worst,
-            self.over_0,
-            self.over_1e9
+            "| {label} | {} | {} | {} | {:.2e} | {} | {} |",
+            self.states, self.active, self.old_returned, self.worst, self.over_0, self.over_1e9
         );
     }
 }
 
-fn diag_batch(r: &mut ChaCha8Rng, kind: ProjectionKind, mean_w: &mut Worst, cov_w: &mut Worst) {
+/// Mean and covariance tallies of a batch or a set of batches.
+type Tally = (Worst, Worst);
+
+fn merge(a: Tally, b: Tally) -> Tally {
+    (a.0.merge(b.0), a.1.merge(b.1))
+}
+
+fn diag_batch(r: &mut ChaCha8Rng, kind: ProjectionKind) -> Tally {
     let d = r.random_range(1..=64usize);
     let cfg = ProjectionConfig::new(kind, log_uniform(r, 1e-9, 1.0), log_uniform(r, 1e-9, 1.0));
     let n = BATCH;
@@ -167,36 +191,52 @@ fn diag_batch(r: &mut ChaCha8Rng, kind: ProjectionKind, mean_w: &mut Worst, cov_
     }
     let p =
         DiagProjection::new(&cfg, d, &mean, &std, &old_mean, &old_std).expect("valid fuzz input");
+    let (mut mw, mut cw) = (Worst::default(), Worst::default());
     for s in 0..n {
-        let sl = |v: &[f64]| v[s * d..(s + 1) * d].to_vec();
+        fn row(v: &[f64], s: usize, d: usize) -> &[f64] {
+            &v[s * d..(s + 1) * d]
+        }
+        let sl = |v| row(v, s, d);
         let (om, os) = (sl(&old_mean), sl(&old_std));
-        let before_m = mean_part_diag(kind, &sl(&mean), &om, &os);
-        let after_m = mean_part_diag(kind, &sl(p.proj_mean()), &om, &os);
-        mean_w.add(before_m, after_m, cfg.eps_mean, sl(p.proj_mean()) == om);
-        let before_c = cov_part_diag(kind, &sl(&std), &os);
-        let after_c = cov_part_diag(kind, &sl(p.proj_std()), &os);
-        cov_w.add(before_c, after_c, cfg.eps_cov, sl(p.proj_std()) == os);
+        let (pm, ps) = (sl(p.proj_mean()), sl(p.proj_std()));
+        // The diagonal parts before projection are cheap: evaluated independently.
+        let before_m = mean_part_diag(kind, sl(&mean), om, os);
+        let after_m = mean_part_diag(kind, pm, om, os);
+        let active = before_m > cfg.eps_mean * (1.0 + 1e-9);
+        mw.add(active, after_m, cfg.eps_mean, pm == om, "diag mean");
+        let before_c = cov_part_diag(kind, sl(&std), os);
+        let after_c = cov_part_diag(kind, ps, os);
+        let active = before_c > cfg.eps_cov * (1.0 + 1e-9);
+        cw.add(active, after_c, cfg.eps_cov, ps == os, "diag cov");
     }
+    (mw, cw)
 }
 
+/// States per full-covariance batch.
+const FULL_BATCH: usize = BATCH / 4;
+
+/// `None` when a generated factor is not a valid input (a diagonal entry rounded to zero).
 fn full_batch(
     r: &mut ChaCha8Rng,
     kind: ProjectionKind,
     max_d: usize,
-    mean_w: &mut Worst,
-    cov_w: &mut Worst,
-) {
+    check_before: bool,
+) -> Option<Tally> {
     let d = r.random_range(1..=max_d);
     let dd = d * d;
     let cfg = ProjectionConfig::new(kind, log_uniform(r, 1e-9, 1.0), log_uniform(r, 1e-9, 1.0));
-    let n = BATCH / 4;
+    let n = FULL_BATCH;
     let (mut mean, mut old_mean) = (vec![0.0; n * d], vec![0.0; n * d]);
     let (mut chol, mut old_chol) = (vec![0.0; n * dd], vec![0.0; n * dd]);
+    let mut m = vec![0.0; dd];
+    let mut diag = vec![0.0; d];
     for s in 0..n {
         let scale = log_uniform(r, 1e-7, 1e7);
         let mean_scale = log_uniform(r, 1e-8, 1e8);
         let lo = &mut old_chol[s * dd..(s + 1) * dd];
-        let diag: Vec<f64> = (0..d).map(|_| scale * log_uniform(r, 0.1, 10.0)).collect();
+        for x in diag.iter_mut() {
+            *x = scale * log_uniform(r, 0.1, 10.0);
+        }
         for i in 0..d {
             lo[i * d + i] = diag[i];
             for j in 0..i {
@@ -205,7 +245,7 @@ fn full_batch(
         }
         // New factor L = L_o M with M lower triangular (M = I for identical states).
         let ms = mode(r);
-        let mut m = vec![0.0; dd];
+        m.fill(0.0);
         for i in 0..d {
             for j in 0..=i {
                 let delta = match ms {
@@ -235,35 +275,94 @@ fn full_batch(
             mean[i] = perturb_mean(r, mm, old_mean[i], scale);
         }
     }
-    let Ok(p) = FullProjection::new(&cfg, d, &mean, &chol, &old_mean, &old_chol) else {
-        // A generated factor whose diagonal rounded to zero: not a valid input, skip.
-        return;
-    };
+    let p = FullProjection::new(&cfg, d, &mean, &chol, &old_mean, &old_chol).ok()?;
     let mut scratch = FullScratch::new(d);
+    let (mut mw, mut cw) = (Worst::default(), Worst::default());
     for s in 0..n {
         let (om, oc) = (
             &old_mean[s * d..(s + 1) * d],
             &old_chol[s * dd..(s + 1) * dd],
         );
+        let pm = &p.proj_mean()[s * d..(s + 1) * d];
         let before_m = mean_part_full(kind, &mean[s * d..(s + 1) * d], om, oc, &mut scratch);
-        let after_m = mean_part_full(
-            kind,
-            &p.proj_mean()[s * d..(s + 1) * d],
-            om,
-            oc,
-            &mut scratch,
-        );
-        mean_w.add(
-            before_m,
-            after_m,
-            cfg.eps_mean,
-            &p.proj_mean()[s * d..(s + 1) * d] == om,
-        );
-        let before_c = cov_part_full(kind, &chol[s * dd..(s + 1) * dd], oc, &mut scratch);
+        let after_m = mean_part_full(kind, pm, om, oc, &mut scratch);
+        let active = before_m > cfg.eps_mean * (1.0 + 1e-9);
+        mw.add(active, after_m, cfg.eps_mean, pm == om, "full mean");
+        // The covariance part before projection only decides the "active" column; it is the
+        // projection's own record (`CovStep::part`, the same function of the same input),
+        // which saves two matrix square roots per W2 state. `BOUND_FUZZ_CHECK_BEFORE=1`
+        // re-evaluates it with `cov_part_full` and asserts that the two are equal.
+        let step = &p.cov_steps()[s];
+        if check_before {
+            let before = cov_part_full(kind, &chol[s * dd..(s + 1) * dd], oc, &mut scratch);
+            assert_eq!(
+                before.to_bits(),
+                step.part.to_bits(),
+                "{kind:?} full cov, d = {d}: part before {before} vs the step's {}",
+                step.part
+            );
+        }
+        let active = step.part > cfg.eps_cov * (1.0 + 1e-9);
         let proj = &p.proj_chol()[s * dd..(s + 1) * dd];
         let after_c = cov_part_full(kind, proj, oc, &mut scratch);
-        cov_w.add(before_c, after_c, cfg.eps_cov, proj == oc);
+        cw.add(active, after_c, cfg.eps_cov, proj == oc, "full cov");
     }
+    Some((mw, cw))
+}
+
+/// Runs batches `0, 1, 2, …` (batch `b` draws from stream `b` of a generator seeded with
+/// `seed`, so every batch is the same whichever thread runs it), in parallel, until
+/// `target` states are tallied; `batch` returns `None` for a skipped batch. The batches run
+/// are always the shortest prefix that reaches `target`, independent of the thread count and
+/// of the rounds in which progress is reported.
+///
+/// With `max_seconds`, no new round starts once that much time has passed: the tally then
+/// covers the first batches only (still a prefix, so a run of exactly that many states
+/// reproduces it).
+fn run(
+    target: usize,
+    per_batch: usize,
+    seed: u64,
+    label: &str,
+    max_seconds: Option<f64>,
+    batch: impl Fn(&mut ChaCha8Rng) -> Option<Tally> + Sync,
+) -> Tally {
+    let start = std::time::Instant::now();
+    let mut total = (Worst::default(), Worst::default());
+    let mut next = 0u64;
+    // Progress is reported about every 1 % (or every 500 batches, whichever is smaller).
+    let round = (target / per_batch / 100).clamp(1, 500);
+    while total.0.states < target {
+        if max_seconds.is_some_and(|m| start.elapsed().as_secs_f64() >= m) {
+            eprintln!(
+                "{label}: time budget reached after {} states",
+                total.0.states
+            );
+            break;
+        }
+        let need = (target - total.0.states).div_ceil(per_batch).min(round) as u64;
+        let got = (next..next + need)
+            .into_par_iter()
+            .map(|b| {
+                let mut r = ChaCha8Rng::seed_from_u64(seed);
+                r.set_stream(b);
+                batch(&mut r).unwrap_or_default()
+            })
+            .reduce(|| (Worst::default(), Worst::default()), merge);
+        total = merge(total, got);
+        next += need;
+        eprintln!(
+            "{label}: {} / {target} states, {:.1} s",
+            total.0.states,
+            start.elapsed().as_secs_f64()
+        );
+    }
+    eprintln!(
+        "{label}: done, {} states in {:.1} s",
+        total.0.states,
+        start.elapsed().as_secs_f64()
+    );
+    total
 }
 
 fn main() {
@@ -280,8 +379,14 @@ fn main() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(64);
-    // `BOUND_FUZZ_KINDS=W2-prec,Frobenius` runs only those kinds; each kind draws from a
-    // generator of its own, so a kind's rows equal those of a run of all four.
+    let check_before = std::env::var("BOUND_FUZZ_CHECK_BEFORE").is_ok_and(|v| v == "1");
+    // `BOUND_FUZZ_MAX_SECONDS=1800`: a time budget per kind and covariance type.
+    let max_seconds: Option<f64> = std::env::var("BOUND_FUZZ_MAX_SECONDS").ok().map(|v| {
+        v.parse()
+            .expect("BOUND_FUZZ_MAX_SECONDS is a number of seconds")
+    });
+    // `BOUND_FUZZ_KINDS=W2-prec,Frobenius` runs only those kinds; each kind draws from
+    // generators of its own, so a kind's rows equal those of a run of all four.
     let only: Option<Vec<String>> = std::env::var("BOUND_FUZZ_KINDS")
         .ok()
         .map(|v| v.split(',').map(|k| k.trim().to_lowercase()).collect());
@@ -295,9 +400,11 @@ fn main() {
             std::process::exit(2);
         }
     }
+    let start = std::time::Instant::now();
     println!(
         "bound_fuzz: {diag_states} diagonal and {full_states} full states per kind \
-         (full d ≤ {max_full_d}), seed {seed}"
+         (full d ≤ {max_full_d}), seed {seed}, {} threads",
+        rayon::current_num_threads()
     );
     println!(
         "| projection, covariance, part | states | active | old returned | worst relative excess | > 0 | > 1e-9 |"
@@ -311,25 +418,30 @@ fn main() {
         {
             continue;
         }
-        let mut r = ChaCha8Rng::seed_from_u64(seed.wrapping_mul(8).wrapping_add(k as u64));
-        let mut mw = Worst::new(format!("{name}, diag, mean"));
-        let mut cw = Worst::new(format!("{name}, diag, cov"));
-        while mw.states < diag_states {
-            diag_batch(&mut r, kind, &mut mw, &mut cw);
-        }
-        mw.print();
-        cw.print();
-        let mut r = ChaCha8Rng::seed_from_u64(seed.wrapping_mul(8).wrapping_add(4 + k as u64));
-        let mut mw = Worst::new(format!("{name}, full, mean"));
-        let mut cw = Worst::new(format!("{name}, full, cov"));
-        while mw.states < full_states {
-            full_batch(&mut r, kind, max_full_d, &mut mw, &mut cw);
+        let k = k as u64;
+        if diag_states > 0 {
+            let label = format!("{name}, diag");
+            let (mw, cw) = run(diag_states, BATCH, seed * 8 + k, &label, max_seconds, |r| {
+                Some(diag_batch(r, kind))
+            });
+            mw.print(&format!("{label}, mean"));
+            cw.print(&format!("{label}, cov"));
         }
         if full_states > 0 {
-            mw.print();
-            cw.print();
+            let label = format!("{name}, full");
+            let (mw, cw) = run(
+                full_states,
+                FULL_BATCH,
+                seed * 8 + 4 + k,
+                &label,
+                max_seconds,
+                |r| full_batch(r, kind, max_full_d, check_before),
+            );
+            mw.print(&format!("{label}, mean"));
+            cw.print(&format!("{label}, cov"));
         }
     }
+    println!("wall time {:.1} s", start.elapsed().as_secs_f64());
 }
 
 fn serde_label(kind: ProjectionKind) -> &'static str {

@@ -173,6 +173,214 @@ pub(crate) fn feasible_weight(eps: f64, k: f64, mut apply: impl FnMut(f64) -> f6
     k
 }
 
+/// States that the batch projection runs interleaved (see [`project_means_lanes`]).
+pub(crate) const LANES: usize = 4;
+
+/// `L` sums of `d` terms each, every one a sequential left fold
+/// `((−0 + t(l, 0)) + t(l, 1)) + …` — exactly what `Iterator::sum` computes for lane `l` —
+/// with the `L` dependency chains interleaved so that their latencies overlap. A fold over
+/// `d` values is a chain of `d` dependent additions, and for the closed-form projections that
+/// chain, not the arithmetic around it, bounds the cost of a part; `L` chains in flight cost
+/// about as much as one.
+#[inline(always)]
+fn folds<const L: usize>(d: usize, term: impl Fn(usize, usize) -> f64) -> [f64; L] {
+    let mut acc = [-0.0; L];
+    for i in 0..d {
+        for (l, a) in acc.iter_mut().enumerate() {
+            *a += term(l, i);
+        }
+    }
+    acc
+}
+
+/// The term `i` of the mean part of `metric` (before its factor), as
+/// [`mean_part_diag`] computes it.
+#[inline(always)]
+fn mean_term(prec: bool, x: f64, y: f64, s: f64) -> f64 {
+    if prec {
+        let z = (x - y) / s;
+        z * z
+    } else {
+        (x - y) * (x - y)
+    }
+}
+
+/// The term `i` of the closed-form covariance part of `kind`, as [`cov_part_diag`]
+/// computes it (W2, W2-prec, Frobenius).
+#[inline(always)]
+fn cov_term(kind: ProjectionKind, sp: f64, sq: f64) -> f64 {
+    match kind {
+        ProjectionKind::W2Prec => {
+            let z = (sp - sq) / sq;
+            z * z
+        }
+        ProjectionKind::Frobenius => {
+            let z = (sp - sq) * (sp + sq);
+            z * z
+        }
+        _ => (sp - sq) * (sp - sq),
+    }
+}
+
+/// [`feasible_weight`] for `L` states at once, bit for bit the same per state: `write(l, k,
+/// out)` writes lane `l`'s value for weight `k` (and the old value for `k = 0`), `parts`
+/// re-evaluates the parts of all lanes from what was written (interleaved, see [`folds`]).
+/// Lanes with `pending[l] = false` are left alone; their `parts` values are ignored.
+#[inline(always)]
+fn feasible_weights<const L: usize>(
+    eps: f64,
+    k: &mut [f64; L],
+    pending: [bool; L],
+    outs: &mut [&mut [f64]; L],
+    write: impl Fn(usize, f64, &mut [f64]),
+    parts: impl Fn(&[&mut [f64]; L]) -> [f64; L],
+) {
+    let mut pending = pending;
+    for l in 0..L {
+        if pending[l] {
+            write(l, k[l], outs[l]);
+        }
+    }
+    let mut j = [0i32; L];
+    loop {
+        let after = parts(outs);
+        let mut again = false;
+        for l in 0..L {
+            if !pending[l] {
+                continue;
+            }
+            let a = after[l];
+            if !(a > eps || a.is_nan()) {
+                pending[l] = false;
+            } else if j[l] >= SAFEGUARD_STEPS || !a.is_finite() {
+                write(l, 0.0, outs[l]);
+                k[l] = 0.0;
+                pending[l] = false;
+            } else {
+                k[l] *= (eps / a).sqrt() * (1.0 - f64::EPSILON * 16f64.powi(j[l]));
+                write(l, k[l], outs[l]);
+                j[l] += 1;
+                again = true;
+            }
+        }
+        if !again {
+            return;
+        }
+    }
+}
+
+/// [`project_mean_diag`] for [`LANES`] states (rows `l` of the arrays), with their
+/// divergence sums interleaved; the results are bit for bit those of [`project_mean_diag`].
+pub(crate) fn project_means_lanes(
+    kind: ProjectionKind,
+    eps_mean: f64,
+    mean: [&[f64]; LANES],
+    old_mean: [&[f64]; LANES],
+    old_std: [&[f64]; LANES],
+    mut out: [&mut [f64]; LANES],
+) -> [MeanStep; LANES] {
+    let d = mean[0].len();
+    let mean = mean.map(|x| &x[..d]);
+    let old_mean = old_mean.map(|x| &x[..d]);
+    let old_std = old_std.map(|x| &x[..d]);
+    let metric = kind.mean_metric();
+    let prec = metric.uses_precision();
+    let factor = metric.factor();
+    // `mean_part_diag`: the Euclidean part is the bare sum, the others `factor · sum`.
+    let scale = |s: f64| if prec { factor * s } else { s };
+    let parts = folds::<LANES>(d, |l, i| {
+        mean_term(prec, mean[l][i], old_mean[l][i], old_std[l][i])
+    })
+    .map(scale);
+    let mut k = [1.0; LANES];
+    let mut active = [false; LANES];
+    for l in 0..LANES {
+        if parts[l] <= eps_mean * (1.0 + ACTIVE_REL_TOL) {
+            out[l].copy_from_slice(mean[l]);
+        } else {
+            active[l] = true;
+            k[l] = (eps_mean / parts[l]).sqrt();
+        }
+    }
+    if active.contains(&true) {
+        feasible_weights(
+            eps_mean,
+            &mut k,
+            active,
+            &mut out,
+            |l, k, o| interpolate(mean[l], old_mean[l], k, o),
+            |o| {
+                folds::<LANES>(d, |l, i| {
+                    mean_term(prec, o[l][i], old_mean[l][i], old_std[l][i])
+                })
+                .map(scale)
+            },
+        );
+    }
+    std::array::from_fn(|l| MeanStep {
+        part: parts[l],
+        scale: k[l],
+        active: active[l],
+    })
+}
+
+/// [`project_cov_diag`] for [`LANES`] states of a closed-form kind (W2, W2-prec,
+/// Frobenius), with their divergence sums interleaved; bit for bit the results of
+/// [`project_cov_diag`].
+pub(crate) fn project_covs_lanes(
+    kind: ProjectionKind,
+    eps_cov: f64,
+    std: [&[f64]; LANES],
+    old_std: [&[f64]; LANES],
+    mut out: [&mut [f64]; LANES],
+) -> [CovStep; LANES] {
+    debug_assert!(kind != ProjectionKind::Kl);
+    let d = std[0].len();
+    let std = std.map(|x| &x[..d]);
+    let old_std = old_std.map(|x| &x[..d]);
+    let parts = folds::<LANES>(d, |l, i| cov_term(kind, std[l][i], old_std[l][i]));
+    let mut k = [1.0; LANES];
+    let mut active = [false; LANES];
+    for l in 0..LANES {
+        if parts[l] <= eps_cov * (1.0 + ACTIVE_REL_TOL) {
+            out[l].copy_from_slice(std[l]);
+        } else {
+            active[l] = true;
+            k[l] = (eps_cov / parts[l]).sqrt();
+        }
+    }
+    if active.contains(&true) {
+        feasible_weights(
+            eps_cov,
+            &mut k,
+            active,
+            &mut out,
+            |l, k, o| write_closed_form(kind, std[l], old_std[l], k, o),
+            |o| folds::<LANES>(d, |l, i| cov_term(kind, o[l][i], old_std[l][i])),
+        );
+    }
+    std::array::from_fn(|l| {
+        if active[l] {
+            closed_form_step(parts[l], k[l])
+        } else {
+            CovStep::inactive(parts[l])
+        }
+    })
+}
+
+/// The closed-form covariance for weight `k` (the old one exactly for `k = 0`).
+#[inline(always)]
+fn write_closed_form(kind: ProjectionKind, std: &[f64], old_std: &[f64], k: f64, out: &mut [f64]) {
+    if kind == ProjectionKind::Frobenius && k != 0.0 {
+        for ((o, &s), &so) in out.iter_mut().zip(std).zip(old_std) {
+            let vo = so * so;
+            *o = (vo + k * (s * s - vo)).sqrt();
+        }
+    } else {
+        interpolate(std, old_std, k, out);
+    }
+}
+
 /// Backward of [`project_mean_diag`]: maps `g = ∂L/∂μ̃` to `∂L/∂μ` (written to `grad_mean`).
 pub fn project_mean_diag_backward(
     kind: ProjectionKind,
@@ -282,14 +490,7 @@ pub fn project_cov_diag(
         return CovStep::inactive(part);
     }
     let k = feasible_weight(eps_cov, (eps_cov / part).sqrt(), |k| {
-        if kind == ProjectionKind::Frobenius && k != 0.0 {
-            for ((o, &s), &so) in out.iter_mut().zip(std).zip(old_std) {
-                let vo = so * so;
-                *o = (vo + k * (s * s - vo)).sqrt();
-            }
-        } else {
-            interpolate(std, old_std, k, out);
-        }
+        write_closed_form(kind, std, old_std, k, out);
         cov_part_diag(kind, out, old_std)
     });
     closed_form_step(part, k)
@@ -624,7 +825,24 @@ impl DiagProjection {
             &mut self.mean_steps,
             d,
             |first, out, steps, _scratch: &mut ()| {
-                for (j, (o, st)) in out.chunks_exact_mut(d).zip(steps.iter_mut()).enumerate() {
+                // Groups of `LANES` states interleaved, the rest one by one (same bits).
+                let mut rows = out.chunks_exact_mut(d);
+                let mut j = 0;
+                while j + LANES <= steps.len() {
+                    let i = first + j;
+                    let outs = std::array::from_fn(|_| rows.next().expect("a row per state"));
+                    let got = project_means_lanes(
+                        cfg.kind,
+                        cfg.eps_mean,
+                        std::array::from_fn(|l| &mean[(i + l) * d..(i + l + 1) * d]),
+                        std::array::from_fn(|l| row(old_mean, om_rows, i + l, d)),
+                        std::array::from_fn(|l| row(old_std, os_rows, i + l, d)),
+                        outs,
+                    );
+                    steps[j..j + LANES].copy_from_slice(&got);
+                    j += LANES;
+                }
+                for (o, st) in rows.zip(steps[j..].iter_mut()) {
                     let i = first + j;
                     *st = project_mean_diag(
                         cfg.kind,
@@ -634,6 +852,7 @@ impl DiagProjection {
                         row(old_std, os_rows, i, d),
                         o,
                     );
+                    j += 1;
                 }
             },
             || (),
@@ -644,7 +863,24 @@ impl DiagProjection {
             &mut self.cov_steps,
             d,
             |first, out, steps, scratch: &mut Vec<f64>| {
-                for (j, (o, st)) in out.chunks_exact_mut(d).zip(steps.iter_mut()).enumerate() {
+                // The closed forms in groups of `LANES` states interleaved (same bits); the
+                // KL covariance, whose cost is its solve, one by one.
+                let mut rows = out.chunks_exact_mut(d);
+                let mut j = 0;
+                while cfg.kind != ProjectionKind::Kl && j + LANES <= steps.len() {
+                    let i = first + j;
+                    let outs = std::array::from_fn(|_| rows.next().expect("a row per state"));
+                    let got = project_covs_lanes(
+                        cfg.kind,
+                        cfg.eps_cov,
+                        std::array::from_fn(|l| row(std, s_rows, i + l, d)),
+                        std::array::from_fn(|l| row(old_std, os_rows, i + l, d)),
+                        outs,
+                    );
+                    steps[j..j + LANES].copy_from_slice(&got);
+                    j += LANES;
+                }
+                for (o, st) in rows.zip(steps[j..].iter_mut()) {
                     let i = first + j;
                     *st = project_cov_diag(
                         cfg.kind,
@@ -654,6 +890,7 @@ impl DiagProjection {
                         scratch,
                         o,
                     );
+                    j += 1;
                 }
             },
             || vec![0.0; d],

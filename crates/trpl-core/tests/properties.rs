@@ -326,9 +326,10 @@ fn relative_change(sel: u8, frac: f64) -> Option<f64> {
 /// Diagonal batches of the hard ranges (`tests` of issue 23): dimension 1–64, old stds
 /// log-uniform over [1e-8, 1e8] per component, means at scales 1e-8…1e8, new Gaussians
 /// identical, tiny perturbations or changes (see [`relative_change`]), every std in
-/// [1e-8, 1e8].
+/// [1e-8, 1e8]. Up to 9 states, so that the batch projection's interleaved groups of four
+/// states (and a remainder run one by one) are exercised, not only single states.
 fn hard_diag_batch() -> impl Strategy<Value = DiagBatch> {
-    (1usize..=64, 1usize..=3).prop_flat_map(|(d, n)| {
+    (1usize..=64, 1usize..=9).prop_flat_map(|(d, n)| {
         (
             prop::collection::vec(-8.0f64..8.0, n * d),
             prop::collection::vec(-8.0f64..8.0, n),
