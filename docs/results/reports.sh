@@ -24,6 +24,7 @@ REPORTS=(
   "table4-short-campaign|results|table4|--budget short --seeds 1 --methods bbrl_trpl,bbrl_ppo"
   "table4-trpl-bounds-x10|results-trpl-bounds-x10|table4|--configs configs/variants/trpl-bounds-x10 --budget paper --seeds 1 --methods bbrl_trpl"
   "table4-full-covariance|results-full-covariance|table4|--configs configs/variants/full-covariance --budget paper --seeds 1 --methods bbrl_trpl"
+  "table4-primitive-tau-0.8|results-primitive-tau-0.8|table4|--configs configs/variants/primitive-tau-0.8 --budget paper --seeds 3 --methods bbrl_trpl,bbrl_ppo"
   "table5-short-campaign|results|table5|--budget short --seeds 1 --methods bbrl_trpl,bbrl_ppo"
   "table5-paper-campaign|results-paper|table5|--budget paper --seeds 3 --methods bbrl_trpl,bbrl_ppo"
   "table5-full-covariance|results-full-covariance|table5|--configs configs/variants/full-covariance --budget paper --seeds 3"
