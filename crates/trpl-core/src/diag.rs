@@ -176,6 +176,28 @@ pub(crate) fn feasible_weight(eps: f64, k: f64, mut apply: impl FnMut(f64) -> f6
 /// States that the batch projection runs interleaved (see [`project_means_lanes`]).
 pub(crate) const LANES: usize = 4;
 
+/// The lanes' first step: a lane whose part is within `eps` is returned unchanged (its
+/// input copied to its output, weight 1); every other lane is active, with the closed-form
+/// weight `√(eps / part)` for the safeguard to refine.
+fn split_active<const L: usize>(
+    eps: f64,
+    parts: [f64; L],
+    input: [&[f64]; L],
+    out: &mut [&mut [f64]; L],
+) -> ([f64; L], [bool; L]) {
+    let mut k = [1.0; L];
+    let mut active = [false; L];
+    for l in 0..L {
+        if parts[l] <= eps * (1.0 + ACTIVE_REL_TOL) {
+            out[l].copy_from_slice(input[l]);
+        } else {
+            active[l] = true;
+            k[l] = (eps / parts[l]).sqrt();
+        }
+    }
+    (k, active)
+}
+
 /// `L` sums of `d` terms each, every one a sequential left fold
 /// `((−0 + t(l, 0)) + t(l, 1)) + …` — exactly what `Iterator::sum` computes for lane `l` —
 /// with the `L` dependency chains interleaved so that their latencies overlap. A fold over
@@ -292,16 +314,7 @@ pub(crate) fn project_means_lanes(
         mean_term(prec, mean[l][i], old_mean[l][i], old_std[l][i])
     })
     .map(scale);
-    let mut k = [1.0; LANES];
-    let mut active = [false; LANES];
-    for l in 0..LANES {
-        if parts[l] <= eps_mean * (1.0 + ACTIVE_REL_TOL) {
-            out[l].copy_from_slice(mean[l]);
-        } else {
-            active[l] = true;
-            k[l] = (eps_mean / parts[l]).sqrt();
-        }
-    }
+    let (mut k, active) = split_active(eps_mean, parts, mean, &mut out);
     if active.contains(&true) {
         feasible_weights(
             eps_mean,
@@ -339,16 +352,7 @@ pub(crate) fn project_covs_lanes(
     let std = std.map(|x| &x[..d]);
     let old_std = old_std.map(|x| &x[..d]);
     let parts = folds::<LANES>(d, |l, i| cov_term(kind, std[l][i], old_std[l][i]));
-    let mut k = [1.0; LANES];
-    let mut active = [false; LANES];
-    for l in 0..LANES {
-        if parts[l] <= eps_cov * (1.0 + ACTIVE_REL_TOL) {
-            out[l].copy_from_slice(std[l]);
-        } else {
-            active[l] = true;
-            k[l] = (eps_cov / parts[l]).sqrt();
-        }
-    }
+    let (mut k, active) = split_active(eps_cov, parts, std, &mut out);
     if active.contains(&true) {
         feasible_weights(
             eps_cov,

@@ -14,6 +14,9 @@
 //! The states cover inactive, active, and active states whose first interpolation lands a
 //! hair above the bound (so the safeguard shrinks the weight); the counts are asserted.
 
+mod common;
+
+use common::{log_uniform, normal};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use trpl_core::diag::{SAFEGUARD_STEPS, project_cov_diag, project_mean_diag};
@@ -133,16 +136,6 @@ fn ref_cov(
 }
 
 // ---- the hard states (as in examples/bound_fuzz.rs) ----
-
-fn log_uniform(r: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
-    10f64.powf(r.random_range(lo.log10()..hi.log10()))
-}
-
-fn normal(r: &mut ChaCha8Rng) -> f64 {
-    let u1: f64 = r.random_range(f64::MIN_POSITIVE..1.0);
-    let u2: f64 = r.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-}
 
 #[derive(Clone, Copy)]
 enum Mode {

@@ -8,20 +8,13 @@
 //! that every part of the result meets its bound (`≤ ε` for projected parts), re-evaluated
 //! with the crate's divergence functions.
 
+mod common;
+
+use common::{log_uniform, normal};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use trpl_core::diag::{ACTIVE_REL_TOL, project_cov_diag, project_mean_diag};
 use trpl_core::{DiagProjection, ProjectionConfig, ProjectionKind, cov_part_diag, mean_part_diag};
-
-fn log_uniform(r: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
-    10f64.powf(r.random_range(lo.log10()..hi.log10()))
-}
-
-fn normal(r: &mut ChaCha8Rng) -> f64 {
-    let u1: f64 = r.random_range(f64::MIN_POSITIVE..1.0);
-    let u2: f64 = r.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-}
 
 /// A row of the hard ranges: old stds log-uniform over [1e-8, 1e8], means at a scale of
 /// 1e-8…1e8, and a new value equal to the old one, a tiny perturbation of it, or a change.
