@@ -170,6 +170,46 @@ pub fn check_golden(table: &Path, name: &str) {
     }
 }
 
+/// Checks that every finished run of a table equals the run of the same key in
+/// `tests/golden/<name>`, which may hold more runs than the table (a sweep of some of
+/// Table 2's smoke runs against the golden values of all twelve). Never rewrites the
+/// file: the test that checks all of its runs does that.
+///
+/// Panics when the table has no finished run, when a run is not in the golden file, or
+/// with the differing values.
+pub fn check_golden_subset(table: &Path, name: &str) {
+    let got = behaviour(table);
+    let path = crate::workspace_root().join("tests/golden").join(name);
+    let want = read_json(&path);
+    let (got_runs, want_runs) = (
+        got["runs"].as_object().unwrap(),
+        want["runs"].as_object().unwrap(),
+    );
+    assert!(
+        !got_runs.is_empty(),
+        "no finished run below {}",
+        table.display()
+    );
+    let missing: Vec<&String> = got_runs
+        .keys()
+        .filter(|k| !want_runs.contains_key(*k))
+        .collect();
+    assert!(missing.is_empty(), "{missing:?} not in {}", path.display());
+    let want_here: Map<String, Value> = want_runs
+        .iter()
+        .filter(|(k, _)| got_runs.contains_key(*k))
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect();
+    let diffs = differences(&serde_json::json!({ "runs": want_here }), &got);
+    assert!(
+        diffs.is_empty(),
+        "{} values differ from {} (first 30): {:#?}",
+        diffs.len(),
+        path.display(),
+        &diffs[..diffs.len().min(30)]
+    );
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,8 +4,10 @@
 //! `bbrl sweep --wait`, requeues one array task after its first checkpoint, and checks
 //!
 //! - the requeued task resumed from its checkpoint (logged; each iteration once),
-//! - the sweep's report equals the one of the same runs made locally by
-//!   `bbrl reproduce` (every metric and final evaluation; wall times aside),
+//! - the sweep's runs equal the same runs made locally by `bbrl reproduce` (every metric
+//!   and final evaluation, wall times aside; the local values are the golden file that
+//!   `reproduce_smoke.rs` checks a local reproduction against), and a local
+//!   `bbrl reproduce` over the sweep's run directories writes the same report,
 //! - an array task that fails (its config made invalid) makes the sweep list it and exit
 //!   non-zero, while the report still covers the run that finished.
 //!
@@ -17,7 +19,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use bbrl_tests::runs::{metrics_without_times, summary_without_time};
+use bbrl_tests::runs::{check_golden_subset, metrics_without_times, summary_without_time};
 use bbrl_tests::workspace_root;
 use serde_json::Value;
 
@@ -523,7 +525,29 @@ fn sweep_on_a_slurm_cluster_matches_local_runs_resumes_requeued_tasks_and_report
     let expected = first["spec"]["iterations"].as_u64().unwrap();
     assert_eq!(iterations, (1..=expected).collect::<Vec<_>>(), "{log}");
 
-    // 2. The same runs locally.
+    // 2. The same runs as a local reproduction. Their metrics and final evaluations
+    //    equal the golden values of Table 2's smoke runs, which `reproduce_smoke` checks
+    //    a local `bbrl reproduce` of all twelve runs against (so the four are not run a
+    //    second time here).
+    check_golden_subset(&slurm_results.join("table2"), "table2-smoke.json");
+    //    A local `bbrl reproduce` over copies of the sweep's finished run directories
+    //    only reports, and writes the same report and table as the sweep did.
+    for (task, method) in sweep_runs() {
+        copy_dir(
+            &run_dir(&slurm_results, task, method),
+            &run_dir(&local_results, task, method),
+        );
+    }
+    let done_times = |results: &Path| -> Vec<std::time::SystemTime> {
+        sweep_runs()
+            .into_iter()
+            .map(|(task, method)| {
+                let done = run_dir(results, task, method).join("done.json");
+                std::fs::metadata(&done).unwrap().modified().unwrap()
+            })
+            .collect()
+    };
+    let copied = done_times(&local_results);
     let out = Command::new(BBRL)
         .args([
             "reproduce",
@@ -552,8 +576,11 @@ fn sweep_on_a_slurm_cluster_matches_local_runs_resumes_requeued_tasks_and_report
         "local reproduce failed:\n{}",
         text(&out)
     );
-
-    // The reports agree in everything but wall time: per run, per table, per row.
+    assert_eq!(
+        done_times(&local_results),
+        copied,
+        "a finished run was redone"
+    );
     for (task, method) in sweep_runs() {
         let (s, l) = (
             run_dir(&slurm_results, task, method),
@@ -564,19 +591,6 @@ fn sweep_on_a_slurm_cluster_matches_local_runs_resumes_requeued_tasks_and_report
             summary_without_time(&l),
             "{task} {method}: final evaluation differs"
         );
-        let (ms, ml) = (metrics_without_times(&s), metrics_without_times(&l));
-        assert_eq!(ms.len(), ml.len(), "{task} {method}: iterations");
-        for ((i, a), (_, b)) in ms.iter().zip(&ml) {
-            let differing: Vec<&String> = a
-                .keys()
-                .chain(b.keys())
-                .filter(|k| a.get(*k) != b.get(*k))
-                .collect();
-            assert!(
-                differing.is_empty(),
-                "{task} {method} iteration {i}: {differing:?} differ"
-            );
-        }
     }
     assert_eq!(
         table_csv_without_times(&slurm_results),
