@@ -2,6 +2,7 @@
 
 use serde_json::Value;
 
+pub mod feature_sets;
 pub mod modgraph;
 pub mod runs;
 

@@ -147,7 +147,7 @@ pub fn differences(want: &Value, got: &Value) -> Vec<String> {
 /// Panics with the differing values (run, iteration, metric) when they disagree.
 pub fn check_golden(table: &Path, name: &str) {
     let got = behaviour(table);
-    let path = crate::workspace_root().join("tests/golden").join(name);
+    let path = golden_path(name);
     if std::env::var_os(BLESS_VAR).is_some() {
         let body = serde_json::to_string_pretty(&got).unwrap();
         std::fs::write(&path, body + "\n").unwrap();
@@ -155,19 +155,30 @@ pub fn check_golden(table: &Path, name: &str) {
         return;
     }
     let want = read_json(&path);
-    let diffs = differences(&want, &got);
-    if !diffs.is_empty() {
-        let mut msg = format!(
-            "{} values differ from {} (first 30 below). If the change of behaviour is \
-             intended, rewrite the file with {BLESS_VAR}=1 and say why in the commit.\n",
-            diffs.len(),
-            path.display()
-        );
-        for d in diffs.iter().take(30) {
-            let _ = writeln!(msg, "  {d}");
-        }
-        panic!("{msg}");
+    assert_no_differences(&differences(&want, &got), &path);
+}
+
+fn golden_path(name: &str) -> PathBuf {
+    crate::workspace_root().join("tests/golden").join(name)
+}
+
+/// Panics with the number of differing values, the first 30 of them, and how to rewrite
+/// the golden file when the change is intended.
+fn assert_no_differences(diffs: &[String], path: &Path) {
+    if diffs.is_empty() {
+        return;
     }
+    let mut msg = format!(
+        "{} values differ from {} (first 30 below). If the change of behaviour is \
+         intended, rewrite the file with {BLESS_VAR}=1 (the test that checks all of its \
+         runs) and say why in the commit.\n",
+        diffs.len(),
+        path.display()
+    );
+    for d in diffs.iter().take(30) {
+        let _ = writeln!(msg, "  {d}");
+    }
+    panic!("{msg}");
 }
 
 /// Checks that every finished run of a table equals the run of the same key in
@@ -179,7 +190,7 @@ pub fn check_golden(table: &Path, name: &str) {
 /// with the differing values.
 pub fn check_golden_subset(table: &Path, name: &str) {
     let got = behaviour(table);
-    let path = crate::workspace_root().join("tests/golden").join(name);
+    let path = golden_path(name);
     let want = read_json(&path);
     let (got_runs, want_runs) = (
         got["runs"].as_object().unwrap(),
@@ -200,13 +211,9 @@ pub fn check_golden_subset(table: &Path, name: &str) {
         .filter(|(k, _)| got_runs.contains_key(*k))
         .map(|(k, v)| (k.clone(), v.clone()))
         .collect();
-    let diffs = differences(&serde_json::json!({ "runs": want_here }), &got);
-    assert!(
-        diffs.is_empty(),
-        "{} values differ from {} (first 30): {:#?}",
-        diffs.len(),
-        path.display(),
-        &diffs[..diffs.len().min(30)]
+    assert_no_differences(
+        &differences(&serde_json::json!({ "runs": want_here }), &got),
+        &path,
     );
 }
 

@@ -1,0 +1,1 @@
+//! No code: this package exists for its dependency list (see its `Cargo.toml`).
