@@ -55,3 +55,53 @@ pub fn feature_differences(reference: &FeatureSets, other: &FeatureSets) -> Vec<
 fn join(sets: &BTreeSet<String>) -> String {
     sets.iter().cloned().collect::<Vec<_>>().join("] [")
 }
+
+/// Third-party units of one command, from `cargo <command> --unit-graph`: (package id,
+/// target, mode) → the (features, profile) pairs it is compiled with. The profile's name
+/// (`dev`, `test`) is left out: cargo shares a dependency's artifact between the two when
+/// their settings agree.
+pub type Units = BTreeMap<String, BTreeSet<String>>;
+
+/// Parses the JSON of `cargo ... --unit-graph` (format version 1).
+pub fn parse_unit_graph(json: &serde_json::Value) -> Result<Units, String> {
+    let version = json["version"].as_u64();
+    if version != Some(1) {
+        return Err(format!("unit graph version {version:?}, expected 1"));
+    }
+    let list = json["units"].as_array().ok_or("no `units` array")?;
+    let mut units = Units::new();
+    for u in list {
+        let id = u["pkg_id"].as_str().ok_or("a unit without `pkg_id`")?;
+        if !id.starts_with("registry+") {
+            continue;
+        }
+        let mut profile = u["profile"].clone();
+        if let Some(p) = profile.as_object_mut() {
+            p.remove("name");
+        }
+        let key = format!(
+            "{} {} {}",
+            id.rsplit('#').next().unwrap_or(id),
+            u["target"]["name"].as_str().unwrap_or("?"),
+            u["mode"].as_str().unwrap_or("?")
+        );
+        units
+            .entry(key)
+            .or_default()
+            .insert(format!("features {} profile {profile}", u["features"]));
+    }
+    Ok(units)
+}
+
+/// One message per unit of `other` that `reference` also builds, but with other features
+/// or other profile settings (so `other` would compile it a second time).
+pub fn unit_differences(reference: &Units, other: &Units) -> Vec<String> {
+    other
+        .iter()
+        .filter_map(|(key, variants)| {
+            let theirs = reference.get(key)?;
+            let new: Vec<&String> = variants.difference(theirs).collect();
+            (!new.is_empty()).then(|| format!("{key}: {new:?}, the reference has {theirs:?}"))
+        })
+        .collect()
+}

@@ -3,7 +3,9 @@
 //! workspace build of the binaries. Otherwise the second command compiles burn again
 //! (docs/setup.md, "One build for every command").
 
-use bbrl_tests::feature_sets::{FeatureSets, feature_differences, parse_tree};
+use bbrl_tests::feature_sets::{
+    FeatureSets, Units, feature_differences, parse_tree, parse_unit_graph, unit_differences,
+};
 use bbrl_tests::workspace_root;
 
 /// `cargo tree` arguments for each documented command's package selection; `dev` edges
@@ -105,6 +107,115 @@ fn every_documented_command_resolves_the_features_of_the_workspace_build() {
         failures.is_empty(),
         "{}\nRun `cargo hakari generate` (see docs/setup.md) and commit crates/workspace-hack.",
         failures.join("\n")
+    );
+}
+
+/// The dev-profile commands of docs/ whose dependencies must come from the test build.
+const DEV_COMMANDS: &[&[&str]] = &[
+    &["build", "-p", "trpl-core", "--example", "project_json"],
+    &[
+        "build",
+        "-p",
+        "trpl-core",
+        "--no-default-features",
+        "--example",
+        "bound_fuzz",
+    ],
+    &["build", "-p", "movprim", "--example", "trajectory_json"],
+    &["build", "-p", "bbrl-envs", "--example", "rollout"],
+    &["build", "--workspace", "--bins"],
+];
+
+/// `cargo <args> --unit-graph`: the units cargo would compile, without compiling. The
+/// flag is unstable; `RUSTC_BOOTSTRAP=1` lets the stable cargo print it.
+fn unit_graph(args: &[&str]) -> Units {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = std::process::Command::new(cargo)
+        .args(args)
+        .args(["--unit-graph", "-Z", "unstable-options", "--offline"])
+        .env("RUSTC_BOOTSTRAP", "1")
+        .current_dir(workspace_root())
+        .output()
+        .expect("cargo runs");
+    assert!(
+        out.status.success(),
+        "cargo {args:?} --unit-graph failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_slice(&out.stdout).expect("--unit-graph prints JSON");
+    parse_unit_graph(&json).unwrap_or_else(|e| panic!("cargo {args:?} --unit-graph: {e}"))
+}
+
+/// Features are not all: cargo also compiles a dependency again when its profile
+/// settings differ, as the debug info of host-only crates did before the manifest set it
+/// (docs/setup.md). After `cargo test --workspace` (CI's build), every documented dev
+/// command must find each third-party unit it shares with that build already compiled.
+#[test]
+fn dev_commands_reuse_the_test_build() {
+    let reference = unit_graph(&["test", "--workspace", "--no-run"]);
+    assert!(
+        reference.keys().any(|k| k.starts_with("burn-ndarray@")),
+        "burn-ndarray is missing from the parsed unit graph ({} units)",
+        reference.len()
+    );
+    let mut failures = Vec::new();
+    for args in DEV_COMMANDS {
+        let other = unit_graph(args);
+        let differences = unit_differences(&reference, &other);
+        if !differences.is_empty() {
+            failures.push(format!(
+                "cargo {} would compile {} third-party unit(s) again:\n  {}",
+                args.join(" "),
+                differences.len(),
+                differences.join("\n  ")
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn a_unit_built_with_other_settings_is_reported() {
+    let graph = |units: serde_json::Value| {
+        parse_unit_graph(&serde_json::json!({"version": 1, "units": units})).unwrap()
+    };
+    let unit = |debuginfo: serde_json::Value, name: &str| {
+        serde_json::json!({
+            "pkg_id": "registry+https://github.com/rust-lang/crates.io-index#fnv@1.0.7",
+            "target": {"name": "fnv"}, "mode": "build", "features": ["default", "std"],
+            "profile": {"name": name, "opt_level": "3", "debuginfo": debuginfo},
+        })
+    };
+    let member = serde_json::json!({
+        "pkg_id": "path+file:///w/crates/envs#bbrl-envs@0.1.0",
+        "target": {"name": "envs"}, "mode": "build", "features": [], "profile": {},
+    });
+    let reference = graph(serde_json::json!([
+        unit("line-tables-only".into(), "test"),
+        member
+    ]));
+    assert_eq!(
+        reference.len(),
+        1,
+        "workspace members are left out: {reference:?}"
+    );
+    let same = graph(serde_json::json!([unit("line-tables-only".into(), "dev")]));
+    assert!(
+        unit_differences(&reference, &same).is_empty(),
+        "the profile name does not count"
+    );
+    let other = graph(serde_json::json!([unit(0.into(), "dev")]));
+    let differences = unit_differences(&reference, &other);
+    assert_eq!(differences.len(), 1, "{differences:?}");
+    assert!(
+        differences[0].starts_with("fnv@1.0.7 fnv build"),
+        "{}",
+        differences[0]
+    );
+    assert!(
+        parse_unit_graph(&serde_json::json!({"version": 2, "units": []})).is_err(),
+        "an unknown format version is refused"
     );
 }
 
