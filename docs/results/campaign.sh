@@ -65,6 +65,9 @@ STEPS=(
   "results|table4|--budget short --seeds 1 --methods ppo"
   "results|table5|--budget short --seeds 1 --methods ppo"
   "results|table6|--budget short --seeds 1 --methods ppo"
+  # Step-based PPO on Table 1 at the paper budget, seed 0 (the paper's sparse-reacher
+  # claim compares BBRL-TRPL with it; about 30-50 min per reward from the short runs).
+  "results|table1|--budget paper --seeds 1 --methods ppo"
   "results|table3|--budget short --seeds 1 --methods ppo,ndp"
   # The literal 2 s primitive at the paper budget with the table's bounds (BBRL-TRPL was
   # stopped at 3e6 before; BBRL-PPO ran only the short budget).
