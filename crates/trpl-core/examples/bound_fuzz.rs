@@ -25,6 +25,12 @@
 //! kind and covariance type (the rows then give the states actually run, the first ones of
 //! the full run); `BOUND_FUZZ_CHECK_BEFORE=1` re-evaluates the full covariance part before
 //! projection (otherwise taken from the projection's step record) and asserts the two agree.
+//!
+//! `BOUND_FUZZ_RESUME=<file>` makes a long run resumable: after every round the tallies so
+//! far and the next batch of each kind and covariance type are written to the file
+//! (atomically, through a temporary file and a rename), and a run started with the same
+//! file, seed, state counts and `BOUND_FUZZ_FULL_MAX_D` continues from there. Batches are
+//! a function of their index alone, so the final table equals that of an uninterrupted run.
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -94,7 +100,7 @@ fn clamp_std(s: f64) -> f64 {
 /// The tally of one projection kind, covariance type and part. Tallies of disjoint sets of
 /// states merge by sums and a maximum, so the result does not depend on how the states
 /// were split between threads.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, PartialEq, Debug)]
 struct Worst {
     states: usize,
     active: usize,
@@ -159,6 +165,85 @@ impl Worst {
 
 /// Mean and covariance tallies of a batch or a set of batches.
 type Tally = (Worst, Worst);
+
+impl Worst {
+    /// The tally as JSON (the maximum by its bits, so that -inf and every value survive).
+    fn to_json(self) -> serde_json::Value {
+        serde_json::json!({
+            "states": self.states, "active": self.active, "worst_bits": self.worst.to_bits(),
+            "over_1e9": self.over_1e9, "over_0": self.over_0, "old_returned": self.old_returned,
+        })
+    }
+
+    fn from_json(v: &serde_json::Value) -> Option<Self> {
+        let n = |k: &str| v[k].as_u64().map(|x| x as usize);
+        Some(Self {
+            states: n("states")?,
+            active: n("active")?,
+            worst: f64::from_bits(v["worst_bits"].as_u64()?),
+            over_1e9: n("over_1e9")?,
+            over_0: n("over_0")?,
+            old_returned: n("old_returned")?,
+        })
+    }
+}
+
+/// Where a resumable run keeps its progress (`BOUND_FUZZ_RESUME`): one entry per kind and
+/// covariance type, keyed by its label and the run's parameters.
+struct Resume {
+    path: std::path::PathBuf,
+    entries: serde_json::Map<String, serde_json::Value>,
+}
+
+impl Resume {
+    fn open(path: std::path::PathBuf) -> Self {
+        let entries = match std::fs::read_to_string(&path) {
+            Ok(text) => match serde_json::from_str::<serde_json::Value>(&text) {
+                Ok(serde_json::Value::Object(m)) => m,
+                _ => {
+                    eprintln!("{}: not a bound_fuzz progress file", path.display());
+                    std::process::exit(2);
+                }
+            },
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => serde_json::Map::new(),
+            Err(e) => {
+                eprintln!("{}: {e}", path.display());
+                std::process::exit(2);
+            }
+        };
+        Self { path, entries }
+    }
+
+    /// The next batch and the tally so far of `key`, if the file has them.
+    fn get(&self, key: &str) -> Option<(u64, Tally)> {
+        let e = self.entries.get(key)?;
+        let parsed = (|| {
+            Some((
+                e["next_batch"].as_u64()?,
+                (Worst::from_json(&e["mean"])?, Worst::from_json(&e["cov"])?),
+            ))
+        })();
+        if parsed.is_none() {
+            eprintln!("{}: entry `{key}` is damaged", self.path.display());
+            std::process::exit(2);
+        }
+        parsed
+    }
+
+    fn set(&mut self, key: &str, next: u64, t: Tally) {
+        self.entries.insert(
+            key.to_string(),
+            serde_json::json!({"next_batch": next, "mean": t.0.to_json(), "cov": t.1.to_json()}),
+        );
+        let tmp = self.path.with_extension("tmp");
+        let body = serde_json::to_string_pretty(&self.entries).expect("JSON") + "\n";
+        if let Err(e) = std::fs::write(&tmp, body).and_then(|()| std::fs::rename(&tmp, &self.path))
+        {
+            eprintln!("{}: {e}", self.path.display());
+            std::process::exit(2);
+        }
+    }
+}
 
 fn merge(a: Tally, b: Tally) -> Tally {
     (a.0.merge(b.0), a.1.merge(b.1))
@@ -319,17 +404,31 @@ fn full_batch(
 /// With `max_seconds`, no new round starts once that much time has passed: the tally then
 /// covers the first batches only (still a prefix, so a run of exactly that many states
 /// reproduces it).
+///
+/// With `resume`, the run starts from the entry `key` of the progress file (if present)
+/// and writes its progress there after every round.
+#[allow(clippy::too_many_arguments)]
 fn run(
     target: usize,
     per_batch: usize,
     seed: u64,
     label: &str,
     max_seconds: Option<f64>,
+    mut resume: Option<(&mut Resume, String)>,
     batch: impl Fn(&mut ChaCha8Rng) -> Option<Tally> + Sync,
 ) -> Tally {
     let start = std::time::Instant::now();
     let mut total = (Worst::default(), Worst::default());
     let mut next = 0u64;
+    if let Some((file, key)) = &resume
+        && let Some((n, t)) = file.get(key)
+    {
+        (next, total) = (n, t);
+        eprintln!(
+            "{label}: resuming at batch {next}, {} states done",
+            total.0.states
+        );
+    }
     // Progress is reported about every 1 % (or every 500 batches, whichever is smaller).
     let round = (target / per_batch / 100).clamp(1, 500);
     while total.0.states < target {
@@ -351,6 +450,9 @@ fn run(
             .reduce(|| (Worst::default(), Worst::default()), merge);
         total = merge(total, got);
         next += need;
+        if let Some((file, key)) = &mut resume {
+            file.set(key, next, total);
+        }
         eprintln!(
             "{label}: {} / {target} states, {:.1} s",
             total.0.states,
@@ -400,6 +502,13 @@ fn main() {
             std::process::exit(2);
         }
     }
+    let mut resume =
+        std::env::var_os("BOUND_FUZZ_RESUME").map(|p| Resume::open(std::path::PathBuf::from(p)));
+    // The progress of one kind and covariance type, keyed so that a run with other
+    // parameters does not pick it up.
+    let key = |label: &str, states: usize| {
+        format!("{label}; seed {seed}; states {states}; full d <= {max_full_d}")
+    };
     let start = std::time::Instant::now();
     println!(
         "bound_fuzz: {diag_states} diagonal and {full_states} full states per kind \
@@ -421,20 +530,29 @@ fn main() {
         let k = k as u64;
         if diag_states > 0 {
             let label = format!("{name}, diag");
-            let (mw, cw) = run(diag_states, BATCH, seed * 8 + k, &label, max_seconds, |r| {
-                Some(diag_batch(r, kind))
-            });
+            let resume = resume.as_mut().map(|f| (f, key(&label, diag_states)));
+            let (mw, cw) = run(
+                diag_states,
+                BATCH,
+                seed * 8 + k,
+                &label,
+                max_seconds,
+                resume,
+                |r| Some(diag_batch(r, kind)),
+            );
             mw.print(&format!("{label}, mean"));
             cw.print(&format!("{label}, cov"));
         }
         if full_states > 0 {
             let label = format!("{name}, full");
+            let resume = resume.as_mut().map(|f| (f, key(&label, full_states)));
             let (mw, cw) = run(
                 full_states,
                 FULL_BATCH,
                 seed * 8 + 4 + k,
                 &label,
                 max_seconds,
+                resume,
                 |r| full_batch(r, kind, max_full_d, check_before),
             );
             mw.print(&format!("{label}, mean"));
