@@ -16,7 +16,7 @@ BBRL=${BBRL:-target/release/bbrl}
 
 # report folder | results folder under docs/results/runs | table | options of `bbrl report`
 REPORTS=(
-  "table1-paper-campaign|results|table1|--budget paper --seeds 3 --methods bbrl_trpl,bbrl_ppo"
+  "table1-paper-campaign|results|table1|--budget paper --seeds 3 --methods bbrl_trpl,bbrl_ppo,ppo"
   "table2-short-campaign|results|table2|--budget short --seeds 1"
   "table3-paper-door-pick-peg|results|table3|--budget paper --seeds 1 --methods bbrl_trpl --tasks door-open,pick-place,peg-insert-side"
   "table3-pick-place-seeds|results|table3|--budget paper --seeds 2 --methods bbrl_trpl --tasks pick-place"
