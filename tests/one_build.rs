@@ -53,7 +53,6 @@ fn tree(args: &[&str]) -> FeatureSets {
         .arg("tree")
         .args(args)
         .args(["-e", "features", "--prefix", "none", "-f", "{p} [{f}]"])
-        .arg("--offline")
         .current_dir(workspace_root())
         .output()
         .expect("cargo tree runs");
@@ -132,7 +131,7 @@ fn unit_graph(args: &[&str]) -> Units {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = std::process::Command::new(cargo)
         .args(args)
-        .args(["--unit-graph", "-Z", "unstable-options", "--offline"])
+        .args(["--unit-graph", "-Z", "unstable-options"])
         .env("RUSTC_BOOTSTRAP", "1")
         .current_dir(workspace_root())
         .output()
