@@ -1,28 +1,21 @@
 //! The crates form layers (trpl-core, movprim < envs < algos < bench); this test reads the
 //! real dependency graph from `cargo metadata` and fails on any upward or sideways edge.
 
-use bbrl_tests::{LAYERS, layering_violations, workspace_root};
+use bbrl_tests::{LAYERS, cargo_stdout, layering_violations};
 use serde_json::{Value, json};
 
 fn metadata() -> Value {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let out = std::process::Command::new(cargo)
-        .args([
+    let stdout = cargo_stdout(
+        &[
             "metadata",
             "--format-version",
             "1",
             "--no-deps",
             "--offline",
-        ])
-        .current_dir(workspace_root())
-        .output()
-        .expect("cargo metadata runs");
-    assert!(
-        out.status.success(),
-        "cargo metadata failed: {}",
-        String::from_utf8_lossy(&out.stderr)
+        ],
+        &[],
     );
-    serde_json::from_slice(&out.stdout).expect("cargo metadata prints JSON")
+    serde_json::from_slice(&stdout).expect("cargo metadata prints JSON")
 }
 
 #[test]

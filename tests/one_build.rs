@@ -3,10 +3,10 @@
 //! workspace build of the binaries. Otherwise the second command compiles burn again
 //! (docs/setup.md, "One build for every command").
 
+use bbrl_tests::cargo_stdout;
 use bbrl_tests::feature_sets::{
     FeatureSets, Units, feature_differences, parse_tree, parse_unit_graph, unit_differences,
 };
-use bbrl_tests::workspace_root;
 
 /// `cargo tree` arguments for each documented command's package selection; `dev` edges
 /// where the command builds tests, examples or benches.
@@ -48,20 +48,14 @@ const SELECTIONS: &[(&str, &[&str])] = &[
 ];
 
 fn tree(args: &[&str]) -> FeatureSets {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let out = std::process::Command::new(cargo)
-        .arg("tree")
-        .args(args)
-        .args(["-e", "features", "--prefix", "none", "-f", "{p} [{f}]"])
-        .current_dir(workspace_root())
-        .output()
-        .expect("cargo tree runs");
-    assert!(
-        out.status.success(),
-        "cargo tree {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    parse_tree(&String::from_utf8_lossy(&out.stdout))
+    let format = ["-e", "features", "--prefix", "none", "-f", "{p} [{f}]"];
+    let args: Vec<&str> = ["tree"]
+        .iter()
+        .chain(args)
+        .chain(&format)
+        .copied()
+        .collect();
+    parse_tree(&String::from_utf8_lossy(&cargo_stdout(&args, &[])))
 }
 
 #[test]
@@ -128,21 +122,11 @@ const DEV_COMMANDS: &[&[&str]] = &[
 /// `cargo <args> --unit-graph`: the units cargo would compile, without compiling. The
 /// flag is unstable; `RUSTC_BOOTSTRAP=1` lets the stable cargo print it.
 fn unit_graph(args: &[&str]) -> Units {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let out = std::process::Command::new(cargo)
-        .args(args)
-        .args(["--unit-graph", "-Z", "unstable-options"])
-        .env("RUSTC_BOOTSTRAP", "1")
-        .current_dir(workspace_root())
-        .output()
-        .expect("cargo runs");
-    assert!(
-        out.status.success(),
-        "cargo {args:?} --unit-graph failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let flags = ["--unit-graph", "-Z", "unstable-options"];
+    let full: Vec<&str> = args.iter().chain(&flags).copied().collect();
+    let stdout = cargo_stdout(&full, &[("RUSTC_BOOTSTRAP", "1")]);
     let json: serde_json::Value =
-        serde_json::from_slice(&out.stdout).expect("--unit-graph prints JSON");
+        serde_json::from_slice(&stdout).expect("--unit-graph prints JSON");
     parse_unit_graph(&json).unwrap_or_else(|e| panic!("cargo {args:?} --unit-graph: {e}"))
 }
 
